@@ -1,0 +1,240 @@
+"""The small protocol every online learner of the testbed follows.
+
+A learner is given numpy arrays, never simulator objects. It learns one sample at a time
+(``learn_one``) and predicts one sample at a time (``predict_one``); classifiers also give
+``predict_proba_one``. Anything random takes a ``seed`` (int or ``numpy.random.Generator``).
+Checkpoints are ``state_dict()`` / ``from_state(state)``: a plain dict of numpy arrays, numbers,
+strings, lists and dicts that round-trips to an identical learner.
+
+Example:
+
+>>> import numpy as np
+>>> class Mean(OnlineRegressor):
+...     def __init__(self):
+...         self.n = 0
+...         self.mean = None
+...     def learn_one(self, x, y):
+...         x, y = self._check_xy(x, y)
+...         self.mean = y.copy() if self.mean is None else self.mean + (y - self.mean) / (self.n + 1)
+...         self.n += 1
+...     def predict_one(self, x):
+...         self._check_x(x)
+...         return self.mean.copy()
+>>> m = Mean()
+>>> m.learn_one(np.zeros(2), np.array([1.0]))
+>>> m.learn_one(np.zeros(2), np.array([3.0]))
+>>> m.predict_one(np.zeros(2))
+array([2.])
+>>> Mean.from_state(m.state_dict()).predict_one(np.zeros(2))
+array([2.])
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "OnlineLearner",
+    "OnlineClassifier",
+    "OnlineRegressor",
+    "as_generator",
+    "check_array",
+    "save_checkpoint",
+    "load_checkpoint",
+]
+
+
+def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
+    """A ``numpy.random.Generator`` from an int seed or an existing generator (never global state)."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None:
+        raise ValueError("a seed is required: pass an int or a numpy.random.Generator (no global random state)")
+    return np.random.default_rng(seed)
+
+
+def check_array(value: Any, name: str, ndim: int | None = None, shape: tuple[int | None, ...] | None = None,
+                owner: str = "learner") -> np.ndarray:
+    """Validate and copy an input array: finite float64 with the expected number of dimensions / shape.
+
+    Raises ``ValueError`` naming the argument and what is wrong with it, before any state is touched.
+    """
+    try:
+        arr = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}: {name} must be numeric, got {type(value).__name__}") from exc
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{owner}: {name} must have {ndim} dimension(s), got shape {arr.shape}")
+    if shape is not None:
+        if len(shape) != arr.ndim or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+            want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
+            raise ValueError(f"{owner}: {name} has shape {arr.shape}, expected {want}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
+        raise ValueError(f"{owner}: {name} contains {bad} non-finite value(s) (NaN or inf)")
+    return arr
+
+
+def _copy_state(value: Any) -> Any:
+    if isinstance(value, np.random.Generator):
+        return {"__generator__": copy.deepcopy(value.bit_generator.state)}
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, dict):
+        return {k: _copy_state(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy_state(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(_copy_state(v) for v in value)
+    if isinstance(value, OnlineLearner):
+        return {"__learner__": type(value).__module__ + ":" + type(value).__qualname__,
+                "state": value.state_dict()}
+    return copy.deepcopy(value)
+
+
+def _restore_state(value: Any) -> Any:
+    if isinstance(value, dict):
+        if set(value) == {"__generator__"}:
+            state = value["__generator__"]
+            bitgen = getattr(np.random, state["bit_generator"])()
+            bitgen.state = copy.deepcopy(state)
+            return np.random.Generator(bitgen)
+        if set(value) == {"__learner__", "state"}:
+            import importlib
+
+            module_name, qualname = value["__learner__"].split(":")
+            cls = importlib.import_module(module_name)
+            for part in qualname.split("."):
+                cls = getattr(cls, part)
+            return cls.from_state(value["state"])
+        return {k: _restore_state(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, list):
+        return [_restore_state(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(_restore_state(v) for v in value)
+    return copy.deepcopy(value)
+
+
+class OnlineLearner:
+    """Base class: input validation helpers and generic checkpoints.
+
+    Subclasses keep all their state in instance attributes; ``state_dict`` copies them (numpy
+    arrays copied, generators stored by bit-generator state) and ``from_state`` restores them
+    without calling ``__init__``. Override both when a learner holds something else.
+    """
+
+    #: number of input features; set on the first sample when not given to the constructor
+    n_features: int | None = None
+
+    def learn_one(self, x: np.ndarray, y: Any) -> None:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    def predict_one(self, x: np.ndarray) -> Any:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    # -- validation -----------------------------------------------------------------------
+    def _check_x(self, x: Any, fix_dim: bool = False) -> np.ndarray:
+        """Validate one sample ``x`` (1-D, finite); on the first call with ``fix_dim`` it fixes ``n_features``."""
+        arr = check_array(x, "x", ndim=1, owner=type(self).__name__)
+        if self.n_features is None:
+            if fix_dim:
+                self.n_features = int(arr.shape[0])
+        elif arr.shape[0] != self.n_features:
+            raise ValueError(f"{type(self).__name__}: x has {arr.shape[0]} features, expected {self.n_features}")
+        return arr
+
+    # -- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """A deep copy of the learner's state that ``from_state`` turns back into an identical learner."""
+        return {"class": type(self).__module__ + ":" + type(self).__qualname__,
+                "attributes": {k: _copy_state(v) for k, v in vars(self).items()}}
+
+    @classmethod
+    def from_state(cls, state: dict) -> "OnlineLearner":
+        """Rebuild a learner from ``state_dict()`` output."""
+        if "attributes" not in state:
+            raise ValueError(f"{cls.__name__}.from_state: not a learner state (no 'attributes' key)")
+        obj = cls.__new__(cls)
+        for key, value in state["attributes"].items():
+            setattr(obj, key, _restore_state(value))
+        return obj
+
+
+class OnlineClassifier(OnlineLearner):
+    """An online classifier. Labels are hashable (ints in the testbed's datasets).
+
+    ``classes_`` lists the labels seen so far in order of first appearance. A label never seen in
+    ``learn_one`` cannot be predicted; ``predict_one`` before any learning returns ``None`` and
+    ``predict_proba_one`` an empty dict.
+    """
+
+    classes_: list
+
+    def predict_proba_one(self, x: np.ndarray) -> dict:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    def _check_xy(self, x: Any, y: Any) -> tuple[np.ndarray, Any]:
+        arr = self._check_x(x, fix_dim=True)
+        if y is None or (isinstance(y, float) and not np.isfinite(y)):
+            raise ValueError(f"{type(self).__name__}: label y must be a class label, got {y!r}")
+        if isinstance(y, np.generic):
+            y = y.item()
+        return arr, y
+
+
+class OnlineRegressor(OnlineLearner):
+    """An online regressor with vector targets: ``predict_one(x)`` returns a 1-D array."""
+
+    n_outputs: int | None = None
+
+    def _check_xy(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        arr = self._check_x(x, fix_dim=False)
+        target = check_array(y, "y", owner=type(self).__name__)
+        target = np.atleast_1d(target)
+        if target.ndim != 1:
+            raise ValueError(f"{type(self).__name__}: y must be a scalar or 1-D, got shape {target.shape}")
+        if self.n_outputs is not None and target.shape[0] != self.n_outputs:
+            raise ValueError(f"{type(self).__name__}: y has {target.shape[0]} outputs, expected {self.n_outputs}")
+        # fix dimensions only after both arrays are valid, so a rejected sample leaves no trace
+        if self.n_features is None:
+            self.n_features = int(arr.shape[0])
+        if self.n_outputs is None:
+            self.n_outputs = int(target.shape[0])
+        return arr, target
+
+
+def save_checkpoint(learner: OnlineLearner, path: str | os.PathLike) -> Path:
+    """Write ``learner.state_dict()`` to ``path`` atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(learner.state_dict(), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_checkpoint(path: str | os.PathLike) -> OnlineLearner:
+    """Load a learner written by ``save_checkpoint`` (only load files you trust: this unpickles)."""
+    import importlib
+
+    with open(path, "rb") as fh:
+        state = pickle.load(fh)
+    module_name, qualname = state["class"].split(":")
+    cls: Any = importlib.import_module(module_name)
+    for part in qualname.split("."):
+        cls = getattr(cls, part)
+    return cls.from_state(state)
