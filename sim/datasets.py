@@ -1,0 +1,651 @@
+"""Grasp datasets on disk: collection (resumable, bit-for-bit reproducible), verification and loading.
+
+Three datasets mirror the data of the papers the testbed reproduces:
+
+``objects10``
+    Like BDH-KDC-10 (paper 000, section 4.1): ten object classes, tactile (three finger pads and the
+    palm, 3 x 8 taxels each) at 25 Hz from the first contact until the lift ends, plus 50 x 50 depth
+    and RGB camera frames. Paper size: 5 grasps per class, 50 sequences.
+``bottles5``
+    Like BDH-5 (paper 000, section 4.1): five bottles, each empty and full, 10 grasps each (100
+    sequences), tactile only, 25 Hz, same window. The label is empty/full.
+``dictionary15``
+    Like the glove dictionary of paper 001 (section III): 15 objects grasped by several "individuals"
+    (grip styles: harder or softer), a stable hold of 4 s sampled at 250 Hz = 1000 samples per grasp,
+    tactile plus one depth/RGB frame per grasp (the other modality that gives OEW its prior).
+
+Every dataset has a ``quick`` size (a few grasps per object, fewer individuals) for tests and CI.
+
+Layout of a dataset directory: one compressed numpy file per episode (``np.savez_compressed``; the
+zip entries carry a fixed timestamp, so the same arrays give the same bytes) and ``manifest.json``
+(dataset name, config, class names, and per episode: file name, label, object, individual, seed,
+sha256 of the file, frame counts, lifted flag). Both are written atomically (temporary file in the
+same directory, then ``os.replace``), the manifest after each episode, so an interrupted collection
+leaves only complete episodes and a rerun resumes after the last one recorded. Episode seeds are
+spawned from the dataset seed with ``numpy.random.SeedSequence`` (child ``i`` for episode ``i``), so
+the same seed gives an identical directory, bit for bit, however often collection was interrupted.
+
+Failed grasps (``lifted`` false) are kept on disk with their flag and counted in the manifest
+(``n_failed``). :func:`load` drops them for ``objects10`` and ``bottles5`` (the paper records only
+valid grasps) and keeps them for ``dictionary15`` (a hold that did not lift still yields pressure
+series; the dictionary needs every object x individual); ``include_failed`` overrides either way.
+
+Episode arrays (keys of each ``.npz`` file):
+
+==========================  ==================================================================
+``tactile_t_s``             (T,) sample times, s
+``tactile_<pad>``           (T, 3, 8) corrupted taxel reading for pad ``finger1``, ``finger2``,
+                            ``finger3``, ``palm`` (what a learner sees), N
+``tactile_true_<pad>``      (T, 3, 8) true taxel normal force, N (ground truth for evaluation)
+``phase``                   (T,) int index into ``phase_names``
+``camera_t_s``              (F,) s; ``depth_m`` (F, 50, 50) float32 m; ``rgb`` (F, H, W, 3) uint8
+``joint_t_s``               (P,) s; ``joint_pos_rad`` (P, n_joints) rad; ``joint_names`` (n_joints,)
+``label`` ``class_name``    class index into the manifest's ``class_names`` and its name
+``object_id`` ``object_name``  index into the dataset's object list and the instance name
+``individual`` ``grasp``    grip-style index and repetition index
+``seed`` ``lifted``         episode seed, whether the object was lifted
+``info_json``               the episode's ``info`` dict as JSON
+==========================  ==================================================================
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import importlib
+import json
+import logging
+import os
+import tempfile
+import warnings
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+__all__ = [
+    "DATASETS",
+    "PADS",
+    "MANIFEST_NAME",
+    "FORMAT_VERSION",
+    "DatasetError",
+    "DatasetFileError",
+    "DatasetConfigError",
+    "Manifest",
+    "GraspDataset",
+    "dataset_config",
+    "episode_seeds",
+    "collect",
+    "load",
+    "ensure",
+    "read_manifest",
+    "verify",
+]
+
+log = logging.getLogger(__name__)
+
+#: pad order of the tactile arrays (the grasp episode's axis 1): three fingers, then the palm
+PADS = ("finger1", "finger2", "finger3", "palm")
+MANIFEST_NAME = "manifest.json"
+#: bumped when the on-disk layout changes, so old directories are reported instead of misread
+FORMAT_VERSION = 1
+
+# The dataset definitions. Sizes are the papers' (paper 000 section 4.1: BDH-KDC-10 has 50 sequences
+# of 10 classes, BDH-5 has 10 grasps of each of 5 bottles x empty/full at 25 Hz; paper 001 section III:
+# 15 objects, several individuals, 4 s holds sampled at 250 Hz). ``quick`` overrides are applied on top.
+DATASETS: dict[str, dict[str, Any]] = {
+    "objects10": {
+        "description": "ten object classes, tactile + depth + RGB, first contact to end of lift (BDH-KDC-10)",
+        "objects_key": "objects10",
+        "grasps_per_object": 5,        # paper 000: 50 sequences over 10 classes
+        "individuals": 1,
+        "tactile_rate_hz": 25.0,       # paper 000: BDH tactile sampled at 25 Hz
+        "window": "contact_to_lift",   # paper 000: "from the initial object contact until the lifting ceases"
+        "hold_s": 4.0,
+        "camera": True,
+        "camera_frames": None,         # keep every frame the episode renders
+        "drop_failed": True,           # paper 000 records valid grasps only
+        "quick": {"grasps_per_object": 2},
+    },
+    "bottles5": {
+        "description": "five bottles x empty/full, tactile only, first contact to end of lift (BDH-5)",
+        "objects_key": "bottles5",
+        "grasps_per_object": 10,       # paper 000: "each bottle is grasped for 10 times"
+        "individuals": 1,
+        "tactile_rate_hz": 25.0,       # paper 000: "The sampling frequency is 25Hz"
+        "window": "contact_to_lift",
+        "hold_s": 4.0,
+        "camera": False,               # BDH-5 is tactile only
+        "camera_frames": None,
+        "drop_failed": True,
+        "quick": {"grasps_per_object": 2},
+    },
+    "dictionary15": {
+        "description": "15 objects x individuals, stable 4 s hold at 250 Hz (1000 samples), tactile + one frame",
+        "objects_key": "dictionary15",
+        "grasps_per_object": 1,        # paper 001: one recording per object and individual
+        "individuals": 4,              # paper 001: "several individuals"; the testbed uses 4 grip styles
+        "tactile_rate_hz": 250.0,      # paper 001: "sampled at 250 Hz"
+        "window": "hold",
+        "hold_s": 4.0,                 # paper 001: "for 4 seconds"; 4 s x 250 Hz = 1000 samples
+        "camera": True,
+        "camera_frames": 1,            # one frame per grasp feeds the prior of the other modality
+        "drop_failed": False,
+        "quick": {"individuals": 2},
+    },
+}
+
+
+class DatasetError(RuntimeError):
+    """Base class of the dataset errors."""
+
+
+class DatasetFileError(DatasetError):
+    """An episode file (or the manifest) is missing or does not match its recorded hash."""
+
+
+class DatasetConfigError(DatasetError):
+    """A directory holds a dataset collected with another config than the one requested."""
+
+
+def _grasp_module():
+    """The module that runs grasp episodes (``sim.grasp``); imported late so that the datasets
+    module can be imported, and tested with a stand-in, without the physics."""
+    return importlib.import_module("sim.grasp")
+
+
+def _spec(name: str) -> dict[str, Any]:
+    if name not in DATASETS:
+        raise ValueError(f"unknown dataset {name!r}; valid datasets: {', '.join(sorted(DATASETS))}")
+    return DATASETS[name]
+
+
+def dataset_config(name: str, quick: bool = False, seed: int = 0) -> dict[str, Any]:
+    """The full, JSON-serialisable config of dataset ``name`` at the given size and seed.
+
+    It includes the resolved list of object instances (from ``sim.grasp.DATASET_OBJECTS``), so a
+    change of the object set is detected as a config mismatch, like any other change.
+    """
+    spec = _spec(name)
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"dataset seed must be a non-negative int, got {seed!r}")
+    grasp = _grasp_module()
+    key = spec["objects_key"]
+    if key not in grasp.DATASET_OBJECTS:
+        raise DatasetConfigError(f"sim.grasp.DATASET_OBJECTS has no entry {key!r} needed by dataset {name!r}")
+    config = {k: copy.deepcopy(v) for k, v in spec.items() if k not in ("quick", "description")}
+    if quick:
+        config.update(copy.deepcopy(spec["quick"]))
+    config.update({
+        "dataset": name,
+        "format_version": FORMAT_VERSION,
+        "quick": bool(quick),
+        "seed": int(seed),
+        "objects": [str(o) for o in grasp.DATASET_OBJECTS[key]],
+        "phase_names": [str(p) for p in grasp.PHASES],
+    })
+    # JSON round trip so the comparison with a manifest read from disk is like with like
+    return json.loads(json.dumps(config, sort_keys=True))
+
+
+def _episode_plan(config: dict[str, Any]) -> list[dict[str, Any]]:
+    """The ordered list of episodes: object-major, then individual, then repetition."""
+    plan = []
+    for object_id, obj in enumerate(config["objects"]):
+        for individual in range(int(config["individuals"])):
+            for grasp_index in range(int(config["grasps_per_object"])):
+                plan.append({"index": len(plan), "object": obj, "object_id": object_id,
+                             "individual": individual, "grasp": grasp_index})
+    return plan
+
+
+def episode_seeds(name: str, seed: int, n: int) -> list[int]:
+    """Per-episode integer seeds: child ``i`` of ``SeedSequence([seed, crc32(name)])`` for episode ``i``.
+
+    The dataset name is part of the entropy so two datasets collected with the same seed do not
+    share episode noise.
+    """
+    root = np.random.SeedSequence([int(seed), zlib.crc32(name.encode("utf-8"))])
+    return [int(child.generate_state(1, dtype=np.uint32)[0]) for child in root.spawn(n)]
+
+
+def _class_names(config: dict[str, Any]) -> list[str]:
+    grasp = _grasp_module()
+    names: list[str] = []
+    for obj in config["objects"]:
+        cls = str(grasp.object_class(obj))
+        if cls not in names:
+            names.append(cls)
+    return names
+
+
+@dataclass
+class Manifest:
+    """The content of ``manifest.json``: what a dataset directory holds and how it was made.
+
+    ``episodes`` is a list of dicts sorted by ``index`` with keys ``index``, ``file``, ``object``,
+    ``object_id``, ``class``, ``label``, ``individual``, ``grasp``, ``seed``, ``lifted``,
+    ``n_tactile_frames``, ``n_camera_frames`` and ``sha256``.
+    """
+
+    dataset: str
+    config: dict[str, Any]
+    class_names: list[str]
+    n_episodes: int
+    episodes: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return len(self.episodes) == self.n_episodes
+
+    @property
+    def n_failed(self) -> int:
+        return sum(1 for e in self.episodes if not e["lifted"])
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format_version": FORMAT_VERSION,
+            "dataset": self.dataset,
+            "config": self.config,
+            "class_names": self.class_names,
+            "n_episodes": self.n_episodes,
+            "n_collected": len(self.episodes),
+            "n_failed": self.n_failed,
+            "complete": self.complete,
+            "episodes": sorted(self.episodes, key=lambda e: e["index"]),
+        }
+
+    @classmethod
+    def from_json(cls, doc: dict[str, Any]) -> "Manifest":
+        return cls(dataset=doc["dataset"], config=doc["config"], class_names=list(doc["class_names"]),
+                   n_episodes=int(doc["n_episodes"]),
+                   episodes=sorted(doc["episodes"], key=lambda e: e["index"]))
+
+
+# -- files ----------------------------------------------------------------------------------------
+def _atomic_write(path: Path, write: Callable[[Any], None]) -> None:
+    """Write ``path`` through a temporary file in the same directory, then rename it into place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _write_manifest(directory: Path, manifest: Manifest) -> None:
+    text = json.dumps(manifest.to_json(), indent=1, sort_keys=True) + "\n"
+    _atomic_write(directory / MANIFEST_NAME, lambda fh: fh.write(text.encode("utf-8")))
+
+
+def read_manifest(directory: str | os.PathLike) -> Manifest | None:
+    """The manifest of ``directory``, or ``None`` when there is none; a malformed one raises."""
+    path = Path(directory) / MANIFEST_NAME
+    if not path.exists():
+        return None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if doc.get("format_version") != FORMAT_VERSION:
+            raise DatasetConfigError(
+                f"{path}: format version {doc.get('format_version')!r}, this testbed reads {FORMAT_VERSION}; "
+                f"collect the dataset again in an empty directory")
+        return Manifest.from_json(doc)
+    except (json.JSONDecodeError, KeyError, TypeError, UnicodeDecodeError) as exc:
+        raise DatasetFileError(f"manifest {path} is unreadable or malformed: {exc}") from exc
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return repr(value)
+
+
+def _episode_arrays(episode: Any, plan_entry: dict, label: int, seed: int,
+                    config: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The arrays of one episode file, checked for the shapes the loader relies on."""
+    t = np.asarray(episode.tactile_t_s, dtype=np.float64)
+    reading = np.asarray(episode.tactile_reading)
+    true_n = np.asarray(episode.tactile_n)
+    phase = np.asarray(episode.phase)
+    n = t.shape[0]
+    for what, arr in (("tactile_reading", reading), ("tactile_n", true_n)):
+        if arr.shape != (n, len(PADS), 3, 8):
+            raise DatasetError(f"episode {plan_entry['index']} ({plan_entry['object']}): {what} has shape "
+                               f"{arr.shape}, expected ({n}, {len(PADS)}, 3, 8)")
+    if phase.shape != (n,):
+        raise DatasetError(f"episode {plan_entry['index']}: phase has shape {phase.shape}, expected ({n},)")
+    arrays: dict[str, np.ndarray] = {"tactile_t_s": t, "phase": phase.astype(np.int64)}
+    for p, pad in enumerate(PADS):
+        arrays[f"tactile_{pad}"] = reading[:, p]
+        arrays[f"tactile_true_{pad}"] = true_n[:, p]
+    if config["camera"]:
+        cam_t = np.asarray(episode.camera_t_s, dtype=np.float64)
+        depth = np.asarray(episode.depth_m, dtype=np.float32)
+        rgb = np.asarray(episode.rgb, dtype=np.uint8)
+        keep = config.get("camera_frames")
+        if keep is not None:
+            cam_t, depth, rgb = cam_t[:keep], depth[:keep], rgb[:keep]
+        if depth.ndim != 3 or rgb.ndim != 4 or not (len(cam_t) == len(depth) == len(rgb)):
+            raise DatasetError(f"episode {plan_entry['index']}: camera arrays disagree: camera_t_s "
+                               f"{cam_t.shape}, depth_m {depth.shape}, rgb {rgb.shape}")
+        arrays.update(camera_t_s=cam_t, depth_m=depth, rgb=rgb)
+    else:
+        arrays.update(camera_t_s=np.zeros(0), depth_m=np.zeros((0, 0, 0), np.float32),
+                      rgb=np.zeros((0, 0, 0, 3), np.uint8))
+    arrays.update(
+        joint_t_s=np.asarray(episode.joint_t_s, dtype=np.float64),
+        joint_pos_rad=np.asarray(episode.joint_pos_rad, dtype=np.float64),
+        joint_names=np.array([str(j) for j in episode.joint_names], dtype=np.str_),
+        label=np.array(label, dtype=np.int64),
+        class_name=np.array(str(episode.object_class)),
+        object_id=np.array(plan_entry["object_id"], dtype=np.int64),
+        object_name=np.array(plan_entry["object"]),
+        individual=np.array(plan_entry["individual"], dtype=np.int64),
+        grasp=np.array(plan_entry["grasp"], dtype=np.int64),
+        seed=np.array(seed, dtype=np.int64),
+        lifted=np.array(bool(episode.lifted)),
+        phase_names=np.array(config["phase_names"], dtype=np.str_),
+        info_json=np.array(json.dumps(_jsonable(getattr(episode, "info", {}) or {}), sort_keys=True)),
+    )
+    return arrays
+
+
+def _file_name(entry: dict) -> str:
+    return f"{entry['index']:04d}_{entry['object']}_i{entry['individual']}_g{entry['grasp']}.npz"
+
+
+def _check_config(directory: Path, manifest: Manifest, config: dict[str, Any]) -> None:
+    if manifest.config == config:
+        return
+    keys = sorted(set(manifest.config) | set(config))
+    diffs = [f"{k}: on disk {manifest.config.get(k, '<absent>')!r}, requested {config.get(k, '<absent>')!r}"
+             for k in keys if manifest.config.get(k) != config.get(k)]
+    raise DatasetConfigError(
+        f"{directory} holds dataset {manifest.dataset!r} collected with another config ("
+        + "; ".join(diffs) + "); use another directory or remove this one to collect it again")
+
+
+def _verify_entry(directory: Path, entry: dict) -> str | None:
+    """None when the entry's file exists and matches its hash, else what is wrong with it."""
+    path = directory / entry["file"]
+    if not path.exists():
+        return f"episode file {path} is missing"
+    digest = _sha256(path)
+    if digest != entry["sha256"]:
+        return f"episode file {path} is corrupt: sha256 {digest[:12]}... does not match the manifest's " \
+               f"{entry['sha256'][:12]}..."
+    return None
+
+
+def verify(directory: str | os.PathLike) -> Manifest:
+    """Check every episode file of ``directory`` against the manifest; raise naming the first bad one."""
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    if manifest is None:
+        raise DatasetFileError(f"no {MANIFEST_NAME} in {directory}: not a dataset directory (run collect)")
+    for entry in manifest.episodes:
+        problem = _verify_entry(directory, entry)
+        if problem is not None:
+            raise DatasetFileError(problem)
+    return manifest
+
+
+def _remove_stale_temporaries(directory: Path) -> None:
+    # temporaries are only left by a process killed between mkstemp and rename
+    for tmp in directory.glob(".*.tmp"):
+        if tmp.name.startswith(f".{MANIFEST_NAME}.") or ".npz." in tmp.name:
+            tmp.unlink(missing_ok=True)
+
+
+def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, seed: int = 0,
+            progress: Callable[..., Iterable] | None = None, recorder: Any = None,
+            repair: bool = False) -> Manifest:
+    """Collect dataset ``name`` into ``directory``, resuming where an earlier run stopped.
+
+    Episodes already in the manifest whose file matches its sha256 are skipped. A manifest written
+    with another config raises :class:`DatasetConfigError`. An episode listed in the manifest whose
+    file is missing or corrupt raises :class:`DatasetFileError` naming the file, unless ``repair`` is
+    true: then it is collected again (it is deterministic, so the repaired file is the original).
+    ``progress`` is ``RunContext.progress``-like: ``progress(iterable, total=..., desc=...)``.
+    ``recorder`` is handed to every episode (``sim.recorder.Recorder``; ``None`` records nothing).
+    Returns the final manifest.
+    """
+    config = dataset_config(name, quick=quick, seed=seed)
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(directory)
+    plan = _episode_plan(config)
+    seeds = episode_seeds(name, seed, len(plan))
+    class_names = _class_names(config)
+    grasp = _grasp_module()
+
+    manifest = read_manifest(directory)
+    if manifest is None:
+        manifest = Manifest(dataset=name, config=config, class_names=class_names, n_episodes=len(plan))
+    else:
+        _check_config(directory, manifest, config)
+        kept = []
+        for entry in manifest.episodes:
+            problem = _verify_entry(directory, entry)
+            if problem is None:
+                kept.append(entry)
+            elif repair:
+                warnings.warn(f"{problem}; collecting it again", stacklevel=2)
+            else:
+                raise DatasetFileError(problem + "; pass repair=True to collect it again")
+        manifest.episodes = kept
+
+    done = {e["index"] for e in manifest.episodes}
+    pending = [entry for entry in plan if entry["index"] not in done]
+    if pending:
+        log.info("dataset %s: %d of %d episodes to collect in %s", name, len(pending), len(plan), directory)
+    iterator: Iterable = pending
+    if progress is not None:
+        iterator = progress(pending, total=len(pending), desc=f"collect {name}")
+    for entry in iterator:
+        ep_seed = seeds[entry["index"]]
+        episode = grasp.run_grasp_episode(
+            entry["object"], seed=ep_seed, individual=entry["individual"],
+            tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
+            hold_s=float(config["hold_s"]), camera=bool(config["camera"]), recorder=recorder)
+        cls = str(episode.object_class)
+        if cls not in class_names:
+            raise DatasetError(f"episode of {entry['object']!r} reports class {cls!r}, "
+                               f"not one of the dataset's classes {class_names}")
+        label = class_names.index(cls)
+        arrays = _episode_arrays(episode, entry, label, ep_seed, config)
+        file_name = _file_name(entry)
+        path = directory / file_name
+        _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+        manifest.episodes.append({
+            "index": entry["index"], "file": file_name, "object": entry["object"],
+            "object_id": entry["object_id"], "class": cls, "label": label,
+            "individual": entry["individual"], "grasp": entry["grasp"], "seed": ep_seed,
+            "lifted": bool(episode.lifted), "n_tactile_frames": int(arrays["tactile_t_s"].shape[0]),
+            "n_camera_frames": int(arrays["camera_t_s"].shape[0]), "sha256": _sha256(path),
+        })
+        manifest.episodes.sort(key=lambda e: e["index"])
+        _write_manifest(directory, manifest)
+    if not pending:
+        # a fresh directory of an empty plan, or a verified complete one: the manifest still says so
+        _write_manifest(directory, manifest)
+    if manifest.n_failed:
+        log.info("dataset %s: %d of %d grasps did not lift the object", name, manifest.n_failed,
+                 len(manifest.episodes))
+    return manifest
+
+
+# -- loading --------------------------------------------------------------------------------------
+@dataclass
+class GraspDataset:
+    """A loaded dataset as arrays for learners. Frames are the rows of the tactile arrays; episodes
+    (grasps, "sequences") are numbered ``0 .. n_episodes - 1`` in manifest order.
+
+    Per frame: ``tactile`` (N, 4, 3, 8) corrupted reading, N, pads in :data:`PADS` order;
+    ``tactile_true_n`` (N, 4, 3, 8) true normal force, N (ground truth, not for learners);
+    ``tactile_t_s`` (N,) s; ``phase`` (N,) index into ``phase_names``; ``sequence_ids`` (N,) episode.
+    Per episode: ``labels`` (E,) index into ``class_names``; ``objects`` (E,) index into
+    ``object_names``; ``individuals``, ``seeds``, ``lifted`` (E,); ``episode_offsets`` (E + 1,) so
+    episode ``e`` owns frames ``episode_offsets[e]:episode_offsets[e + 1]``; ``depth_m`` (E, h, w)
+    float32 and ``rgb`` (E, H, W, 3) uint8, the chosen camera frame of each episode, or ``None`` for
+    a tactile-only dataset; ``joint_t_s`` / ``joint_pos_rad`` lists of per-episode arrays; ``files``.
+    """
+
+    name: str
+    config: dict[str, Any]
+    class_names: list[str]
+    object_names: list[str]
+    phase_names: list[str]
+    tactile: np.ndarray
+    tactile_true_n: np.ndarray
+    tactile_t_s: np.ndarray
+    phase: np.ndarray
+    sequence_ids: np.ndarray
+    labels: np.ndarray
+    objects: np.ndarray
+    individuals: np.ndarray
+    seeds: np.ndarray
+    lifted: np.ndarray
+    episode_offsets: np.ndarray
+    depth_m: np.ndarray | None
+    rgb: np.ndarray | None
+    joint_t_s: list[np.ndarray]
+    joint_pos_rad: list[np.ndarray]
+    joint_names: list[str]
+    files: list[str]
+    n_failed_dropped: int = 0
+
+    @property
+    def n_episodes(self) -> int:
+        return int(self.labels.shape[0])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.tactile.shape[0])
+
+    @property
+    def frame_labels(self) -> np.ndarray:
+        """(N,) the class label of every frame (its episode's)."""
+        return self.labels[self.sequence_ids]
+
+    def episode_tactile(self, e: int, truth: bool = False) -> np.ndarray:
+        """(T_e, 4, 3, 8) tactile frames of episode ``e`` (the true forces when ``truth``)."""
+        source = self.tactile_true_n if truth else self.tactile
+        return source[self.episode_offsets[e]:self.episode_offsets[e + 1]]
+
+
+def _open_episode(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            return {k: npz[k] for k in npz.files}
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise DatasetFileError(f"episode file {path} cannot be read: {exc}") from exc
+
+
+def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None = None,
+         camera_frame: int = 0, allow_incomplete: bool = False) -> GraspDataset:
+    """Load dataset ``name`` from ``directory`` as arrays (every file verified against its sha256).
+
+    ``include_failed`` keeps grasps that did not lift the object; by default they are dropped for
+    ``objects10`` / ``bottles5`` and kept for ``dictionary15`` (see the module docstring).
+    ``camera_frame`` picks which rendered frame of each episode stands for it (0: the first, taken
+    before the hand occludes the object). An incomplete collection raises unless ``allow_incomplete``.
+    A missing or corrupt episode file raises :class:`DatasetFileError` naming it.
+    """
+    spec = _spec(name)
+    directory = Path(directory)
+    manifest = verify(directory)
+    if manifest.dataset != name:
+        raise DatasetConfigError(f"{directory} holds dataset {manifest.dataset!r}, not {name!r}")
+    if not manifest.complete and not allow_incomplete:
+        raise DatasetError(f"{directory}: dataset {name!r} is incomplete ({len(manifest.episodes)} of "
+                           f"{manifest.n_episodes} episodes); run collect() or ensure() to finish it")
+    drop = spec["drop_failed"] if include_failed is None else not include_failed
+    entries = [e for e in manifest.episodes if e["lifted"] or not drop]
+    camera = bool(manifest.config["camera"])
+    per: dict[str, list] = {k: [] for k in ("tactile", "true", "t", "phase", "depth", "rgb", "jt", "jq")}
+    joint_names: list[str] = []
+    for entry in entries:
+        path = directory / entry["file"]
+        arrays = _open_episode(path)
+        per["tactile"].append(np.stack([arrays[f"tactile_{p}"] for p in PADS], axis=1))
+        per["true"].append(np.stack([arrays[f"tactile_true_{p}"] for p in PADS], axis=1))
+        per["t"].append(arrays["tactile_t_s"])
+        per["phase"].append(arrays["phase"])
+        per["jt"].append(arrays["joint_t_s"])
+        per["jq"].append(arrays["joint_pos_rad"])
+        joint_names = [str(j) for j in arrays["joint_names"]]
+        if camera:
+            n_cam = arrays["depth_m"].shape[0]
+            if not -n_cam <= camera_frame < n_cam:
+                raise DatasetError(f"episode file {path} has {n_cam} camera frame(s); frame {camera_frame} "
+                                   f"requested")
+            per["depth"].append(arrays["depth_m"][camera_frame])
+            per["rgb"].append(arrays["rgb"][camera_frame])
+    lengths = np.array([len(t) for t in per["t"]], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    n_ep = len(entries)
+
+    def cat(parts: list, tail: tuple, dtype) -> np.ndarray:
+        return np.concatenate(parts, axis=0) if parts else np.zeros((0, *tail), dtype=dtype)
+
+    return GraspDataset(
+        name=name, config=manifest.config, class_names=list(manifest.class_names),
+        object_names=list(manifest.config["objects"]), phase_names=list(manifest.config["phase_names"]),
+        tactile=cat(per["tactile"], (len(PADS), 3, 8), np.float64),
+        tactile_true_n=cat(per["true"], (len(PADS), 3, 8), np.float64),
+        tactile_t_s=cat(per["t"], (), np.float64),
+        phase=cat(per["phase"], (), np.int64),
+        sequence_ids=np.repeat(np.arange(n_ep, dtype=np.int64), lengths),
+        labels=np.array([e["label"] for e in entries], dtype=np.int64),
+        objects=np.array([e["object_id"] for e in entries], dtype=np.int64),
+        individuals=np.array([e["individual"] for e in entries], dtype=np.int64),
+        seeds=np.array([e["seed"] for e in entries], dtype=np.int64),
+        lifted=np.array([e["lifted"] for e in entries], dtype=bool),
+        episode_offsets=offsets,
+        depth_m=np.stack(per["depth"]) if camera and per["depth"] else None,
+        rgb=np.stack(per["rgb"]) if camera and per["rgb"] else None,
+        joint_t_s=per["jt"], joint_pos_rad=per["jq"], joint_names=joint_names,
+        files=[e["file"] for e in entries],
+        n_failed_dropped=len(manifest.episodes) - n_ep,
+    )
+
+
+def ensure(name: str, directory: str | os.PathLike, quick: bool = False, seed: int = 0,
+           progress: Callable[..., Iterable] | None = None, recorder: Any = None) -> GraspDataset:
+    """Load dataset ``name`` from ``directory``, collecting (or finishing) it first when needed.
+
+    A directory whose manifest was written with another config (size, seed, objects, ...) raises
+    :class:`DatasetConfigError` listing the differences; a corrupt or missing episode file raises
+    :class:`DatasetFileError` naming it.
+    """
+    directory = Path(directory)
+    config = dataset_config(name, quick=quick, seed=seed)
+    manifest = read_manifest(directory)
+    if manifest is not None:
+        _check_config(directory, manifest, config)
+    if manifest is None or not manifest.complete:
+        collect(name, directory, quick=quick, seed=seed, progress=progress, recorder=recorder)
+    return load(name, directory)

@@ -1,0 +1,258 @@
+"""Datasets on disk: reproducibility, resumption, verification, config checks, loading.
+
+The physics is replaced by a fast stand-in episode generator of the same shape as
+``sim.grasp.run_grasp_episode``, so these tests exercise only the dataset machinery.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import types
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim import datasets
+
+PHASES = ("approach", "close", "lift", "hold", "release")
+OBJECTS = {
+    "objects10": [f"thing{i}" for i in range(10)],
+    "bottles5": [f"bottle{b}_{fill}" for b in "abcde" for fill in ("empty", "full")],
+    "dictionary15": [f"item{i:02d}" for i in range(15)],
+}
+NEVER_LIFTED = "thing3"   # the stand-in's failed grasp, to check how failures are kept and dropped
+
+
+def fake_class(name: str) -> str:
+    if name.startswith("bottle"):
+        return name.split("_")[1]
+    return name
+
+
+@dataclass
+class FakeEpisode:
+    object_name: str
+    object_class: str
+    individual: int
+    seed: int
+    tactile_t_s: np.ndarray
+    tactile_n: np.ndarray
+    tactile_reading: np.ndarray
+    phase: np.ndarray
+    camera_t_s: np.ndarray
+    depth_m: np.ndarray
+    rgb: np.ndarray
+    joint_t_s: np.ndarray
+    joint_pos_rad: np.ndarray
+    joint_names: list
+    lifted: bool
+    info: dict = field(default_factory=dict)
+
+
+class FakeGrasp:
+    """Stand-in for ``sim.grasp``: episodes are seeded noise; ``fail_after`` simulates a crash."""
+
+    PHASES = PHASES
+    DATASET_OBJECTS = OBJECTS
+
+    def __init__(self, fail_after: int | None = None):
+        self.calls: list[tuple[str, int, int]] = []
+        self.fail_after = fail_after
+
+    @staticmethod
+    def object_class(name: str) -> str:
+        return fake_class(name)
+
+    def run_grasp_episode(self, object_name, *, seed, individual=0, tactile_rate_hz=25.0,
+                          window="contact_to_lift", hold_s=4.0, camera=True, recorder=None):
+        if self.fail_after is not None and len(self.calls) >= self.fail_after:
+            raise RuntimeError("simulated crash inside the episode generator")
+        self.calls.append((object_name, individual, seed))
+        return make_episode(object_name, seed=seed, individual=individual, rate_hz=tactile_rate_hz,
+                            window=window, hold_s=hold_s, camera=camera)
+
+
+def make_episode(object_name, *, seed, individual, rate_hz, window, hold_s, camera) -> FakeEpisode:
+    rng = np.random.default_rng(seed)
+    n = int(round(hold_s * rate_hz)) if window == "hold" else int(rng.integers(4, 9))
+    t = np.arange(n) / rate_hz
+    true_n = rng.random((n, 4, 3, 8)) * (1.0 + individual)
+    reading = true_n + rng.normal(0.0, 0.01, true_n.shape)
+    n_cam = 2 if camera else 0
+    return FakeEpisode(
+        object_name=object_name, object_class=fake_class(object_name), individual=individual, seed=seed,
+        tactile_t_s=t, tactile_n=true_n, tactile_reading=reading,
+        phase=np.minimum(np.arange(n) * 5 // max(n, 1), 4),
+        camera_t_s=np.arange(n_cam) * 0.1,
+        depth_m=rng.random((n_cam, 50, 50)).astype(np.float32),
+        rgb=rng.integers(0, 256, (n_cam, 6, 8, 3), dtype=np.uint8),
+        joint_t_s=t.copy(), joint_pos_rad=rng.random((n, 4)), joint_names=["spread", "f1", "f2", "f3"],
+        lifted=object_name != NEVER_LIFTED, info={"contact_time_s": np.float64(0.25)},
+    )
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    module = FakeGrasp()
+    monkeypatch.setattr(datasets, "_grasp_module", lambda: module)
+    return module
+
+
+def digests(directory: Path) -> dict[str, str]:
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(directory.iterdir())}
+
+
+def test_same_seed_identical_bytes_and_other_seed_differs(fake, tmp_path):
+    m = datasets.collect("objects10", tmp_path / "a", quick=True, seed=5)
+    datasets.collect("objects10", tmp_path / "b", quick=True, seed=5)
+    datasets.collect("objects10", tmp_path / "c", quick=True, seed=6)
+    a, b, c = digests(tmp_path / "a"), digests(tmp_path / "b"), digests(tmp_path / "c")
+    assert len(a) == 10 * 2 + 1 and m.complete and m.n_episodes == 20
+    assert a == b
+    episode_files = [k for k in a if k.endswith(".npz")]
+    assert all(a[k] != c[k] for k in episode_files)
+    # the manifest's recorded hashes are the files' hashes
+    assert {e["file"]: e["sha256"] for e in m.episodes} == {k: a[k] for k in episode_files}
+
+
+def test_episode_seeds_follow_seedsequence_spawn():
+    seeds = datasets.episode_seeds("objects10", 3, 5)
+    root = np.random.SeedSequence([3, __import__("zlib").crc32(b"objects10")])
+    expected = [int(c.generate_state(1, dtype=np.uint32)[0]) for c in root.spawn(5)]
+    assert seeds == expected
+    assert len(set(seeds)) == 5
+    assert datasets.episode_seeds("bottles5", 3, 5) != seeds
+    assert datasets.episode_seeds("objects10", 3, 8)[:5] == seeds   # prefix-stable: resuming keeps seeds
+
+
+def test_interrupted_collection_resumes_to_identical_dataset(monkeypatch, tmp_path):
+    reference = FakeGrasp()
+    monkeypatch.setattr(datasets, "_grasp_module", lambda: reference)
+    datasets.collect("bottles5", tmp_path / "whole", quick=True, seed=1)
+
+    crashing = FakeGrasp(fail_after=7)
+    monkeypatch.setattr(datasets, "_grasp_module", lambda: crashing)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        datasets.collect("bottles5", tmp_path / "resumed", quick=True, seed=1)
+    names = sorted(p.name for p in (tmp_path / "resumed").iterdir())
+    manifest = datasets.read_manifest(tmp_path / "resumed")
+    assert len(manifest.episodes) == 7 and not manifest.complete
+    # only complete episodes and the manifest: no temporaries, no unlisted files
+    assert names == sorted([e["file"] for e in manifest.episodes] + [datasets.MANIFEST_NAME])
+    with pytest.raises(datasets.DatasetError, match="incomplete"):
+        datasets.load("bottles5", tmp_path / "resumed")
+
+    resume = FakeGrasp()
+    monkeypatch.setattr(datasets, "_grasp_module", lambda: resume)
+    final = datasets.collect("bottles5", tmp_path / "resumed", quick=True, seed=1)
+    assert len(resume.calls) == 20 - 7                      # nothing collected twice
+    assert [e["index"] for e in final.episodes] == list(range(20))
+    assert digests(tmp_path / "resumed") == digests(tmp_path / "whole")
+    again = FakeGrasp()
+    monkeypatch.setattr(datasets, "_grasp_module", lambda: again)
+    datasets.collect("bottles5", tmp_path / "resumed", quick=True, seed=1)
+    assert again.calls == []
+
+
+def test_corrupt_or_missing_episode_file_is_named(fake, tmp_path):
+    manifest = datasets.collect("objects10", tmp_path, quick=True, seed=0)
+    victim = tmp_path / manifest.episodes[4]["file"]
+    original = victim.read_bytes()
+    victim.write_bytes(original[: len(original) // 2])
+    with pytest.raises(datasets.DatasetFileError, match=victim.name):
+        datasets.load("objects10", tmp_path)
+    with pytest.raises(datasets.DatasetFileError, match=victim.name):
+        datasets.ensure("objects10", tmp_path, quick=True, seed=0)
+    with pytest.raises(datasets.DatasetFileError, match=victim.name):
+        datasets.collect("objects10", tmp_path, quick=True, seed=0)
+    with pytest.warns(UserWarning, match=victim.name):
+        datasets.collect("objects10", tmp_path, quick=True, seed=0, repair=True)
+    assert victim.read_bytes() == original                 # deterministic: the repair is the original
+    other = tmp_path / manifest.episodes[9]["file"]
+    other.unlink()
+    with pytest.raises(datasets.DatasetFileError, match=f"{other.name} is missing"):
+        datasets.load("objects10", tmp_path)
+
+
+def test_config_mismatch_is_reported(fake, tmp_path):
+    datasets.collect("objects10", tmp_path, quick=True, seed=0)
+    with pytest.raises(datasets.DatasetConfigError, match="grasps_per_object: on disk 2, requested 5"):
+        datasets.ensure("objects10", tmp_path, quick=False, seed=0)
+    with pytest.raises(datasets.DatasetConfigError, match="seed: on disk 0, requested 3"):
+        datasets.collect("objects10", tmp_path, quick=True, seed=3)
+    with pytest.raises(datasets.DatasetConfigError, match="dataset: on disk 'objects10', requested 'bottles5'"):
+        datasets.ensure("bottles5", tmp_path, quick=True, seed=0)
+
+
+def test_ensure_collects_once_then_reuses(fake, tmp_path):
+    first = datasets.ensure("objects10", tmp_path, quick=True, seed=2)
+    n_calls = len(fake.calls)
+    assert n_calls == 20
+    second = datasets.ensure("objects10", tmp_path, quick=True, seed=2)
+    assert len(fake.calls) == n_calls
+    assert np.array_equal(first.tactile, second.tactile)
+
+
+def test_load_gives_the_generated_arrays_and_drops_failed_grasps(fake, tmp_path):
+    manifest = datasets.collect("objects10", tmp_path, quick=True, seed=0)
+    assert manifest.n_failed == 2                            # both grasps of NEVER_LIFTED
+    doc = json.loads((tmp_path / datasets.MANIFEST_NAME).read_text())
+    assert doc["n_failed"] == 2 and doc["complete"] and doc["class_names"] == OBJECTS["objects10"]
+
+    ds = datasets.load("objects10", tmp_path)
+    assert ds.n_episodes == 18 and ds.n_failed_dropped == 2
+    assert NEVER_LIFTED not in [ds.object_names[o] for o in ds.objects]
+    full = datasets.load("objects10", tmp_path, include_failed=True)
+    assert full.n_episodes == 20 and not full.lifted[6] and not full.lifted[7]
+    # episode 6 is thing3's first grasp: object-major plan, 2 grasps per object
+    assert full.objects[6] == 3 and full.labels[6] == 3
+
+    for e in range(full.n_episodes):
+        entry = manifest.episodes[e]
+        expect = make_episode(entry["object"], seed=entry["seed"], individual=entry["individual"],
+                              rate_hz=25.0, window="contact_to_lift", hold_s=4.0, camera=True)
+        assert np.array_equal(full.episode_tactile(e), expect.tactile_reading)
+        assert np.array_equal(full.episode_tactile(e, truth=True), expect.tactile_n)
+        assert np.array_equal(full.depth_m[e], expect.depth_m[0])
+        assert np.array_equal(full.rgb[e], expect.rgb[0])
+        assert np.array_equal(full.joint_pos_rad[e], expect.joint_pos_rad)
+        assert full.labels[e] == OBJECTS["objects10"].index(entry["object"])
+    lengths = np.diff(full.episode_offsets)
+    assert np.array_equal(full.sequence_ids, np.repeat(np.arange(20), lengths))
+    assert np.array_equal(full.frame_labels, full.labels[full.sequence_ids])
+    assert full.n_frames == lengths.sum() == sum(e["n_tactile_frames"] for e in manifest.episodes)
+
+
+def test_bottles_labels_and_dictionary_shape(fake, tmp_path):
+    datasets.collect("bottles5", tmp_path / "b", quick=True, seed=0)
+    b = datasets.load("bottles5", tmp_path / "b")
+    assert b.class_names == ["empty", "full"] and b.depth_m is None
+    names = [b.object_names[o] for o in b.objects]
+    assert all(b.class_names[lab] == n.split("_")[1] for lab, n in zip(b.labels, names))
+
+    datasets.collect("dictionary15", tmp_path / "d", quick=True, seed=0)
+    d = datasets.load("dictionary15", tmp_path / "d")
+    assert d.n_episodes == 15 * 2
+    assert np.all(np.diff(d.episode_offsets) == 1000)      # 4 s x 250 Hz
+    assert np.array_equal(d.individuals, np.tile([0, 1], 15))
+    manifest = datasets.read_manifest(tmp_path / "d")
+    assert all(e["n_camera_frames"] == 1 for e in manifest.episodes)
+
+
+def test_unknown_dataset_lists_valid_ones(tmp_path):
+    with pytest.raises(ValueError, match="bottles5, dictionary15, objects10"):
+        datasets.collect("objects11", tmp_path)
+
+
+def test_progress_wraps_the_pending_episodes(fake, tmp_path):
+    seen = {}
+
+    def progress(iterable, total=None, desc=""):
+        seen.update(total=total, desc=desc)
+        return iterable
+
+    datasets.collect("objects10", tmp_path, quick=True, seed=0, progress=progress)
+    assert seen == {"total": 20, "desc": "collect objects10"}
