@@ -1,0 +1,328 @@
+"""One-hidden-layer tanh network trained by Levenberg-Marquardt (eqs 1.16-1.19).
+
+Fumagalli et al., "Learning to exploit proximal force sensing", section 1.3.3. The network
+(eq 1.16) is
+
+    h = tanh(W [x~; 1]),   mu(x~, w) = tanh(V [h; 1]),
+
+with ``nu`` hidden units, inputs ``x~`` rescaled to [-1, 1] from the training ranges and outputs in the
+tanh range mapped back to forces and torques. ``W`` is (nu x (n+1)) and ``V`` is (m x (nu+1)), so the
+parameter count is ``(n+1) nu + (nu+1) m``. (The paper prints ``(nu+1) 2m``; with one bias per output
+it is ``(nu+1) m``.) Training minimises ``Phi(w) = 1/2 sum_i |eps_i(w)|^2`` (eq 1.17), optionally plus
+``lambda/2 |w|^2`` (weight decay), by the Levenberg-Marquardt step (eq 1.18)
+
+    w <- w - (J^T J + (mu + lambda) I)^-1 (J^T eps + lambda w),
+
+with the analytic Jacobian ``J = d eps / d w`` of eq 1.19, ``mu`` divided by 10 after a step that
+lowers ``Phi`` and multiplied by 10 until one does (the Hagan-Menhaj schedule, as in Matlab's
+``trainlm``: ``mu`` starts at 1e-3 and training stops when it exceeds 1e10). Weights start from
+Nguyen-Widrow initialisation (seeded), applied to both layers.
+
+Choices the paper leaves open, made here:
+
+* Output scaling: each target axis is mapped from its training [min, max] to [-0.9, 0.9]
+  (``output_margin``) rather than to the full [-1, 1], so the training extremes are reachable with
+  finite weights and test values slightly beyond the training range remain representable.
+* The residuals ``eps`` are measured in that normalised output space, which weights each axis by the
+  inverse square of its training range; forces (N) and torques (N m) are then commensurable.
+* Early stopping: a seeded ``validation_fraction`` of the training set is held out; training stops
+  after ``max_fail`` consecutive epochs without a new best validation error (Matlab's default 6), and
+  the weights of the best validation epoch are kept. The hidden size (default 5, 20, 50, 100, 150, the
+  paper's list) with the lowest validation error is selected.
+
+Cost. ``J^T J`` is assembled block by block: the output weights of axis ``j`` only touch the
+residuals of axis ``j``, so only the hidden-hidden block needs the full ``(l m) x (n+1) nu`` Jacobian
+(built in sample chunks, ``dsyrk``), and the output blocks are block-diagonal. One epoch costs
+about ``l m ((n+1) nu)^2`` flops; see the testbed's measurements in its README for wall-clock times.
+
+>>> import numpy as np
+>>> rng = np.random.default_rng(0)
+>>> X = rng.uniform(-1, 1, size=(200, 2)); Y = np.column_stack([np.sin(2 * X[:, 0]), X[:, 0] * X[:, 1]])
+>>> net = LMNetwork(hidden_sizes=(8,), seed=0).fit(X, Y)
+>>> bool(np.mean((net.predict(X) - Y) ** 2) < 1e-3)
+True
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+from scipy.linalg.blas import dsyrk
+
+from .base import as_generator, check_array
+from .lssvm import MinMaxScaler
+
+__all__ = ["LMNetwork", "LMResult", "levenberg_marquardt", "nguyen_widrow_init", "network_forward",
+           "n_network_params", "DEFAULT_HIDDEN_SIZES"]
+
+log = logging.getLogger(__name__)
+
+#: hidden sizes compared in the paper (section 1.3.3)
+DEFAULT_HIDDEN_SIZES = (5, 20, 50, 100, 150)
+
+#: samples per chunk when building the hidden-layer Jacobian (bounds memory at chunk*m*(n+1)*nu doubles)
+JACOBIAN_CHUNK = 512
+
+
+def n_network_params(n_in: int, n_hidden: int, n_out: int) -> int:
+    """Number of weights and biases: ``(n_in + 1) n_hidden + (n_hidden + 1) n_out``."""
+    return (n_in + 1) * n_hidden + (n_hidden + 1) * n_out
+
+
+def _unpack(w: np.ndarray, n_in: int, n_hidden: int, n_out: int) -> tuple[np.ndarray, np.ndarray]:
+    k = (n_in + 1) * n_hidden
+    return w[:k].reshape(n_hidden, n_in + 1), w[k:].reshape(n_out, n_hidden + 1)
+
+
+def _nw_layer(n_in: int, n_units: int, rng: np.random.Generator) -> np.ndarray:
+    # Nguyen & Widrow (1990): spread the units' active regions over the [-1, 1]^n_in input cube, with
+    # weight-vector length beta = 0.7 n_units^(1/n_in) and biases uniform in [-beta, beta]
+    beta = 0.7 * n_units ** (1.0 / n_in)
+    weights = rng.uniform(-1.0, 1.0, size=(n_units, n_in))
+    norms = np.linalg.norm(weights, axis=1, keepdims=True)
+    weights = beta * weights / np.where(norms > 0.0, norms, 1.0)
+    bias = rng.uniform(-beta, beta, size=(n_units, 1))
+    return np.hstack([weights, bias])
+
+
+def nguyen_widrow_init(n_in: int, n_hidden: int, n_out: int, seed: int | np.random.Generator) -> np.ndarray:
+    """Flat parameter vector ``[W.ravel(), V.ravel()]`` with Nguyen-Widrow initialisation of both layers."""
+    rng = as_generator(seed)
+    W = _nw_layer(n_in, n_hidden, rng)
+    V = _nw_layer(n_hidden, n_out, rng)
+    return np.concatenate([W.ravel(), V.ravel()])
+
+
+def network_forward(w: np.ndarray, X: np.ndarray, n_hidden: int, n_out: int) -> tuple[np.ndarray, np.ndarray]:
+    """Hidden activations (l, nu) and outputs (l, m) of eq 1.16 for normalised inputs ``X`` (l, n)."""
+    W, V = _unpack(w, X.shape[1], n_hidden, n_out)
+    H = np.tanh(X @ W[:, :-1].T + W[:, -1])
+    return H, np.tanh(H @ V[:, :-1].T + V[:, -1])
+
+
+@dataclass
+class LMResult:
+    """Outcome of :func:`levenberg_marquardt`: final weights, per-epoch history and why it stopped.
+
+    ``train_mse`` and ``val_mse`` are mean squared errors per residual in normalised output units
+    (epoch 0 is the initial point); ``w`` are the weights of the best validation epoch when a
+    validation set was given, otherwise of the last epoch.
+    """
+
+    w: np.ndarray
+    train_mse: list = field(default_factory=list)
+    val_mse: list = field(default_factory=list)
+    best_epoch: int = 0
+    n_epochs: int = 0
+    stop_reason: str = ""
+    mu: float = 0.0
+
+
+def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
+                      n_out: int) -> tuple[np.ndarray, np.ndarray]:
+    """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18."""
+    l, n1 = X1.shape
+    W, V = _unpack(w, n1 - 1, n_hidden, n_out)
+    kh = n1 * n_hidden
+    A = np.zeros((len(w), len(w)))
+    g = np.zeros(len(w))
+    Hh = np.zeros((kh, kh))
+    for start in range(0, l, JACOBIAN_CHUNK):
+        x1 = X1[start:start + JACOBIAN_CHUNK]
+        c = len(x1)
+        H = np.tanh(x1 @ W.T)
+        H1 = np.hstack([H, np.ones((c, 1))])
+        O = np.tanh(H1 @ V.T)
+        E = T[start:start + JACOBIAN_CHUNK] - O
+        go = 1.0 - O * O  # d tanh / dz at the outputs, (c, m)
+        sh = 1.0 - H * H  # d tanh / da at the hidden units, (c, nu)
+        # d O_ij / d W_hk = go_ij V_jh sh_ih x1_ik, rows (i, j), columns (h, k)
+        U = go[:, :, None] * V[None, :, :-1] * sh[:, None, :]  # (c, m, nu)
+        Jh = (U[:, :, :, None] * x1[:, None, None, :]).reshape(c, n_out, kh)
+        Jh_rows = Jh.reshape(c * n_out, kh)
+        Hh = dsyrk(1.0, Jh_rows.T, beta=1.0, c=Hh, trans=0, lower=0, overwrite_c=1)
+        g[:kh] += Jh_rows.T @ E.ravel()
+        for j in range(n_out):
+            o = kh + j * (n_hidden + 1)
+            Jo = go[:, j:j + 1] * H1  # d O_ij / d V_j, (c, nu+1)
+            A[o:o + n_hidden + 1, o:o + n_hidden + 1] += Jo.T @ Jo
+            A[:kh, o:o + n_hidden + 1] += Jh[:, j, :].T @ Jo
+            g[o:o + n_hidden + 1] += Jo.T @ E[:, j]
+    A[:kh, :kh] = np.triu(Hh) + np.triu(Hh, 1).T
+    A[kh:, :kh] = A[:kh, kh:].T
+    return A, g
+
+
+def _sse(w: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int) -> float:
+    _, O = network_forward(w, X, n_hidden, n_out)
+    return float(np.sum((T - O) ** 2))
+
+
+def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: int,
+                        X_val: np.ndarray | None = None, T_val: np.ndarray | None = None, *,
+                        max_epochs: int = 200, max_fail: int = 6, weight_decay: float = 0.0,
+                        mu_init: float = 1e-3, mu_dec: float = 0.1, mu_inc: float = 10.0,
+                        mu_max: float = 1e10, goal_mse: float = 0.0, min_grad: float = 1e-10) -> LMResult:
+    """Train the network of eq 1.16 from ``w0`` on normalised ``X`` (l, n), ``T`` (l, m) by eq 1.18.
+
+    Stops on: ``max_epochs``; training MSE <= ``goal_mse``; gradient norm < ``min_grad``; ``mu > mu_max``
+    (no step lowers the cost); or, with a validation set, ``max_fail`` epochs in a row without a new
+    best validation MSE. Deterministic given ``w0``.
+    """
+    n_out = T.shape[1]
+    X1 = np.hstack([X, np.ones((len(X), 1))])
+    w = np.asarray(w0, dtype=np.float64).copy()
+    lam = float(weight_decay)
+    has_val = X_val is not None and T_val is not None and len(X_val) > 0
+    n_res = T.size
+
+    def cost(v: np.ndarray) -> float:
+        return 0.5 * _sse(v, X, T, n_hidden, n_out) + 0.5 * lam * float(v @ v)
+
+    result = LMResult(w=w.copy(), mu=mu_init)
+    phi = cost(w)
+    result.train_mse.append(_sse(w, X, T, n_hidden, n_out) / n_res)
+    best_val = np.inf
+    if has_val:
+        best_val = _sse(w, X_val, T_val, n_hidden, n_out) / T_val.size
+        result.val_mse.append(best_val)
+    mu = mu_init
+    fails = 0
+    eye = np.eye(len(w))
+    for epoch in range(1, max_epochs + 1):
+        if result.train_mse[-1] <= goal_mse:
+            result.stop_reason = "goal"
+            break
+        A, g = _normal_equations(w, X1, T, n_hidden, n_out)
+        g -= lam * w  # descent direction of the decayed cost
+        if float(np.linalg.norm(g)) < min_grad:
+            result.stop_reason = "min_grad"
+            break
+        stepped = False
+        while mu <= mu_max:
+            try:
+                factor = scipy.linalg.cho_factor(A + (mu + lam) * eye, lower=True, check_finite=False)
+            except np.linalg.LinAlgError:
+                mu *= mu_inc
+                continue
+            w_new = w + scipy.linalg.cho_solve(factor, g, check_finite=False)
+            phi_new = cost(w_new)
+            if phi_new < phi:
+                w, phi = w_new, phi_new
+                mu *= mu_dec
+                stepped = True
+                break
+            mu *= mu_inc
+        if not stepped:
+            result.stop_reason = "mu_max"
+            break
+        result.n_epochs = epoch
+        result.train_mse.append(_sse(w, X, T, n_hidden, n_out) / n_res)
+        if has_val:
+            val = _sse(w, X_val, T_val, n_hidden, n_out) / T_val.size
+            result.val_mse.append(val)
+            if val < best_val:
+                best_val, fails = val, 0
+                result.w, result.best_epoch = w.copy(), epoch
+            else:
+                fails += 1
+                if fails >= max_fail:
+                    result.stop_reason = "validation"
+                    break
+        else:
+            result.w, result.best_epoch = w.copy(), epoch
+    else:
+        result.stop_reason = "max_epochs"
+    if not result.stop_reason:
+        result.stop_reason = "max_epochs"
+    result.mu = mu
+    return result
+
+
+class LMNetwork:
+    """Multi-output one-hidden-layer tanh network with Levenberg-Marquardt training and size selection.
+
+    Batch learner: ``fit(X, Y)`` then ``predict(X)``; ``X`` (n, d) and ``Y`` (n, m) in physical units.
+    For each size in ``hidden_sizes`` a network is initialised (Nguyen-Widrow, seeded) and trained on
+    the fitting part with early stopping on the held-out part; the size with the lowest validation
+    MSE is kept. With ``validation_fraction = 0`` (or fewer than 2 samples) nothing is held out, no
+    early stopping happens and the first size is used.
+
+    After fitting: ``n_hidden_``, ``results_`` ({size: LMResult}), ``val_mse_`` ({size: float}, in
+    normalised output units), ``fit_time_s_`` and ``size_time_s_`` ({size: seconds}).
+    """
+
+    def __init__(self, hidden_sizes: tuple[int, ...] = DEFAULT_HIDDEN_SIZES, validation_fraction: float = 0.2,
+                 max_epochs: int = 200, max_fail: int = 6, weight_decay: float = 0.0,
+                 output_margin: float = 0.9, mu_init: float = 1e-3, goal_mse: float = 0.0,
+                 seed: int | np.random.Generator = 0):
+        sizes = tuple(int(h) for h in hidden_sizes)
+        if not sizes or min(sizes) < 1:
+            raise ValueError(f"LMNetwork: hidden_sizes must be positive integers, got {hidden_sizes!r}")
+        if not 0.0 <= float(validation_fraction) < 1.0:
+            raise ValueError(f"LMNetwork: validation_fraction must be in [0, 1), got {validation_fraction!r}")
+        if not 0.0 < float(output_margin) <= 1.0:
+            raise ValueError(f"LMNetwork: output_margin must be in (0, 1], got {output_margin!r}")
+        if float(weight_decay) < 0.0:
+            raise ValueError("LMNetwork: weight_decay must be >= 0")
+        self.hidden_sizes = sizes
+        self.validation_fraction = float(validation_fraction)
+        self.max_epochs = int(max_epochs)
+        self.max_fail = int(max_fail)
+        self.weight_decay = float(weight_decay)
+        self.output_margin = float(output_margin)
+        self.mu_init = float(mu_init)
+        self.goal_mse = float(goal_mse)
+        self.rng = as_generator(seed)
+
+    def fit(self, X: np.ndarray, Y: np.ndarray) -> "LMNetwork":
+        t_start = time.perf_counter()
+        X = check_array(X, "X", ndim=2, owner="LMNetwork")
+        Y = check_array(Y, "Y", owner="LMNetwork")
+        if Y.ndim == 1:
+            Y = Y[:, None]
+        if Y.ndim != 2 or len(Y) != len(X):
+            raise ValueError(f"LMNetwork: Y must be (n,) or (n, m) with n = {len(X)}, got shape {Y.shape}")
+        n, m = Y.shape
+        if n < 1:
+            raise ValueError("LMNetwork: no training samples")
+        self.x_scaler_ = MinMaxScaler.fit(X)
+        self.y_scaler_ = MinMaxScaler.fit(Y)
+        Xn = self.x_scaler_.transform(X)
+        Tn = self.output_margin * self.y_scaler_.transform(Y)
+        n_val = int(round(self.validation_fraction * n)) if n >= 2 else 0
+        n_val = min(max(n_val, 1 if self.validation_fraction > 0 and n >= 2 else 0), n - 1)
+        perm = self.rng.permutation(n)
+        val_idx, fit_idx = perm[:n_val], perm[n_val:]
+        Xv, Tv = (Xn[val_idx], Tn[val_idx]) if n_val else (None, None)
+        self.results_: dict[int, LMResult] = {}
+        self.val_mse_: dict[int, float] = {}
+        self.size_time_s_: dict[int, float] = {}
+        for size in self.hidden_sizes:
+            t0 = time.perf_counter()
+            w0 = nguyen_widrow_init(X.shape[1], size, m, self.rng)
+            res = levenberg_marquardt(w0, Xn[fit_idx], Tn[fit_idx], size, Xv, Tv, max_epochs=self.max_epochs,
+                                      max_fail=self.max_fail, weight_decay=self.weight_decay,
+                                      mu_init=self.mu_init, goal_mse=self.goal_mse)
+            self.results_[size] = res
+            self.val_mse_[size] = res.val_mse[res.best_epoch] if n_val else res.train_mse[-1]
+            self.size_time_s_[size] = time.perf_counter() - t0
+            log.debug("LM network nu=%d: %d epochs (%s), val MSE %.3g, %.2f s", size, res.n_epochs,
+                      res.stop_reason, self.val_mse_[size], self.size_time_s_[size])
+        self.n_hidden_ = (min(self.val_mse_, key=self.val_mse_.get) if n_val else self.hidden_sizes[0])
+        self.w_ = self.results_[self.n_hidden_].w.copy()
+        self.n_features_, self.n_outputs_ = X.shape[1], m
+        self.fit_time_s_ = time.perf_counter() - t_start
+        return self
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Predictions (n, m) in the physical units of the training targets."""
+        if not hasattr(self, "w_"):
+            raise ValueError("LMNetwork: predict called before fit")
+        X = check_array(X, "X", ndim=2, shape=(None, self.n_features_), owner="LMNetwork.predict")
+        _, O = network_forward(self.w_, self.x_scaler_.transform(X), self.n_hidden_, self.n_outputs_)
+        return self.y_scaler_.inverse(O / self.output_margin)
