@@ -237,9 +237,12 @@ class _DictionaryExperts(OnlineLearner):
     def learn_one(self, x: np.ndarray, y: Any = None) -> np.ndarray | None:
         """Append one sample ``(C,)`` of the unknown grasp (``y`` is ignored: the unknown has no label).
 
-        Runs a round when M samples have accumulated and returns its belief, else ``None``.
+        Runs a round when M samples have accumulated and returns its belief, else ``None``. A ``y``
+        that is given must be finite (NaN raises), so a corrupted label stream is not silently fed.
         """
         sample = self._check_x(x)
+        if y is not None:
+            check_array(y, "y", owner=type(self).__name__)
         if self.pending.shape[0] + 1 == self.M:
             # validate the round before the sample is stored, so a rejected sample leaves no trace
             self._check_batch(np.vstack([self.pending, sample[None, :]]))
