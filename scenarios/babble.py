@@ -1,0 +1,102 @@
+"""``testbed babble``: motor babbling on the 4-DoF arm with velocity primitives (paper 002, eq. 10).
+
+Each primitive drives every joint at ``+v`` for ``D/2`` and ``-v`` for ``D/2`` with ``v`` drawn
+uniformly per joint; all arm streams (proprioception, shoulder F/T, head-camera depth and the hand's
+pixel position from segmentation) are sampled, corrupted and recorded. The summary reports how many
+samples each stream produced against its rate, and what the streams saw.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sim.controllers import VelocityPrimitiveBabbling
+from sim.recorder import blueprint_for
+from sim.runner import StreamedRun, arm_streams, log_streams
+from sim.scenes import ARM_JOINTS, build_identify_scene, mujoco_warnings
+
+from .base import RunContext
+
+
+def default_config() -> dict:
+    return {
+        "duration_s": 60.0,
+        "primitive_duration_s": 1.0,   # D of eq. 10
+        "v_min_rad_s": -0.6,
+        "v_max_rad_s": 0.6,
+        "actuator_mode": "velocity",   # the paper commands joint velocities
+        "payload_kg": 0.0,
+        "record_rate_hz": 30.0,
+        "stream_overrides": [],        # e.g. ["wrench.rate_hz=500", "depth.enabled=false"]
+    }
+
+
+def quick_config() -> dict:
+    return {"duration_s": 4.0}
+
+
+def run(config: dict, ctx: RunContext) -> dict:
+    rng_scene, rng_ctrl, rng_streams = ctx.rng.spawn(3)
+    scene = build_identify_scene(rng_scene, actuator_mode=config["actuator_mode"], payload_kg=config["payload_kg"])
+    specs = arm_streams(config["stream_overrides"])
+    model = scene.model
+    ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
+    data = scene.make_data()
+    q0 = data.qpos[scene.joint_qpos_indices()].copy()
+    babble = VelocityPrimitiveBabbling(rng_ctrl, ranges, v_min=config["v_min_rad_s"], v_max=config["v_max_rad_s"],
+                                       duration_s=config["primitive_duration_s"], q_start=q0)
+    mode = config["actuator_mode"]
+    rec = ctx.recorder
+    rec.log_model(model)
+    plots = [{"name": "joint positions", "paths": ["sensors/proprio/q"]},
+             {"name": "F/T force", "paths": ["sensors/wrench/force"]},
+             {"name": "F/T torque", "paths": ["sensors/wrench/torque"]}]
+    images = [p for p in ("sensors/depth", "sensors/vision") if p.rsplit("/", 1)[-1] in specs]
+    rec.send_blueprint(blueprint_for(plots=plots, images=images))
+    runner = StreamedRun(scene, specs, rng_streams, recorder=rec if rec.enabled else None,
+                         record_rate_hz=config["record_rate_hz"])
+    started = time.perf_counter()
+    result = runner.run(lambda t: babble.commands(t, mode), config["duration_s"], data=data, progress=ctx.progress)
+    sim_wall_s = time.perf_counter() - started
+    runner.close()
+    counts = log_streams(rec, result.streams) if rec.enabled else {k: len(v) for k, v in result.streams.items()}
+    n_prim = int(np.ceil(config["duration_s"] / config["primitive_duration_s"]))
+    rows = []
+    for name, stream in result.streams.items():
+        spec = specs[name]
+        expected = int(round(config["duration_s"] * spec.rate_hz))
+        rms = float(np.sqrt(np.nanmean((stream.value - stream.truth) ** 2))) if len(stream) else float("nan")
+        rows.append([name, spec.modality, spec.rate_hz, spec.delay_s, len(stream), expected,
+                     float(np.mean(stream.valid)), rms])
+    summary: dict = {"samples": counts, "primitives": n_prim,
+                     "mujoco_warnings": mujoco_warnings(data),
+                     "realtime_factor": config["duration_s"] / sim_wall_s if sim_wall_s > 0 else None}
+    if "wrench" in result.streams:
+        force = result.streams["wrench"].truth[:, :3]
+        summary["force_norm_n"] = {"mean": float(np.linalg.norm(force, axis=1).mean()),
+                                   "max": float(np.linalg.norm(force, axis=1).max())}
+    if "vision" in result.streams:
+        uv = result.streams["vision"].truth
+        seen = np.all(np.isfinite(uv), axis=1)
+        summary["hand_visible_fraction"] = float(seen.mean())
+        if seen.any():
+            summary["hand_pixel_range"] = {"u": [float(uv[seen, 0].min()), float(uv[seen, 0].max())],
+                                           "v": [float(uv[seen, 1].min()), float(uv[seen, 1].max())]}
+    q = result.qpos[:, scene.joint_qpos_indices()]
+    summary["joint_range_covered_rad"] = {j: [float(q[:, i].min()), float(q[:, i].max())]
+                                          for i, j in enumerate(ARM_JOINTS)}
+    notes = []
+    if summary["mujoco_warnings"]:
+        notes.append(f"MuJoCo raised warnings: {summary['mujoco_warnings']}")
+    return {
+        "summary": summary,
+        "primitives_rad_s": babble.primitives(n_prim),
+        "table": {"title": f"babble: {config['duration_s']:.1f} s, {n_prim} primitives, "
+                           f"{summary['realtime_factor']:.1f}x real time",
+                  "columns": ["stream", "modality", "rate_hz", "delay_s", "samples", "expected", "valid",
+                              "rms_error"],
+                  "rows": rows},
+        "notes": notes,
+    }

@@ -1,0 +1,26 @@
+"""``testbed bench learners``: per-sample cost of the learners, measured in one run.
+
+Combines the recognition learners' benchmark (``scenarios.bench_recognize``: update and prediction
+time per sample at the ``objects10`` scale, against the paper's 6.36-65.51 ms per sample) and the
+dictionary matcher's (``scenarios.bench_oew``: time per OEW / Exponential Weights round at K = 15
+and K = 1000, against the paper's 0.128 s for 50 rounds).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+PARTS = ("scenarios.bench_recognize", "scenarios.bench_oew")
+
+
+def run_bench(seed: int = 0, quick: bool = False) -> dict:
+    results: dict = {"benchmark": "learners", "parts": {}, "extra_tables": [], "notes": []}
+    for name in PARTS:
+        part = importlib.import_module(name).run_bench(seed=seed, quick=quick)
+        results["parts"][name.rsplit(".", 1)[-1]] = part
+        tables = [part.get("table")] + list(part.get("extra_tables", []))
+        results["extra_tables"].extend(t for t in tables if t)
+        results["notes"].extend(part.get("notes", []))
+    if results["extra_tables"]:
+        results["table"] = results["extra_tables"].pop(0)
+    return results

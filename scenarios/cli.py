@@ -1,0 +1,205 @@
+"""The ``testbed`` command line: run a scenario, write a scene, run a benchmark.
+
+    testbed babble --quick --seed 0 --out runs/b.rrd --json runs/b.json
+    testbed identify --quick --json runs/id.json
+    testbed scene identify --xml identify.xml
+    testbed bench sim --json runs/s.json
+    testbed list
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from .base import RunContext, apply_config_overrides, format_table, merge_config, write_json_atomic
+from .registry import BENCHMARKS, SCENARIOS, get_benchmark, get_scenario
+
+log = logging.getLogger("testbed")
+
+
+def _add_common(parser: argparse.ArgumentParser, name: str) -> None:
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--quick", action="store_true", help="small size that runs in seconds (used by CI)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"rerun recording to write (default runs/{name}-SEED.rrd)")
+    parser.add_argument("--no-record", action="store_true", help="do not write a recording")
+    parser.add_argument("--spawn", action="store_true", help="also stream the run to a rerun viewer")
+    parser.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the results as JSON")
+    parser.add_argument("--data-dir", type=Path, default=Path("data"),
+                        help="where datasets are kept (default ./data)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a configuration value, e.g. --set duration_s=20 (repeatable)")
+    parser.add_argument("--stream", action="append", default=[], metavar="STREAM.FIELD=VALUE",
+                        help="override a sensor stream, e.g. --stream wrench.noise_std=0.05 (repeatable)")
+    parser.add_argument("--show-config", action="store_true", help="print the configuration and exit")
+    parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="testbed", description="MuJoCo testbed with online learners for multimodal robot sensing.",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log more")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (_, description) in SCENARIOS.items():
+        p = sub.add_parser(name, help=description, description=description)
+        _add_common(p, name)
+        p.set_defaults(scenario=name)
+    p = sub.add_parser("scene", help="write a compiled scene as MJCF (open it with python -m mujoco.viewer)")
+    p.add_argument("name", help="scene name (see `testbed list`)")
+    p.add_argument("--xml", type=Path, required=True, help="output MJCF path")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene randomisation")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene option override")
+    p = sub.add_parser("bench", help="speed benchmarks as ratios to a baseline measured in the same run")
+    p.add_argument("what", choices=list(BENCHMARKS), help="; ".join(f"{k}: {v[1]}" for k, v in BENCHMARKS.items()))
+    p.add_argument("--quick", action="store_true", help="shorter measurement")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the results as JSON")
+    sub.add_parser("list", help="list scenarios, scenes and benchmarks")
+    return parser
+
+
+def _scenario_parser_with_extras(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
+    # Scenario modules may add flags of their own; import only the module that is asked for.
+    if argv and argv[0] in SCENARIOS:
+        module = get_scenario(argv[0])
+        if hasattr(module, "add_arguments"):
+            sub_action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+            module.add_arguments(sub_action.choices[argv[0]])
+    return parser.parse_args(argv)
+
+
+def _run_scenario(args: argparse.Namespace) -> int:
+    from sim.recorder import Recorder
+
+    module = get_scenario(args.scenario)
+    config = module.default_config()
+    if args.quick:
+        config = merge_config(config, module.quick_config())
+    if hasattr(module, "config_from_args"):
+        config = module.config_from_args(config, args)
+    config = apply_config_overrides(config, args.set)
+    if args.stream:
+        if "stream_overrides" not in config:
+            raise ValueError(f"testbed {args.scenario}: this scenario has no sensor streams to override")
+        config["stream_overrides"] = list(config["stream_overrides"]) + list(args.stream)
+    if args.show_config:
+        import json
+
+        print(json.dumps(config, indent=2))
+        return 0
+    out = None if args.no_record else (args.out or Path("runs") / f"{args.scenario}-{args.seed}.rrd")
+    started = time.perf_counter()
+    with Recorder(out, app_id=f"testbed_{args.scenario}", spawn=args.spawn) as recorder:
+        ctx = RunContext(seed=args.seed, recorder=recorder, data_dir=args.data_dir,
+                         show_progress=not args.no_progress)
+        results = module.run(config, ctx)
+    wall_s = time.perf_counter() - started
+    results.setdefault("scenario", args.scenario)
+    results["seed"] = args.seed
+    results["quick"] = bool(args.quick)
+    results["config"] = config
+    results["wall_time_s"] = wall_s
+    if out is not None:
+        results["recording"] = str(out)
+    table = results.get("table")
+    if table:
+        print(format_table(table))
+    for extra in results.get("extra_tables", []):
+        print()
+        print(format_table(extra))
+    for note in results.get("notes", []):
+        print(f"note: {note}")
+    if out is not None:
+        print(f"recording: {out}  (view it with: rerun {out})")
+    if args.json:
+        write_json_atomic(args.json, results)
+        print(f"results: {args.json}")
+    print(f"done in {wall_s:.1f} s")
+    return 0
+
+
+def _write_scene(args: argparse.Namespace) -> int:
+    from sim.scenes import build_scene
+
+    import json
+
+    import numpy as np
+
+    overrides: dict = {}
+    for text in args.set:
+        key, sep, raw = text.partition("=")
+        if not sep:
+            raise ValueError(f"--set {text!r} must look like KEY=VALUE")
+        try:
+            overrides[key] = json.loads(raw)
+        except json.JSONDecodeError:
+            overrides[key] = raw
+
+    scene = build_scene(args.name, np.random.default_rng(args.seed), **overrides)
+    args.xml.parent.mkdir(parents=True, exist_ok=True)
+    scene.write_xml(args.xml)
+    print(f"wrote {args.xml} ({scene.model.nbody} bodies, {scene.model.nu} actuators); "
+          f"view it with: python -m mujoco.viewer --mjcf={args.xml}")
+    return 0
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    module = get_benchmark(args.what)
+    results = module.run_bench(seed=args.seed, quick=args.quick)
+    for table in [results.get("table")] + list(results.get("extra_tables", [])):
+        if table:
+            print(format_table(table))
+            print()
+    for note in results.get("notes", []):
+        print(f"note: {note}")
+    if args.json:
+        write_json_atomic(args.json, results)
+        print(f"results: {args.json}")
+    return 0
+
+
+def _list() -> int:
+    from sim.scenes import SCENES
+
+    print("scenarios:")
+    for name, (_, description) in SCENARIOS.items():
+        print(f"  {name:10s} {description}")
+    print("scenes:")
+    for name, (_, description) in SCENES.items():
+        print(f"  {name:10s} {description}")
+    print("benchmarks (testbed bench NAME):")
+    for name, (_, description) in BENCHMARKS.items():
+        print(f"  {name:10s} {description}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if not argv:
+        parser.print_help()
+        return 2
+    args = _scenario_parser_with_extras(parser, argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        if args.command == "scene":
+            return _write_scene(args)
+        if args.command == "bench":
+            return _run_bench(args)
+        if args.command == "list":
+            return _list()
+        return _run_scenario(args)
+    except (KeyError, ValueError, FileNotFoundError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        print(f"testbed: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,42 @@
+"""The explicit registry of scenarios (name -> module) and of benchmarks."""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+#: scenario name -> (module, one-line description); modules are imported only when used
+SCENARIOS: dict[str, tuple[str, str]] = {
+    "babble": ("scenarios.babble",
+               "motor babbling on the 4-DoF arm with velocity primitives (paper 002, eq. 10), all streams recorded"),
+    "identify": ("scenarios.identify",
+                 "internal-force estimation from the shoulder F/T sensor: regressor, LS-SVM, LM network (paper 003)"),
+    "collect": ("scenarios.collect",
+                "collect a grasp dataset with the Barrett-style hand (objects10, bottles5, dictionary15)"),
+    "recognize": ("scenarios.recognize",
+                  "online multi-kernel fusion of tactile and depth features: OM-ELM vs baselines (paper 000)"),
+    "match": ("scenarios.match",
+              "Optimistic Exponential Weights over a grasp dictionary with a prior from vision (paper 001)"),
+}
+
+#: benchmark name -> (module, description); each module has run_bench(...) -> dict with a "table"
+BENCHMARKS: dict[str, tuple[str, str]] = {
+    "sim": ("scenarios.bench_sim", "physics and streaming speed per scene, as ratios to raw mj_step"),
+    "learners": ("scenarios.bench_learners", "per-sample update/prediction time of the learners"),
+}
+
+
+def _lookup(table: dict[str, tuple[str, str]], name: str, what: str) -> ModuleType:
+    if name not in table:
+        raise KeyError(f"unknown {what} {name!r}; valid {what}s: {', '.join(table)}")
+    return importlib.import_module(table[name][0])
+
+
+def get_scenario(name: str) -> ModuleType:
+    """The scenario module registered as ``name`` (KeyError listing the valid names otherwise)."""
+    return _lookup(SCENARIOS, name, "scenario")
+
+
+def get_benchmark(name: str) -> ModuleType:
+    """The benchmark module registered as ``name`` (KeyError listing the valid names otherwise)."""
+    return _lookup(BENCHMARKS, name, "benchmark")
