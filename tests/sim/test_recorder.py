@@ -1,0 +1,387 @@
+"""The recorder writes what it is given, at the sim times it is given, and nothing half-done."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+import sim  # noqa: F401  (sets MUJOCO_GL before anything renders)
+from sim.recorder import Recorder, _relative_poses, blueprint_for, body_entity_paths, read_recording
+
+# A two-link pendulum with a jointless tool body, a free ball and a floor; the geoms cover every
+# primitive type the recorder translates, a material colour and a hidden collision geom (group 3).
+XML = """
+<mujoco model="chain">
+  <option timestep="0.002"/>
+  <asset>
+    <material name="red" rgba="1 0 0 1"/>
+    <mesh name="tet" vertex="0 0 0  1 0 0  0 1 0  0 0 1" scale=".05 .05 .05"/>
+  </asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="0 0 0.1" rgba="0.2 0.3 0.4 1"/>
+    <body name="upper" pos="0 0 1" euler="10 0 0">
+      <joint name="j1" type="hinge" axis="0 1 0"/>
+      <geom name="upper_vis" type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" material="red"/>
+      <geom name="upper_col" type="capsule" fromto="0 0 0 0.3 0 0" size="0.04" group="3"/>
+      <body name="lower" pos="0.3 0 0" euler="0 0 30">
+        <joint name="j2" type="hinge" axis="0 1 0"/>
+        <geom name="lower_box" type="box" size="0.05 0.04 0.03" pos="0.1 0 0" rgba="0 1 0 1"/>
+        <geom name="lower_cyl" type="cylinder" size="0.02 0.05"/>
+        <geom name="lower_ell" type="ellipsoid" size="0.1 0.02 0.03"/>
+        <body name="tool" pos="0.2 0.01 0" euler="0 20 0">
+          <geom name="tool_mesh" type="mesh" mesh="tet"/>
+        </body>
+      </body>
+    </body>
+    <body name="ball" pos="1 0 0.5">
+      <freejoint/>
+      <geom name="ball_geom" type="sphere" size="0.05" rgba="0 0 1 0.5"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+BODY_PATHS = {
+    "upper": "world/upper",
+    "lower": "world/upper/lower",
+    "tool": "world/upper/lower/tool",
+    "ball": "world/ball",
+}
+
+
+@pytest.fixture(scope="module")
+def model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(XML)
+
+
+def _quat_to_mat(q_xyzw: np.ndarray) -> np.ndarray:
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, np.array([q_xyzw[3], q_xyzw[0], q_xyzw[1], q_xyzw[2]], dtype=np.float64))
+    return m.reshape(3, 3)
+
+
+def _run(model, path, n_steps, body_batch_rows, rng):
+    """Step the chain with random torques, recording bodies and a scalar every step."""
+    data = mujoco.MjData(model)
+    data.qvel[:2] = [3.0, -2.0]  # rad/s, enough to swing the chain visibly within 25 steps
+    times, xpos, xquat = [], [], []
+    with Recorder(path, app_id="test", body_batch_rows=body_batch_rows) as rec:
+        rec.log_model(model)
+        for _ in range(n_steps):
+            data.ctrl[:] = 0.0
+            data.qfrc_applied[:2] = rng.normal(0.0, 1.0, 2)  # N m
+            mujoco.mj_step(model, data)
+            rec.set_time(data.time)
+            rec.log_bodies(model, data)
+            times.append(data.time)
+            xpos.append(data.xpos.copy())
+            xquat.append(data.xquat.copy())
+    return np.array(times), np.array(xpos), np.array(xquat)
+
+
+def test_body_paths_follow_the_kinematic_tree(model):
+    paths = body_entity_paths(model)
+    assert paths[0] == "world"
+    assert {model.body(i).name: paths[i] for i in range(1, model.nbody)} == BODY_PATHS
+    assert body_entity_paths(model, root="/scene/")[3] == "scene/upper/lower/tool"
+
+
+def test_body_path_names_are_sanitised_and_unique():
+    m = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="a/b c"><geom size=".1"/></body>'
+        '<body name="a_b_c"><geom size=".1"/></body><body><geom size=".1"/></body></worldbody></mujoco>'
+    )
+    assert body_entity_paths(m) == ["world", "world/a_b_c", "world/a_b_c_2", "world/body_3"]
+
+
+def test_relative_poses_equal_model_offsets_at_rest(model):
+    # At qpos0 every hinge is at zero, so each body sits at its MJCF offset from its parent.
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    from sim.recorder import _make_layout
+
+    layout = _make_layout(model, "world")
+    t_rel, q_rel = _relative_poses(data, layout)
+    for k, b in enumerate(layout.body_ids):
+        if model.body(b).name == "ball":  # free joint: its qpos0 is the body pose itself
+            continue
+        np.testing.assert_allclose(t_rel[k], model.body_pos[b], atol=1e-12)
+        q = model.body_quat[b]
+        np.testing.assert_allclose(q_rel[k], [q[1], q[2], q[3], q[0]], atol=1e-12)
+
+
+def test_bodies_read_back_at_every_step_with_world_poses(model, tmp_path):
+    n_steps = 25
+    out = tmp_path / "chain.rrd"
+    # 8-row batches: three full batches and a partial one sent by close().
+    times, xpos, xquat = _run(model, out, n_steps, body_batch_rows=8, rng=np.random.default_rng(7))
+    logs = read_recording(out)
+
+    expected_geoms = {
+        "world/geoms/floor",
+        "world/upper/geoms/upper_vis",
+        "world/upper/lower/geoms/lower_box",
+        "world/upper/lower/geoms/lower_cyl",
+        "world/upper/lower/geoms/lower_ell",
+        "world/upper/lower/tool/geoms/tool_mesh",
+        "world/ball/geoms/ball_geom",
+    }
+    geoms = {p for p in logs if "/geoms/" in p}
+    assert geoms == expected_geoms  # the group-3 collision capsule is not drawn
+
+    world_pose = {}
+    for name, path in BODY_PATHS.items():
+        log = logs[path]
+        assert log.n_rows == n_steps
+        np.testing.assert_allclose(log.times_s, times, rtol=0, atol=1e-9)
+        world_pose[path] = (log.translations(), log.quaternions())
+
+    # Compose parent-relative poses down the path; the result must be MuJoCo's world pose.
+    for name, path in BODY_PATHS.items():
+        b = model.body(name).id
+        for step in (0, 11, n_steps - 1):
+            pos, rot = np.zeros(3), np.eye(3)
+            parts = path.split("/")
+            for depth in range(2, len(parts) + 1):
+                t, q = world_pose["/".join(parts[:depth])]
+                pos = pos + rot @ t[step]
+                rot = rot @ _quat_to_mat(q[step])
+            np.testing.assert_allclose(pos, xpos[step, b], atol=2e-6)
+            mat = np.zeros(9)
+            mujoco.mju_quat2Mat(mat, xquat[step, b])
+            np.testing.assert_allclose(rot, mat.reshape(3, 3), atol=2e-6)
+
+    # A body whose parent is the world carries data.xpos itself.
+    ball = model.body("ball").id
+    np.testing.assert_allclose(logs["world/ball"].translations(), xpos[:, ball], atol=1e-6)
+    # The chain actually moved, so the check above is not comparing constants.
+    assert np.ptp(xpos[:, model.body("tool").id, 2]) > 1e-3
+
+
+def test_static_geometry_sizes_colours_and_poses(model, tmp_path):
+    out = tmp_path / "geom.rrd"
+    with Recorder(out, app_id="test") as rec:
+        rec.log_model(model)
+    logs = read_recording(out)
+
+    box = logs["world/upper/lower/geoms/lower_box"].static
+    np.testing.assert_allclose(box["Boxes3D:half_sizes"], [[0.05, 0.04, 0.03]], rtol=1e-6)
+    np.testing.assert_array_equal(box["Boxes3D:colors"], [0x00FF00FF])  # rgba 0 1 0 1 packed
+    np.testing.assert_allclose(box["Transform3D:translation"], [[0.1, 0.0, 0.0]], atol=1e-7)
+
+    cap = logs["world/upper/geoms/upper_vis"].static
+    # fromto 0..0.3 m along x: a 0.3 m capsule, shifted by half its length to start at the origin.
+    np.testing.assert_allclose(cap["Capsules3D:lengths"], [0.3], rtol=1e-6)
+    np.testing.assert_allclose(cap["Capsules3D:radii"], [0.03], rtol=1e-6)
+    np.testing.assert_allclose(cap["Capsules3D:translations"], [[0.0, 0.0, -0.15]], atol=1e-7)
+    np.testing.assert_array_equal(cap["Capsules3D:colors"], [0xFF0000FF])  # from material "red"
+    np.testing.assert_allclose(cap["Transform3D:translation"], [[0.15, 0.0, 0.0]], atol=1e-7)
+    # The drawn capsule's end points, mapped into the body frame, are the MJCF fromto points.
+    rot = _quat_to_mat(cap["Transform3D:quaternion"][0])
+    start = cap["Transform3D:translation"][0] + rot @ cap["Capsules3D:translations"][0]
+    end = start + rot @ np.array([0.0, 0.0, cap["Capsules3D:lengths"][0]])
+    ends = sorted([start.tolist(), end.tolist()])
+    np.testing.assert_allclose(ends, [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]], atol=1e-6)
+
+    floor = logs["world/geoms/floor"].static
+    np.testing.assert_allclose(floor["Boxes3D:half_sizes"], [[5.0, 5.0, 0.001]], rtol=1e-6)
+    np.testing.assert_allclose(floor["Boxes3D:centers"], [[0.0, 0.0, -0.001]], rtol=1e-6)
+
+    ball = logs["world/ball/geoms/ball_geom"].static
+    np.testing.assert_allclose(ball["Ellipsoids3D:half_sizes"], [[0.05] * 3], rtol=1e-6)
+    np.testing.assert_array_equal(ball["Ellipsoids3D:colors"], [0x0000FF80])  # alpha 0.5 -> 128
+
+    mesh = logs["world/upper/lower/tool/geoms/tool_mesh"].static
+    m_id = model.geom("tool_mesh").dataid[0]
+    va, vn = model.mesh_vertadr[m_id], model.mesh_vertnum[m_id]
+    np.testing.assert_allclose(mesh["Mesh3D:vertex_positions"], model.mesh_vert[va : va + vn], atol=1e-7)
+    assert mesh["Mesh3D:triangle_indices"].shape == (model.mesh_facenum[m_id], 3)
+    np.testing.assert_allclose(np.linalg.norm(mesh["Mesh3D:vertex_normals"], axis=1), 1.0, atol=1e-6)
+
+
+def test_skipped_bodies_leave_their_subtree_out(model, tmp_path):
+    out = tmp_path / "skip.rrd"
+    data = mujoco.MjData(model)
+    with Recorder(out, app_id="test") as rec:
+        rec.log_model(model, skip_bodies=["lower"])
+        for step in range(3):
+            mujoco.mj_step(model, data)
+            rec.set_time(data.time)
+            rec.log_bodies(model, data)
+    logs = read_recording(out)
+    assert not [p for p in logs if p.startswith("world/upper/lower")]
+    assert logs["world/upper"].n_rows == 3 and logs["world/ball"].n_rows == 3
+
+    with pytest.raises(ValueError, match="'wrist'"):
+        Recorder(tmp_path / "bad.rrd", app_id="test").log_model(model, skip_bodies=["wrist"])
+
+
+def test_scalars_read_back_with_their_times_and_names(tmp_path):
+    out = tmp_path / "scalars.rrd"
+    times_s = [0.0, 0.1, 0.25, 1.5, 1.5]
+    values = [[1.0, -2.0], [3.5, 1e-9], [np.pi, 2.0], [0.0, -0.0], [7.0, 8.0]]
+    with Recorder(out, app_id="test") as rec:
+        for t, v in zip(times_s, values):
+            rec.set_time(t)
+            rec.log_scalars("metrics/pair", v, names=["left", "right"])
+            rec.log_scalars("metrics/dict", {"err": v[0]})
+    logs = read_recording(out)
+    pair = logs["metrics/pair"]
+    np.testing.assert_allclose(pair.times_s, times_s, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(pair.scalars(), values)  # float64 end to end: exact
+    assert pair.static["SeriesLines:names"] == ["left", "right"]
+    assert logs["metrics/dict"].static["SeriesLines:names"] == ["err"]
+    np.testing.assert_array_equal(logs["metrics/dict"].scalars()[:, 0], [v[0] for v in values])
+
+
+def test_scalars_reject_a_wrong_number_of_names(tmp_path):
+    with Recorder(tmp_path / "names.rrd", app_id="test") as rec:
+        with pytest.raises(ValueError, match="2 names for 3 values"):
+            rec.log_scalars("metrics/x", [1.0, 2.0, 3.0], names=["a", "b"])
+
+
+def test_images_depth_segmentation_and_tensors_read_back_exactly(tmp_path):
+    rng = np.random.default_rng(3)
+    rgb = rng.integers(0, 256, size=(7, 9, 3), dtype=np.uint8)
+    rgba = rng.integers(0, 256, size=(4, 5, 4), dtype=np.uint8)
+    depth_m = rng.uniform(0.1, 3.0, size=(6, 8))  # float64 in, float32 stored
+    seg = rng.integers(-1, 40, size=(5, 6))
+    seg[0, :2] = [-1, 0]  # MuJoCo's background id next to object 0
+    taxels = rng.normal(size=(3, 8, 3))
+    weights = np.array([0.1, 0.6, 0.3])
+    out = tmp_path / "images.rrd"
+    with Recorder(out, app_id="test") as rec:
+        rec.set_time(0.04)
+        rec.log_image("sensors/rgb", rgb)
+        rec.log_image("sensors/rgba", rgba)
+        rec.log_depth("sensors/depth", depth_m)
+        rec.log_segmentation("sensors/seg", seg)
+        rec.log_tensor("sensors/tactile/f1", taxels)
+        rec.log_bar_chart("learners/ens/weights", weights)
+        rec.log_points2d("sensors/vision/hand", [[10.5, 20.0], [1.0, 2.0]], radii=3.0)
+        rec.log_text("learners/ens/log", "switched to model 2", level="WARN")
+        rec.log_static_text("config", "seed: 1")
+    logs = read_recording(out)
+
+    (got_rgb,) = logs["sensors/rgb"].images()
+    np.testing.assert_array_equal(got_rgb, rgb)
+    (got_rgba,) = logs["sensors/rgba"].images()
+    np.testing.assert_array_equal(got_rgba, rgba)
+    (got_depth,) = logs["sensors/depth"].images()
+    assert got_depth.dtype == np.float32 and got_depth.shape == (6, 8)
+    np.testing.assert_array_equal(got_depth, depth_m.astype(np.float32))
+    assert logs["sensors/depth"].columns["DepthImage:meter"][0].tolist() == [1.0]
+    (got_seg,) = logs["sensors/seg"].images()
+    np.testing.assert_array_equal(got_seg, np.maximum(seg, 0))
+    (got_taxels,) = logs["sensors/tactile/f1"].tensors()
+    np.testing.assert_array_equal(got_taxels, taxels)
+    (got_w,) = logs["learners/ens/weights"].tensors()
+    np.testing.assert_array_equal(got_w, weights)
+    np.testing.assert_array_equal(logs["sensors/vision/hand"].columns["Points2D:positions"][0],
+                                  [[10.5, 20.0], [1.0, 2.0]])
+    text = logs["learners/ens/log"].columns
+    assert text["TextLog:text"][0] == ["switched to model 2"] and text["TextLog:level"][0] == ["WARN"]
+    assert logs["config"].static["TextDocument:text"] == ["seed: 1"]
+    for path in ("sensors/rgb", "sensors/depth", "learners/ens/weights"):
+        np.testing.assert_allclose(logs[path].times_s, [0.04], atol=1e-9)
+
+
+def test_bad_images_are_refused_with_the_path_named(tmp_path):
+    with Recorder(tmp_path / "bad.rrd", app_id="test") as rec:
+        with pytest.raises(ValueError, match="sensors/rgb"):
+            rec.log_image("sensors/rgb", np.zeros((4, 4, 3)))  # float, not uint8
+        with pytest.raises(ValueError, match="sensors/depth"):
+            rec.log_depth("sensors/depth", np.zeros((4, 4, 1)))
+
+
+def test_null_recorder_writes_nothing(model, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    data = mujoco.MjData(model)
+    rec = Recorder(None, app_id="null")
+    assert not rec.enabled
+    with rec:
+        rec.set_time(1.0)
+        rec.log_model(model)
+        rec.log_bodies(model, data)
+        rec.log_scalars("metrics/x", [1.0])
+        rec.log_image("sensors/rgb", np.zeros((2, 2, 3), np.uint8))
+        rec.log_depth("sensors/depth", np.zeros((2, 2)))
+        rec.log_segmentation("sensors/seg", np.zeros((2, 2), int))
+        rec.log_tensor("t", np.zeros(3))
+        rec.log_points2d("p", np.zeros((1, 2)))
+        rec.log_text("l", "x")
+        rec.log_bar_chart("b", [1.0])
+        rec.log_static_text("s", "x")
+        rec.send_blueprint(blueprint_for())
+        rec.flush()
+    assert list(tmp_path.iterdir()) == []
+    assert rec.time_s == 0.0  # a null recorder does not even keep time
+
+
+def test_exception_in_context_leaves_no_recording(tmp_path):
+    out = tmp_path / "runs" / "crash.rrd"
+    with pytest.raises(RuntimeError, match="boom"):
+        with Recorder(out, app_id="test") as rec:
+            for step in range(5):
+                rec.set_time(0.1 * step)
+                rec.log_scalars("metrics/x", [float(step)])
+            rec.flush()  # data has reached the temporary file
+            assert len(list(out.parent.iterdir())) == 1
+            raise RuntimeError("boom")
+    assert list(out.parent.iterdir()) == []  # neither the target nor the temporary file
+
+
+def test_aborted_run_keeps_the_previous_recording(tmp_path):
+    out = tmp_path / "run.rrd"
+    with Recorder(out, app_id="test") as rec:
+        rec.log_scalars("metrics/x", [1.0])
+    before = out.read_bytes()
+    with pytest.raises(KeyError):
+        with Recorder(out, app_id="test") as rec:
+            rec.log_scalars("metrics/x", [2.0])
+            raise KeyError("interrupted")
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+
+
+def test_close_leaves_a_complete_file_and_refuses_later_logging(tmp_path):
+    out = tmp_path / "done.rrd"
+    rec = Recorder(out, app_id="test")
+    rec.log_scalars("metrics/x", [1.0])
+    assert not out.exists()  # only the temporary file exists while recording
+    rec.close()
+    rec.close()  # idempotent
+    assert [p.name for p in tmp_path.iterdir()] == ["done.rrd"]
+    assert read_recording(out)["metrics/x"].scalars().tolist() == [[1.0]]
+    with pytest.raises(RuntimeError, match="closed"):
+        rec.log_scalars("metrics/x", [2.0])
+
+
+def test_blueprint_is_stored_in_the_file(tmp_path):
+    out = tmp_path / "bp.rrd"
+    bp = blueprint_for(
+        plots=["metrics/aer", {"name": "wrench", "paths": ["sensors/wrench/force", "sensors/wrench/torque"]}],
+        text_logs=["learners/log"],
+        bar_charts=["learners/ens/weights"],
+    )
+    with Recorder(out, app_id="bp-test") as rec:
+        rec.send_blueprint(bp)
+        rec.log_scalars("metrics/aer", [0.5])
+    reader = RrdReader(str(out))
+    assert [b.application_id for b in reader.blueprints()] == ["bp-test"]
+    assert len(reader.recordings()) == 1
+
+
+def test_blueprint_needs_something_to_show():
+    with pytest.raises(ValueError):
+        blueprint_for(images=(), world=None)
+
+
+def test_recording_id_is_the_one_given(tmp_path):
+    out = tmp_path / "id.rrd"
+    with Recorder(out, app_id="app", recording_id="run-42") as rec:
+        rec.log_scalars("metrics/x", [1.0])
+    (store,) = RrdReader(str(out)).recordings()
+    assert (store.application_id, store.recording_id) == ("app", "run-42")
