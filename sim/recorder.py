@@ -184,20 +184,24 @@ def _make_layout(model: mujoco.MjModel, root: str, skip_bodies: Iterable[str | i
     )
 
 
-def _quat_conj_mul(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
-    """conj(q_a) * q_b for (K, 4) arrays of unit quaternions in MuJoCo's (w, x, y, z) order."""
-    # The conjugate keeps w and negates the vector part.
-    aw, ax, ay, az = q_a[:, 0], -q_a[:, 1], -q_a[:, 2], -q_a[:, 3]
-    bw, bx, by, bz = q_b[:, 0], q_b[:, 1], q_b[:, 2], q_b[:, 3]
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=1,
-    )
+def _conj_product_tensor() -> np.ndarray:
+    """T with (conj(a) b)[i] = sum_jk T[i, j, k] a[j] b[k]: a, b in MuJoCo's (w, x, y, z) order,
+    the product in rerun's (x, y, z, w) order. One einsum then replaces a dozen small array ops."""
+    # Hamilton product p q, p = (w1, v1), q = (w2, v2): (w1 w2 - v1.v2, w1 v2 + w2 v1 + v1 x v2).
+    t = np.zeros((4, 4, 4))
+    t[0, 0, 0] = 1.0
+    for i in range(1, 4):
+        t[0, i, i] = -1.0
+        t[i, 0, i] = 1.0
+        t[i, i, 0] = 1.0
+    for i, j, k in ((1, 2, 3), (2, 3, 1), (3, 1, 2)):  # cyclic: e_i = e_j x e_k
+        t[i, j, k] = 1.0
+        t[i, k, j] = -1.0
+    t[:, 1:, :] *= -1.0  # conjugate the left factor: negate its vector part
+    return t[[1, 2, 3, 0]]  # (w, x, y, z) -> (x, y, z, w)
+
+
+_CONJ_PRODUCT_XYZW = _conj_product_tensor()
 
 
 def _relative_poses(data: mujoco.MjData, layout: _BodyLayout) -> tuple[np.ndarray, np.ndarray]:
@@ -211,8 +215,8 @@ def _relative_poses(data: mujoco.MjData, layout: _BodyLayout) -> tuple[np.ndarra
     b, p = layout.body_ids, layout.parent_ids
     r_parent = xmat[p].reshape(-1, 3, 3)
     t_rel = np.einsum("kji,kj->ki", r_parent, xpos[b] - xpos[p])
-    q_rel = _quat_conj_mul(xquat[p], xquat[b])
-    return t_rel, q_rel[:, [1, 2, 3, 0]]
+    q_rel = np.einsum("ijk,nj,nk->ni", _CONJ_PRODUCT_XYZW, xquat[p], xquat[b])
+    return t_rel, q_rel
 
 
 class _BodyBuffer:
@@ -405,7 +409,8 @@ class Recorder:
         self._tmp_path: Path | None = None
         self._rec: rr.RecordingStream | None = None
         self._time_s = 0.0
-        self._time_ns = np.int64(0)
+        self._time_ns = 0
+        self._rr_time_ns: int | None = None  # the time rerun was last told
         self._body_batch_rows = int(body_batch_rows)
         self._layouts: dict[str, _BodyLayout] = {}
         self._buffers: dict[str, _BodyBuffer] = {}
@@ -433,7 +438,6 @@ class Recorder:
         self._rec = rec
         # A recorder dropped without close() leaves no temporary file behind.
         self._finalizer = weakref.finalize(self, _discard, rec, self._tmp_path)
-        self.set_time(0.0)
 
     # -- state ---------------------------------------------------------------------------------
 
@@ -453,6 +457,18 @@ class Recorder:
             raise RuntimeError(f"recorder for {self.path} is closed")
         return rec
 
+    def _temporal(self) -> rr.RecordingStream | None:
+        """The stream, with rerun's time brought up to ours (None for a null recorder).
+
+        rerun's ``set_time`` costs tens of microseconds, and frames that only log body
+        transforms (sent later as columns with their own stamps) do not need it.
+        """
+        rec = self._stream()
+        if rec is not None and self._rr_time_ns != self._time_ns:
+            rec.set_time(SIM_TIMELINE, duration=np.timedelta64(int(self._time_ns), "ns"))
+            self._rr_time_ns = self._time_ns
+        return rec
+
     def set_time(self, sim_time_s: float) -> None:
         """Set the ``sim_time`` of everything logged next (seconds of simulated time)."""
         rec = self._stream()
@@ -464,8 +480,7 @@ class Recorder:
         self._time_s = t
         # Whole nanoseconds, the timeline's resolution; rounded once here so that body
         # transforms (sent as columns later) and directly logged rows share the same stamp.
-        self._time_ns = np.int64(round(t * 1e9))
-        rec.set_time(SIM_TIMELINE, duration=np.timedelta64(int(self._time_ns), "ns"))
+        self._time_ns = int(round(t * 1e9))
 
     # -- 3D ------------------------------------------------------------------------------------
 
@@ -580,7 +595,7 @@ class Recorder:
         ``names`` labels the series (sent once per path, static); a mapping gives names and
         values together.
         """
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         if isinstance(values, Mapping):
@@ -597,7 +612,7 @@ class Recorder:
 
     def log_image(self, path: str, rgb_uint8: np.ndarray) -> None:
         """Log an (H, W, 3) RGB or (H, W, 4) RGBA ``uint8`` image, e.g. from ``mujoco.Renderer``."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         img = np.asarray(rgb_uint8)
@@ -607,7 +622,7 @@ class Recorder:
 
     def log_depth(self, path: str, depth_m: np.ndarray) -> None:
         """Log an (H, W) depth image in metres (``meter=1``)."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         depth = np.asarray(depth_m)
@@ -621,7 +636,7 @@ class Recorder:
         Ids below 0 (MuJoCo's background, -1) are logged as 0, which rerun draws transparent; pass
         ``ids + 1`` to keep object 0 apart from the background.
         """
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         seg = np.asarray(ids)
@@ -635,7 +650,7 @@ class Recorder:
 
     def log_tensor(self, path: str, array: np.ndarray, dim_names: Sequence[str] | None = None) -> None:
         """Log an n-dimensional array (e.g. a taxel grid per pad) as a rerun tensor."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         rec.log(path, rr.Tensor(np.asarray(array), dim_names=dim_names))
@@ -644,7 +659,7 @@ class Recorder:
         self, path: str, xy_px: np.ndarray, radii: float | Sequence[float] | np.ndarray | None = None
     ) -> None:
         """Log (N, 2) image points in pixels (x right, y down); ``radii`` in pixels."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         xy = np.asarray(xy_px, dtype=np.float32).reshape(-1, 2)
@@ -652,14 +667,14 @@ class Recorder:
 
     def log_text(self, path: str, text: str, level: str = "INFO") -> None:
         """Log a line of text at the current time (a text-log entry)."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         rec.log(path, rr.TextLog(str(text), level=level))
 
     def log_bar_chart(self, path: str, values: Sequence[float] | np.ndarray) -> None:
         """Log a 1-D bar chart (e.g. ensemble weights, class probabilities) at the current time."""
-        rec = self._stream()
+        rec = self._temporal()
         if rec is None:
             return
         rec.log(path, rr.BarChart(np.asarray(values, dtype=np.float64).reshape(-1)))
@@ -873,28 +888,40 @@ def _is_plain(t: pa.DataType) -> bool:
     return pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_boolean(t)
 
 
+def _is_list(t: pa.DataType) -> bool:
+    return pa.types.is_list(t) or pa.types.is_large_list(t)
+
+
+def _split(values: np.ndarray, offsets: np.ndarray, valid: np.ndarray) -> list[Any]:
+    return [values[offsets[i] : offsets[i + 1]] if valid[i] else None for i in range(len(valid))]
+
+
 def _decode_column(col: pa.Array) -> list[Any]:
-    """Per row: None, or the row's instances as numpy (numbers) or Python objects (others)."""
-    out: list[Any] = []
-    inner = col.type.value_type if pa.types.is_list(col.type) or pa.types.is_large_list(col.type) else None
-    for i in range(len(col)):
-        cell = col[i]
-        if not cell.is_valid:
-            out.append(None)
-            continue
-        if inner is None:
-            out.append(cell.as_py())
-            continue
-        values = cell.values
-        if _is_plain(inner):
-            out.append(values.to_numpy(zero_copy_only=False))
-        elif pa.types.is_fixed_size_list(inner) and _is_plain(inner.value_type):
-            out.append(values.flatten().to_numpy(zero_copy_only=False).reshape(len(values), inner.list_size))
-        elif (pa.types.is_list(inner) or pa.types.is_large_list(inner)) and _is_plain(inner.value_type):
-            out.append([values[j].values.to_numpy(zero_copy_only=False) for j in range(len(values))])
-        else:
-            out.append(values.to_pylist())
-    return out
+    """Per row: None, or the row's instances as numpy (numbers) or Python objects (others).
+
+    Numeric columns are converted in one piece and cut at the list offsets, so reading back a
+    long run stays fast.
+    """
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks()
+    if not _is_list(col.type):
+        return col.to_pylist()
+    inner = col.type.value_type
+    valid = col.is_valid().to_numpy(zero_copy_only=False)
+    offsets = col.offsets.to_numpy()
+    values = col.values  # offsets index into the unsliced child array
+    if _is_plain(inner):
+        return _split(values.to_numpy(zero_copy_only=False), offsets, valid)
+    if pa.types.is_fixed_size_list(inner) and _is_plain(inner.value_type):
+        flat = values.flatten().to_numpy(zero_copy_only=False).reshape(-1, inner.list_size)
+        return _split(flat, offsets, valid)
+    if _is_list(inner) and _is_plain(inner.value_type):
+        # A list of variable-length instances per row (image buffers): one array per instance.
+        flat = values.values.to_numpy(zero_copy_only=False)
+        inner_off = values.offsets.to_numpy()
+        instances = [flat[inner_off[j] : inner_off[j + 1]] for j in range(len(values))]
+        return [instances[offsets[i] : offsets[i + 1]] if valid[i] else None for i in range(len(valid))]
+    return [values[offsets[i] : offsets[i + 1]].to_pylist() if valid[i] else None for i in range(len(valid))]
 
 
 def read_recording(path: str | os.PathLike[str]) -> dict[str, EntityLog]:

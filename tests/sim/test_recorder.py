@@ -385,3 +385,32 @@ def test_recording_id_is_the_one_given(tmp_path):
         rec.log_scalars("metrics/x", [1.0])
     (store,) = RrdReader(str(out)).recordings()
     assert (store.application_id, store.recording_id) == ("app", "run-42")
+
+
+def test_time_starts_at_zero_and_rows_stay_on_the_timeline(tmp_path):
+    out = tmp_path / "t0.rrd"
+    with Recorder(out, app_id="test") as rec:
+        rec.log_scalars("metrics/first", [4.0])  # before any set_time
+        rec.set_time(2.0)
+        rec.set_time(3.0)  # only the last time before a log counts
+        rec.log_scalars("metrics/first", [5.0])
+    log = read_recording(out)["metrics/first"]
+    assert log.static == {}
+    np.testing.assert_array_equal(log.times_s, [0.0, 3.0])
+    np.testing.assert_array_equal(log.scalars()[:, 0], [4.0, 5.0])
+
+
+def test_log_bodies_without_log_model_records_every_body(model, tmp_path):
+    out = tmp_path / "bodies.rrd"
+    data = mujoco.MjData(model)
+    with Recorder(out, app_id="test", body_batch_rows=1) as rec:
+        for step in range(4):
+            mujoco.mj_step(model, data)
+            rec.set_time(data.time)
+            rec.log_bodies(model, data)
+        other = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+        with pytest.raises(ValueError, match="bodies"):
+            rec.log_bodies(model, mujoco.MjData(other))
+    logs = read_recording(out)
+    assert {p for p in logs if p.startswith("world")} == set(BODY_PATHS.values())
+    assert all(logs[p].n_rows == 4 for p in BODY_PATHS.values())
