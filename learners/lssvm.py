@@ -165,15 +165,19 @@ class LSSVMRegressor:
 
     Batch learner: ``fit(X, Y)`` then ``predict(X)``. ``X``: (n, d) inputs in any units (rescaled
     internally to [-1, 1]), ``Y``: (n, m) targets. ``selection_size`` caps the number of samples used
-    for LOO model selection (see module docstring); ``seed`` draws that subset.
+    for LOO model selection (see module docstring); ``max_train_size`` (None: no cap) caps the number
+    of samples the final machines are solved on, for when the O(n^3) final solve is too slow;
+    ``seed`` draws both subsets.
 
     After fitting: ``C_`` and ``gamma_`` (m,) the selected values, ``loo_mse_`` (n_gamma, n_C, m) the LOO
-    mean squared error on the selection set for every grid point, ``selection_index_`` the samples used
-    for selection, ``fit_time_s_`` wall-clock seconds of the whole fit, ``timings_`` its parts.
+    mean squared error on the selection set for every grid point, ``train_index_`` the samples the
+    machines were solved on, ``selection_index_`` the samples used for selection (indices into the
+    ``train_index_`` samples), ``fit_time_s_`` wall-clock seconds of the whole fit, ``timings_`` its parts.
     """
 
     def __init__(self, c_grid: np.ndarray = DEFAULT_C_GRID, gamma_grid: np.ndarray = DEFAULT_GAMMA_GRID,
-                 selection_size: int = 2000, seed: int | np.random.Generator = 0):
+                 selection_size: int = 2000, max_train_size: int | None = None,
+                 seed: int | np.random.Generator = 0):
         self.c_grid = np.asarray(c_grid, dtype=np.float64).ravel()
         self.gamma_grid = np.asarray(gamma_grid, dtype=np.float64).ravel()
         if self.c_grid.size == 0 or self.gamma_grid.size == 0 or np.any(self.c_grid <= 0) or np.any(self.gamma_grid <= 0):
@@ -181,6 +185,9 @@ class LSSVMRegressor:
         if int(selection_size) < 2:
             raise ValueError("LSSVMRegressor: selection_size must be >= 2")
         self.selection_size = int(selection_size)
+        if max_train_size is not None and int(max_train_size) < 3:
+            raise ValueError("LSSVMRegressor: max_train_size must be None or >= 3")
+        self.max_train_size = None if max_train_size is None else int(max_train_size)
         self.rng = as_generator(seed)
 
     # -- fitting ---------------------------------------------------------------------------
@@ -195,6 +202,12 @@ class LSSVMRegressor:
         n, m = Y.shape
         if n < 3:
             raise ValueError(f"LSSVMRegressor: needs at least 3 samples for leave-one-out selection, got {n}")
+        if self.max_train_size is not None and n > self.max_train_size:
+            keep = np.sort(self.rng.choice(n, size=self.max_train_size, replace=False))
+            X, Y, n = X[keep], Y[keep], self.max_train_size
+            self.train_index_ = keep
+        else:
+            self.train_index_ = np.arange(n)
         self.scaler_ = MinMaxScaler.fit(X)
         Z = self.scaler_.transform(X)
         if n > self.selection_size:

@@ -134,3 +134,14 @@ def test_bad_input():
     X_bad[0, 0] = np.nan
     with pytest.raises(ValueError, match="non-finite"):
         LSSVMRegressor(seed=0).fit(X_bad, Y)
+
+
+def test_training_cap_solves_on_a_seeded_subset():
+    X, Y = _problem(80, 10)
+    grid = dict(c_grid=2.0 ** np.array([2, 8]), gamma_grid=2.0 ** np.array([-2, 0]))
+    capped = LSSVMRegressor(max_train_size=30, seed=3, **grid).fit(X, Y)
+    assert capped.alpha_.shape == (30, 2) and len(np.unique(capped.train_index_)) == 30
+    sub = LSSVMRegressor(seed=0, **grid).fit(X[capped.train_index_], Y[capped.train_index_])
+    np.testing.assert_allclose(capped.predict(X), sub.predict(X), rtol=1e-10, atol=1e-10)
+    with pytest.raises(ValueError, match="max_train_size"):
+        LSSVMRegressor(max_train_size=1)
