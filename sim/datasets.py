@@ -5,7 +5,8 @@ Three datasets mirror the data of the papers the testbed reproduces:
 ``objects10``
     Like BDH-KDC-10 (paper 000, section 4.1): ten object classes, tactile (three finger pads and the
     palm, 3 x 8 taxels each) at 25 Hz from the first contact until the lift ends, plus 50 x 50 depth
-    and RGB camera frames. Paper size: 5 grasps per class, 50 sequences.
+    and RGB camera frames. Paper size: 5 grasps per class, 50 sequences; the grasps of a class go
+    round its instances (instance ``g mod n`` for the class's grasp ``g``).
 ``bottles5``
     Like BDH-5 (paper 000, section 4.1): five bottles, each empty and full, 10 grasps each (100
     sequences), tactile only, 25 Hz, same window. The label is empty/full.
@@ -41,6 +42,7 @@ Episode arrays (keys of each ``.npz`` file):
 ``camera_t_s``              (F,) s; ``depth_m`` (F, 50, 50) float32 m; ``rgb`` (F, H, W, 3) uint8
 ``joint_t_s``               (P,) s; ``joint_pos_rad`` (P, n_joints) rad; ``joint_names`` (n_joints,)
 ``label`` ``class_name``    class index into the manifest's ``class_names`` and its name
+``object_class``            the class ``sim.grasp`` gives the instance (for bottles: the bottle)
 ``object_id`` ``object_name``  index into the dataset's object list and the instance name
 ``individual`` ``grasp``    grip-style index and repetition index
 ``seed`` ``lifted``         episode seed, whether the object was lifted
@@ -99,7 +101,8 @@ DATASETS: dict[str, dict[str, Any]] = {
     "objects10": {
         "description": "ten object classes, tactile + depth + RGB, first contact to end of lift (BDH-KDC-10)",
         "objects_key": "objects10",
-        "grasps_per_object": 5,        # paper 000: 50 sequences over 10 classes
+        "label": "class",
+        "grasps_per_class": 5,         # paper 000: 50 sequences over 10 classes; cycles over a class's instances
         "individuals": 1,
         "tactile_rate_hz": 25.0,       # paper 000: BDH tactile sampled at 25 Hz
         "window": "contact_to_lift",   # paper 000: "from the initial object contact until the lifting ceases"
@@ -107,11 +110,12 @@ DATASETS: dict[str, dict[str, Any]] = {
         "camera": True,
         "camera_frames": None,         # keep every frame the episode renders
         "drop_failed": True,           # paper 000 records valid grasps only
-        "quick": {"grasps_per_object": 2},
+        "quick": {"grasps_per_class": 2},
     },
     "bottles5": {
         "description": "five bottles x empty/full, tactile only, first contact to end of lift (BDH-5)",
         "objects_key": "bottles5",
+        "label": "fill",               # paper 000 Table 1: BDH-5 has 2 classes, empty and full
         "grasps_per_object": 10,       # paper 000: "each bottle is grasped for 10 times"
         "individuals": 1,
         "tactile_rate_hz": 25.0,       # paper 000: "The sampling frequency is 25Hz"
@@ -125,6 +129,7 @@ DATASETS: dict[str, dict[str, Any]] = {
     "dictionary15": {
         "description": "15 objects x individuals, stable 4 s hold at 250 Hz (1000 samples), tactile + one frame",
         "objects_key": "dictionary15",
+        "label": "class",
         "grasps_per_object": 1,        # paper 001: one recording per object and individual
         "individuals": 4,              # paper 001: "several individuals"; the testbed uses 4 grip styles
         "tactile_rate_hz": 250.0,      # paper 001: "sampled at 250 Hz"
@@ -190,14 +195,58 @@ def dataset_config(name: str, quick: bool = False, seed: int = 0) -> dict[str, A
     return json.loads(json.dumps(config, sort_keys=True))
 
 
+def _object_labels(config: dict[str, Any]) -> list[str]:
+    """The label name of every object instance: its class (``sim.grasp.object_class``), or for the
+    ``fill`` rule (bottles) the ``empty`` / ``full`` suffix of its name."""
+    if config["label"] == "fill":
+        labels = []
+        for obj in config["objects"]:
+            fill = obj.rsplit("_", 1)[-1]
+            if fill not in ("empty", "full"):
+                raise DatasetConfigError(f"object {obj!r} of dataset {config['dataset']!r} does not end in "
+                                         f"'_empty' or '_full'")
+            labels.append(fill)
+        return labels
+    grasp = _grasp_module()
+    return [str(grasp.object_class(obj)) for obj in config["objects"]]
+
+
+def _class_names(config: dict[str, Any]) -> list[str]:
+    """Label names in order of first appearance in the object list."""
+    names: list[str] = []
+    for label in _object_labels(config):
+        if label not in names:
+            names.append(label)
+    return names
+
+
 def _episode_plan(config: dict[str, Any]) -> list[dict[str, Any]]:
-    """The ordered list of episodes: object-major, then individual, then repetition."""
-    plan = []
-    for object_id, obj in enumerate(config["objects"]):
-        for individual in range(int(config["individuals"])):
-            for grasp_index in range(int(config["grasps_per_object"])):
-                plan.append({"index": len(plan), "object": obj, "object_id": object_id,
-                             "individual": individual, "grasp": grasp_index})
+    """The ordered list of episodes.
+
+    With ``grasps_per_object``: object-major, then individual, then repetition. With
+    ``grasps_per_class``: class-major (first-appearance order), repetition ``g`` grasping the class's
+    instance ``g mod n_instances``, then individual.
+    """
+    labels = _object_labels(config)
+    class_names = _class_names(config)
+    plan: list[dict[str, Any]] = []
+
+    def add(object_id: int, individual: int, grasp_index: int) -> None:
+        plan.append({"index": len(plan), "object": config["objects"][object_id], "object_id": object_id,
+                     "label": class_names.index(labels[object_id]), "individual": individual,
+                     "grasp": grasp_index})
+
+    if "grasps_per_class" in config:
+        for cls in class_names:
+            instances = [i for i, lab in enumerate(labels) if lab == cls]
+            for g in range(int(config["grasps_per_class"])):
+                for individual in range(int(config["individuals"])):
+                    add(instances[g % len(instances)], individual, g)
+    else:
+        for object_id in range(len(config["objects"])):
+            for individual in range(int(config["individuals"])):
+                for g in range(int(config["grasps_per_object"])):
+                    add(object_id, individual, g)
     return plan
 
 
@@ -211,22 +260,12 @@ def episode_seeds(name: str, seed: int, n: int) -> list[int]:
     return [int(child.generate_state(1, dtype=np.uint32)[0]) for child in root.spawn(n)]
 
 
-def _class_names(config: dict[str, Any]) -> list[str]:
-    grasp = _grasp_module()
-    names: list[str] = []
-    for obj in config["objects"]:
-        cls = str(grasp.object_class(obj))
-        if cls not in names:
-            names.append(cls)
-    return names
-
-
 @dataclass
 class Manifest:
     """The content of ``manifest.json``: what a dataset directory holds and how it was made.
 
     ``episodes`` is a list of dicts sorted by ``index`` with keys ``index``, ``file``, ``object``,
-    ``object_id``, ``class``, ``label``, ``individual``, ``grasp``, ``seed``, ``lifted``,
+    ``object_id``, ``object_class``, ``class`` (the label's name), ``label``, ``individual``, ``grasp``, ``seed``, ``lifted``,
     ``n_tactile_frames``, ``n_camera_frames`` and ``sha256``.
     """
 
@@ -322,7 +361,7 @@ def _jsonable(value: Any) -> Any:
     return repr(value)
 
 
-def _episode_arrays(episode: Any, plan_entry: dict, label: int, seed: int,
+def _episode_arrays(episode: Any, plan_entry: dict, label: int, class_name: str, seed: int,
                     config: dict[str, Any]) -> dict[str, np.ndarray]:
     """The arrays of one episode file, checked for the shapes the loader relies on."""
     t = np.asarray(episode.tactile_t_s, dtype=np.float64)
@@ -359,7 +398,8 @@ def _episode_arrays(episode: Any, plan_entry: dict, label: int, seed: int,
         joint_pos_rad=np.asarray(episode.joint_pos_rad, dtype=np.float64),
         joint_names=np.array([str(j) for j in episode.joint_names], dtype=np.str_),
         label=np.array(label, dtype=np.int64),
-        class_name=np.array(str(episode.object_class)),
+        class_name=np.array(class_name),
+        object_class=np.array(str(episode.object_class)),
         object_id=np.array(plan_entry["object_id"], dtype=np.int64),
         object_name=np.array(plan_entry["object"]),
         individual=np.array(plan_entry["individual"], dtype=np.int64),
@@ -470,18 +510,19 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
             entry["object"], seed=ep_seed, individual=entry["individual"],
             tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
             hold_s=float(config["hold_s"]), camera=bool(config["camera"]), recorder=recorder)
-        cls = str(episode.object_class)
-        if cls not in class_names:
-            raise DatasetError(f"episode of {entry['object']!r} reports class {cls!r}, "
-                               f"not one of the dataset's classes {class_names}")
-        label = class_names.index(cls)
-        arrays = _episode_arrays(episode, entry, label, ep_seed, config)
+        if str(episode.object_name) != entry["object"]:
+            raise DatasetError(f"episode {entry['index']}: asked to grasp {entry['object']!r}, "
+                               f"the episode reports {episode.object_name!r}")
+        label = entry["label"]
+        cls = class_names[label]
+        arrays = _episode_arrays(episode, entry, label, cls, ep_seed, config)
         file_name = _file_name(entry)
         path = directory / file_name
         _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
         manifest.episodes.append({
             "index": entry["index"], "file": file_name, "object": entry["object"],
-            "object_id": entry["object_id"], "class": cls, "label": label,
+            "object_id": entry["object_id"], "object_class": str(episode.object_class),
+            "class": cls, "label": label,
             "individual": entry["individual"], "grasp": entry["grasp"], "seed": ep_seed,
             "lifted": bool(episode.lifted), "n_tactile_frames": int(arrays["tactile_t_s"].shape[0]),
             "n_camera_frames": int(arrays["camera_t_s"].shape[0]), "sha256": _sha256(path),

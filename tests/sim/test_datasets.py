@@ -18,17 +18,20 @@ import pytest
 from sim import datasets
 
 PHASES = ("approach", "close", "lift", "hold", "release")
+CLASSES10 = [f"thing{i}" for i in range(10)]
 OBJECTS = {
-    "objects10": [f"thing{i}" for i in range(10)],
+    "objects10": [f"{c}_{k}" for c in CLASSES10 for k in range(3)],   # three instances per class
     "bottles5": [f"bottle{b}_{fill}" for b in "abcde" for fill in ("empty", "full")],
     "dictionary15": [f"item{i:02d}" for i in range(15)],
 }
-NEVER_LIFTED = "thing3"   # the stand-in's failed grasp, to check how failures are kept and dropped
+NEVER_LIFTED = "thing3_1"   # the stand-in's failed grasp, to check how failures are kept and dropped
 
 
 def fake_class(name: str) -> str:
     if name.startswith("bottle"):
-        return name.split("_")[1]
+        return "bottle"          # the bottles' label (empty/full) must not depend on it
+    if name.startswith("thing"):
+        return name.rsplit("_", 1)[0]
     return name
 
 
@@ -79,8 +82,9 @@ def make_episode(object_name, *, seed, individual, rate_hz, window, hold_s, came
     rng = np.random.default_rng(seed)
     n = int(round(hold_s * rate_hz)) if window == "hold" else int(rng.integers(4, 9))
     t = np.arange(n) / rate_hz
-    true_n = rng.random((n, 4, 3, 8)) * (1.0 + individual)
-    reading = true_n + rng.normal(0.0, 0.01, true_n.shape)
+    # mostly untouched taxels, as on real pads (and quick to compress)
+    true_n = (rng.random((n, 4, 3, 8)) < 0.1) * 0.5 * (1.0 + individual)
+    reading = true_n + 0.01 * (rng.random(true_n.shape) < 0.05)
     n_cam = 2 if camera else 0
     return FakeEpisode(
         object_name=object_name, object_class=fake_class(object_name), individual=individual, seed=seed,
@@ -179,7 +183,7 @@ def test_corrupt_or_missing_episode_file_is_named(fake, tmp_path):
 
 def test_config_mismatch_is_reported(fake, tmp_path):
     datasets.collect("objects10", tmp_path, quick=True, seed=0)
-    with pytest.raises(datasets.DatasetConfigError, match="grasps_per_object: on disk 2, requested 5"):
+    with pytest.raises(datasets.DatasetConfigError, match="grasps_per_class: on disk 2, requested 5"):
         datasets.ensure("objects10", tmp_path, quick=False, seed=0)
     with pytest.raises(datasets.DatasetConfigError, match="seed: on disk 0, requested 3"):
         datasets.collect("objects10", tmp_path, quick=True, seed=3)
@@ -198,17 +202,19 @@ def test_ensure_collects_once_then_reuses(fake, tmp_path):
 
 def test_load_gives_the_generated_arrays_and_drops_failed_grasps(fake, tmp_path):
     manifest = datasets.collect("objects10", tmp_path, quick=True, seed=0)
-    assert manifest.n_failed == 2                            # both grasps of NEVER_LIFTED
+    # 2 grasps per class go round the instances: class k grasps instance 0 then instance 1
+    assert [e["object"] for e in manifest.episodes] == [f"{c}_{k}" for c in CLASSES10 for k in (0, 1)]
+    assert manifest.n_failed == 1                            # the one grasp of NEVER_LIFTED
     doc = json.loads((tmp_path / datasets.MANIFEST_NAME).read_text())
-    assert doc["n_failed"] == 2 and doc["complete"] and doc["class_names"] == OBJECTS["objects10"]
+    assert doc["n_failed"] == 1 and doc["complete"] and doc["class_names"] == CLASSES10
 
     ds = datasets.load("objects10", tmp_path)
-    assert ds.n_episodes == 18 and ds.n_failed_dropped == 2
+    assert ds.n_episodes == 19 and ds.n_failed_dropped == 1
     assert NEVER_LIFTED not in [ds.object_names[o] for o in ds.objects]
     full = datasets.load("objects10", tmp_path, include_failed=True)
-    assert full.n_episodes == 20 and not full.lifted[6] and not full.lifted[7]
-    # episode 6 is thing3's first grasp: object-major plan, 2 grasps per object
-    assert full.objects[6] == 3 and full.labels[6] == 3
+    assert full.n_episodes == 20 and not full.lifted[7] and full.lifted.sum() == 19
+    assert full.object_names[full.objects[7]] == NEVER_LIFTED and full.labels[7] == 3
+    assert full.labels.tolist() == [k // 2 for k in range(20)]
 
     for e in range(full.n_episodes):
         entry = manifest.episodes[e]
@@ -219,7 +225,7 @@ def test_load_gives_the_generated_arrays_and_drops_failed_grasps(fake, tmp_path)
         assert np.array_equal(full.depth_m[e], expect.depth_m[0])
         assert np.array_equal(full.rgb[e], expect.rgb[0])
         assert np.array_equal(full.joint_pos_rad[e], expect.joint_pos_rad)
-        assert full.labels[e] == OBJECTS["objects10"].index(entry["object"])
+        assert full.class_names[full.labels[e]] == entry["object"].rsplit("_", 1)[0] == entry["object_class"]
     lengths = np.diff(full.episode_offsets)
     assert np.array_equal(full.sequence_ids, np.repeat(np.arange(20), lengths))
     assert np.array_equal(full.frame_labels, full.labels[full.sequence_ids])
@@ -231,6 +237,7 @@ def test_bottles_labels_and_dictionary_shape(fake, tmp_path):
     b = datasets.load("bottles5", tmp_path / "b")
     assert b.class_names == ["empty", "full"] and b.depth_m is None
     names = [b.object_names[o] for o in b.objects]
+    assert b.n_episodes == 10 * 2 and len(set(names)) == 10
     assert all(b.class_names[lab] == n.split("_")[1] for lab, n in zip(b.labels, names))
 
     datasets.collect("dictionary15", tmp_path / "d", quick=True, seed=0)
@@ -240,6 +247,16 @@ def test_bottles_labels_and_dictionary_shape(fake, tmp_path):
     assert np.array_equal(d.individuals, np.tile([0, 1], 15))
     manifest = datasets.read_manifest(tmp_path / "d")
     assert all(e["n_camera_frames"] == 1 for e in manifest.episodes)
+    # the loaded dataset is what the dictionary learners read
+    from learners.features import dictionary_arrays
+
+    arrays = dictionary_arrays(d)
+    assert arrays["pressure"].shape == (15, 2, 1000, 4)
+    e = manifest.episodes[2 * 7 + 1]                        # object 7, individual 1
+    expect = make_episode(e["object"], seed=e["seed"], individual=1, rate_hz=250.0, window="hold",
+                          hold_s=4.0, camera=True)
+    assert np.allclose(arrays["pressure"][7, 1], expect.tactile_reading.sum(axis=(2, 3)))
+    assert np.allclose(arrays["t_s"][-1], 999 / 250.0)
 
 
 def test_unknown_dataset_lists_valid_ones(tmp_path):
