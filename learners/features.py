@@ -202,6 +202,14 @@ def hue_histogram(rgb: Any, *, n_bins: int = 12, regions: tuple[int, int] = (1, 
     Bin ``k`` is centred on hue ``k / n_bins`` (with 12 bins: red in bin 0, green in bin 4, blue in
     bin 8); each pixel votes its saturation, shared linearly between the two nearest bins (circular).
     Output (N, ry*rx*n_bins), each region's block L1-normalised (a grey region gives zeros).
+
+    >>> red = np.zeros((4, 6, 3), np.uint8)
+    >>> red[..., 0] = 255
+    >>> hue_histogram(red)[:5]
+    array([1., 0., 0., 0., 0.])
+    >>> top_red_bottom_blue = np.concatenate([red, red[..., ::-1]])
+    >>> np.flatnonzero(hue_histogram(top_red_bottom_blue, regions=(2, 1)))
+    array([ 0, 20])
     """
     arr, single = _images(rgb, "hue_histogram", 3)
     hue, saturation = hue_saturation(arr)
