@@ -81,10 +81,12 @@ _INFINITE_PLANE_HALF_EXTENT_M = 5.0
 # colour (MJCF reference, geom/rgba: "if different from the internal default, it takes precedence
 # over the material").
 _MJ_DEFAULT_GEOM_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
-# Rows of body transforms kept before they are sent as one column batch. One ``send_columns`` per
-# body per batch instead of one ``log`` per body per step makes ``log_bodies`` about two orders of
-# magnitude cheaper (measured: ~700 us vs ~5 us per step for 10 bodies).
-_DEFAULT_BODY_BATCH_ROWS = 128
+# Rows of body transforms and of scalars kept per entity before they are sent as one column
+# batch. One ``send_columns`` per entity per batch instead of one ``log`` per entity per row makes
+# ``log_bodies`` and ``log_scalars`` one to two orders of magnitude cheaper (measured on the
+# development machine: ~700 us vs ~20-35 us per step for 10 bodies; ~50 us vs ~1-5 us per row of
+# scalars).
+_DEFAULT_BATCH_ROWS = 128
 # A live viewer should not lag behind by a whole batch: flush at least this often (wall clock).
 _SPAWN_FLUSH_PERIOD_S = 0.1
 
@@ -247,6 +249,27 @@ class _BodyBuffer:
         self.n = 0
 
 
+class _ScalarBuffer:
+    """Scalar rows of one entity, sent as one column batch; every row has ``width`` values."""
+
+    def __init__(self, path: str, width: int):
+        self.path = path
+        self.width = width
+        self.time_ns: list[int] = []
+        self.values: list[np.ndarray] = []
+
+    def flush(self, rec: rr.RecordingStream) -> None:
+        n = len(self.time_ns)
+        if n == 0:
+            return
+        index = [rr.TimeColumn(SIM_TIMELINE, duration=np.array(self.time_ns, dtype="timedelta64[ns]"))]
+        flat = np.concatenate(self.values)
+        columns = rr.Scalars.columns(scalars=flat).partition(np.full(n, self.width))
+        rec.send_columns(self.path, indexes=index, columns=columns)
+        self.time_ns.clear()
+        self.values.clear()
+
+
 # ----------------------------------------------------------------------------------------------
 # Geometry
 # ----------------------------------------------------------------------------------------------
@@ -383,9 +406,10 @@ class Recorder:
     recording_id:
         rerun recording id; give the same one to several recorders to merge them in the viewer.
         Default: a fresh random id.
-    body_batch_rows:
-        How many steps of body transforms :meth:`log_bodies` keeps before sending them as one
-        batch (they are also sent by :meth:`flush` and :meth:`close`).
+    batch_rows:
+        How many rows :meth:`log_bodies` and :meth:`log_scalars` keep per entity before sending
+        them as one batch (all kept rows are also sent by :meth:`flush` and :meth:`close`, and
+        every 0.1 s of wall time when a viewer is attached).
 
     Use as a context manager: leaving the block normally closes the recording; leaving it by an
     exception discards it, so nothing is left at ``path``.
@@ -398,10 +422,10 @@ class Recorder:
         spawn: bool = False,
         recording_id: str | None = None,
         *,
-        body_batch_rows: int = _DEFAULT_BODY_BATCH_ROWS,
+        batch_rows: int = _DEFAULT_BATCH_ROWS,
     ):
-        if body_batch_rows < 1:
-            raise ValueError(f"body_batch_rows must be >= 1, got {body_batch_rows}")
+        if batch_rows < 1:
+            raise ValueError(f"batch_rows must be >= 1, got {batch_rows}")
         self.app_id = app_id
         self.path: Path | None = Path(path) if path is not None else None
         self.spawn = bool(spawn)
@@ -411,9 +435,10 @@ class Recorder:
         self._time_s = 0.0
         self._time_ns = 0
         self._rr_time_ns: int | None = None  # the time rerun was last told
-        self._body_batch_rows = int(body_batch_rows)
+        self._batch_rows = int(batch_rows)
         self._layouts: dict[str, _BodyLayout] = {}
         self._buffers: dict[str, _BodyBuffer] = {}
+        self._scalar_buffers: dict[str, _ScalarBuffer] = {}
         self._series_named: set[str] = set()
         self._last_flush_wall_s = time.monotonic()
         if self.path is None and not self.spawn:
@@ -553,7 +578,7 @@ class Recorder:
         """Log every recorded body's pose (relative to its parent body) at the current time.
 
         Reads ``data.xpos``, ``data.xquat`` and ``data.xmat`` once (call after ``mj_step`` or
-        ``mj_kinematics``). The rows are kept and sent in batches, see ``body_batch_rows``.
+        ``mj_kinematics``). The rows are kept and sent in batches, see ``batch_rows``.
         """
         rec = self._stream()
         if rec is None:
@@ -567,7 +592,7 @@ class Recorder:
             raise ValueError(f"data has {data.xpos.shape[0]} bodies, the model has {layout.nbody}")
         buf = self._buffers.get(root)
         if buf is None:
-            buf = self._buffers[root] = _BodyBuffer(layout, self._body_batch_rows)
+            buf = self._buffers[root] = _BodyBuffer(layout, self._batch_rows)
         t_rel, q_rel = _relative_poses(data, layout)
         i = buf.n
         buf.time_ns[i] = self._time_ns
@@ -577,10 +602,20 @@ class Recorder:
         if buf.n == buf.capacity:
             buf.flush(rec)
         elif self.spawn:
-            now = time.monotonic()
-            if now - self._last_flush_wall_s > _SPAWN_FLUSH_PERIOD_S:
-                self._last_flush_wall_s = now
-                buf.flush(rec)
+            self._flush_if_due(rec)
+
+    def _flush_if_due(self, rec: rr.RecordingStream) -> None:
+        """Keep a live viewer no more than a tenth of a second behind the simulation."""
+        now = time.monotonic()
+        if now - self._last_flush_wall_s > _SPAWN_FLUSH_PERIOD_S:
+            self._last_flush_wall_s = now
+            self._send_buffers(rec)
+
+    def _send_buffers(self, rec: rr.RecordingStream) -> None:
+        for buf in self._buffers.values():
+            buf.flush(rec)
+        for sbuf in self._scalar_buffers.values():
+            sbuf.flush(rec)
 
     # -- time series and sensors ---------------------------------------------------------------
 
@@ -590,25 +625,35 @@ class Recorder:
         values: float | Sequence[float] | np.ndarray | Mapping[str, float],
         names: Sequence[str] | None = None,
     ) -> None:
-        """Log one or more scalars at ``path`` (one plot series each).
+        """Log one or more scalars at ``path`` (one plot series each) at the current time.
 
         ``names`` labels the series (sent once per path, static); a mapping gives names and
-        values together.
+        values together. Rows are kept and sent in batches, see ``batch_rows``.
         """
-        rec = self._temporal()
+        rec = self._stream()
         if rec is None:
             return
         if isinstance(values, Mapping):
             names = list(values.keys())
             values = list(values.values())
-        arr = np.asarray(values, dtype=np.float64).reshape(-1)
+        arr = np.array(values, dtype=np.float64).reshape(-1)  # a copy: the caller may reuse its array
         if names is not None and path not in self._series_named:
             names = [str(n) for n in names]
             if len(names) != arr.size:
                 raise ValueError(f"{path}: {len(names)} names for {arr.size} values")
             rec.log(path, rr.SeriesLines(names=names), static=True)
             self._series_named.add(path)
-        rec.log(path, rr.Scalars(arr))
+        buf = self._scalar_buffers.get(path)
+        if buf is None or buf.width != arr.size:
+            if buf is not None:
+                buf.flush(rec)
+            buf = self._scalar_buffers[path] = _ScalarBuffer(path, arr.size)
+        buf.time_ns.append(self._time_ns)
+        buf.values.append(arr)
+        if len(buf.time_ns) >= self._batch_rows:
+            buf.flush(rec)
+        elif self.spawn:
+            self._flush_if_due(rec)
 
     def log_image(self, path: str, rgb_uint8: np.ndarray) -> None:
         """Log an (H, W, 3) RGB or (H, W, 4) RGBA ``uint8`` image, e.g. from ``mujoco.Renderer``."""
@@ -701,8 +746,7 @@ class Recorder:
         rec = self._stream()
         if rec is None:
             return
-        for buf in self._buffers.values():
-            buf.flush(rec)
+        self._send_buffers(rec)
         rec.flush()
 
     def close(self) -> None:
@@ -712,8 +756,7 @@ class Recorder:
             self._closed = True
             return
         try:
-            for buf in self._buffers.values():
-                buf.flush(rec)
+            self._send_buffers(rec)
             rec.flush()
             rec.disconnect()  # closes the file sink, which then writes its footer
         except BaseException:
@@ -733,6 +776,7 @@ class Recorder:
         self._rec = None
         self._closed = True
         self._buffers.clear()
+        self._scalar_buffers.clear()
         if self._finalizer is not None:
             self._finalizer.detach()
         if rec is not None:

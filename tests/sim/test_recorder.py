@@ -62,12 +62,12 @@ def _quat_to_mat(q_xyzw: np.ndarray) -> np.ndarray:
     return m.reshape(3, 3)
 
 
-def _run(model, path, n_steps, body_batch_rows, rng):
+def _run(model, path, n_steps, batch_rows, rng):
     """Step the chain with random torques, recording bodies and a scalar every step."""
     data = mujoco.MjData(model)
     data.qvel[:2] = [3.0, -2.0]  # rad/s, enough to swing the chain visibly within 25 steps
     times, xpos, xquat = [], [], []
-    with Recorder(path, app_id="test", body_batch_rows=body_batch_rows) as rec:
+    with Recorder(path, app_id="test", batch_rows=batch_rows) as rec:
         rec.log_model(model)
         for _ in range(n_steps):
             data.ctrl[:] = 0.0
@@ -116,7 +116,7 @@ def test_bodies_read_back_at_every_step_with_world_poses(model, tmp_path):
     n_steps = 25
     out = tmp_path / "chain.rrd"
     # 8-row batches: three full batches and a partial one sent by close().
-    times, xpos, xquat = _run(model, out, n_steps, body_batch_rows=8, rng=np.random.default_rng(7))
+    times, xpos, xquat = _run(model, out, n_steps, batch_rows=8, rng=np.random.default_rng(7))
     logs = read_recording(out)
 
     expected_geoms = {
@@ -218,11 +218,12 @@ def test_skipped_bodies_leave_their_subtree_out(model, tmp_path):
         Recorder(tmp_path / "bad.rrd", app_id="test").log_model(model, skip_bodies=["wrist"])
 
 
-def test_scalars_read_back_with_their_times_and_names(tmp_path):
+@pytest.mark.parametrize("batch_rows", [1, 2, 128])
+def test_scalars_read_back_with_their_times_and_names(tmp_path, batch_rows):
     out = tmp_path / "scalars.rrd"
-    times_s = [0.0, 0.1, 0.25, 1.5, 1.5]
+    times_s = [0.0, 0.1, 0.25, 1.5, 1.5]  # two rows at one time keep their order
     values = [[1.0, -2.0], [3.5, 1e-9], [np.pi, 2.0], [0.0, -0.0], [7.0, 8.0]]
-    with Recorder(out, app_id="test") as rec:
+    with Recorder(out, app_id="test", batch_rows=batch_rows) as rec:
         for t, v in zip(times_s, values):
             rec.set_time(t)
             rec.log_scalars("metrics/pair", v, names=["left", "right"])
@@ -403,7 +404,7 @@ def test_time_starts_at_zero_and_rows_stay_on_the_timeline(tmp_path):
 def test_log_bodies_without_log_model_records_every_body(model, tmp_path):
     out = tmp_path / "bodies.rrd"
     data = mujoco.MjData(model)
-    with Recorder(out, app_id="test", body_batch_rows=1) as rec:
+    with Recorder(out, app_id="test", batch_rows=1) as rec:
         for step in range(4):
             mujoco.mj_step(model, data)
             rec.set_time(data.time)
@@ -414,3 +415,17 @@ def test_log_bodies_without_log_model_records_every_body(model, tmp_path):
     logs = read_recording(out)
     assert {p for p in logs if p.startswith("world")} == set(BODY_PATHS.values())
     assert all(logs[p].n_rows == 4 for p in BODY_PATHS.values())
+
+
+def test_scalar_rows_of_changing_width_keep_their_order(tmp_path):
+    out = tmp_path / "width.rrd"
+    reused = np.zeros(2)
+    with Recorder(out, app_id="test", batch_rows=3) as rec:
+        for step, width in enumerate([2, 2, 3, 2]):
+            rec.set_time(0.01 * step)
+            reused[:] = step  # the recorder must copy, not keep a view of the caller's array
+            rec.log_scalars("metrics/v", np.full(width, float(step)) if width == 3 else reused)
+    log = read_recording(out)["metrics/v"]
+    np.testing.assert_allclose(log.times_s, [0.0, 0.01, 0.02, 0.03], atol=1e-9)
+    assert [row.tolist() for row in log.columns["Scalars:scalars"]] == [
+        [0.0, 0.0], [1.0, 1.0], [2.0, 2.0, 2.0], [3.0, 3.0]]
