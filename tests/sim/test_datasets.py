@@ -273,3 +273,25 @@ def test_progress_wraps_the_pending_episodes(fake, tmp_path):
 
     datasets.collect("objects10", tmp_path, quick=True, seed=0, progress=progress)
     assert seen == {"total": 20, "desc": "collect objects10"}
+
+
+def test_crash_between_episode_file_and_manifest_leaves_a_resumable_directory(fake, monkeypatch, tmp_path):
+    datasets.collect("bottles5", tmp_path / "whole", quick=True, seed=4)
+    real_write = datasets._write_manifest
+    calls = []
+
+    def crash_on_fifth(directory, manifest):
+        calls.append(len(manifest.episodes))
+        if len(calls) == 5:
+            raise KeyboardInterrupt("killed while writing the manifest")
+        real_write(directory, manifest)
+
+    monkeypatch.setattr(datasets, "_write_manifest", crash_on_fifth)
+    with pytest.raises(KeyboardInterrupt):
+        datasets.collect("bottles5", tmp_path / "cut", quick=True, seed=4)
+    monkeypatch.setattr(datasets, "_write_manifest", real_write)
+    # episode 4's file exists but the manifest lists 4 episodes; a stale temporary is cleaned up too
+    assert len(datasets.read_manifest(tmp_path / "cut").episodes) == 4
+    (tmp_path / "cut" / ".0007_bottle4_full_i0_g1.npz.x1y2.tmp").write_bytes(b"half")
+    datasets.collect("bottles5", tmp_path / "cut", quick=True, seed=4)
+    assert digests(tmp_path / "cut") == digests(tmp_path / "whole")
