@@ -1,1 +1,6 @@
 """Scenarios of the testbed (one module each, listed in ``scenarios.registry``) and the ``testbed`` CLI."""
+
+import os
+
+# Headless rendering by default; must be set before mujoco is first imported (see sim/__init__.py).
+os.environ.setdefault("MUJOCO_GL", "egl")

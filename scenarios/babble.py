@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+import mujoco
 import numpy as np
 
 from sim.controllers import VelocityPrimitiveBabbling
@@ -26,7 +27,11 @@ def default_config() -> dict:
         "primitive_duration_s": 1.0,   # D of eq. 10
         "v_min_rad_s": -0.6,
         "v_max_rad_s": 0.6,
-        "actuator_mode": "velocity",   # the paper commands joint velocities
+        # the paper commands joint velocities; the iCub's velocity interface integrates them into
+        # position set-points of its joint servos, which hold the arm against gravity ("velocity"
+        # drives pure velocity servos instead, under which the arm sags)
+        "actuator_mode": "position",
+        "start_pose_rad": [-0.6, 0.6, 0.3, 0.9],  # arm raised in front of the head camera
         "payload_kg": 0.0,
         "record_rate_hz": 30.0,
         "stream_overrides": [],        # e.g. ["wrench.rate_hz=500", "depth.enabled=false"]
@@ -44,6 +49,10 @@ def run(config: dict, ctx: RunContext) -> dict:
     model = scene.model
     ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
     data = scene.make_data()
+    data.qpos[scene.joint_qpos_indices()] = config["start_pose_rad"]
+    if config["actuator_mode"] == "position":
+        data.ctrl[:] = config["start_pose_rad"]
+    mujoco.mj_forward(model, data)
     q0 = data.qpos[scene.joint_qpos_indices()].copy()
     babble = VelocityPrimitiveBabbling(rng_ctrl, ranges, v_min=config["v_min_rad_s"], v_max=config["v_max_rad_s"],
                                        duration_s=config["primitive_duration_s"], q_start=q0)

@@ -25,12 +25,13 @@ __all__ = ["Scene", "SCENES", "build_scene", "build_identify_scene", "ARM_JOINTS
 #: joint names of the 4-DoF arm, in qpos order
 ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
 
-# Gains of the joint servos. Position: kp in N m/rad, kv in N m s/rad, chosen for a settling time of a
-# few tenths of a second on links of 0.1-1 kg at 0.1-0.3 m (iCub low-level PID runs at 1 kHz with
-# comparable stiffness); velocity servo kv in N m s/rad.
-POSITION_KP_NM_PER_RAD = 20.0
-POSITION_KV_NMS_PER_RAD = 1.0
+# Velocity-servo gain (N m s/rad): with the armature below, the joint-space inertias are 0.02-0.08
+# kg m^2, so kv dt / I stays below 0.1 (explicitly stable) and a velocity step settles in ~20 ms.
 VELOCITY_KV_NMS_PER_RAD = 2.0
+# Reflected rotor inertia (kg m^2) of each arm joint: the iCub shoulder/elbow use frameless brushless
+# motors (rotor inertia about 1e-6 kg m^2) behind 100:1 harmonic drives, i.e. about 1e-6 * 100^2.
+# The URDF omits it; it changes the joint-space inertia only, not what the F/T sensor measures.
+ARM_ARMATURE_KG_M2 = 0.01
 
 
 @dataclass
@@ -90,6 +91,7 @@ def set_actuator_mode(spec: mujoco.MjSpec, mode: str, joints=ARM_JOINTS) -> None
     """Make the joint actuators position servos, velocity servos or plain torque motors.
 
     ``ctrl`` is then the target angle (rad), the target velocity (rad/s) or the torque (N m).
+    Position servos keep the gains of the model file.
     """
     valid = ("position", "velocity", "torque")
     if mode not in valid:
@@ -101,7 +103,6 @@ def set_actuator_mode(spec: mujoco.MjSpec, mode: str, joints=ARM_JOINTS) -> None
             raise ValueError(f"no actuator drives joint {joint!r}")
         jnt = spec.joint(joint)
         if mode == "position":
-            act.set_to_position(kp=POSITION_KP_NM_PER_RAD, kv=POSITION_KV_NMS_PER_RAD)
             act.ctrlrange = np.array(jnt.range, dtype=float)
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         elif mode == "velocity":
@@ -124,16 +125,20 @@ def _exact_acceleration_integrator(spec: mujoco.MjSpec) -> None:
 
 def build_identify_scene(rng: np.random.Generator, *, actuator_mode: str = "position",
                          payload_kg: float | list = 0.0, payload_radius_m: float = 0.03,
-                         inertia_perturbation: float = 0.0, light_jitter: float = 0.1) -> Scene:
+                         inertia_perturbation: float = 0.0, light_jitter: float = 0.1,
+                         armature_kg_m2: float = ARM_ARMATURE_KG_M2) -> Scene:
     """The 4-DoF arm on its fixed torso with the head camera (``models/arm4/scene.xml``).
 
     ``payload_kg``: a sphere of this mass held in the hand (a [low, high] pair draws it uniformly).
     ``inertia_perturbation``: relative standard deviation of multiplicative noise on each link's mass
     and inertia (the simulated arm then differs from the nominal CAD values the analytic model uses).
     ``light_jitter``: relative random change of light intensity and direction.
+    ``armature_kg_m2``: reflected rotor inertia on each arm joint (keeps explicit Euler stable).
     """
     spec = load_spec(model_path("arm4", "scene.xml"))
     _exact_acceleration_integrator(spec)
+    for joint in ARM_JOINTS:
+        spec.joint(joint).armature = armature_kg_m2
     set_actuator_mode(spec, actuator_mode)
     info: dict[str, Any] = {"actuator_mode": actuator_mode}
     if isinstance(payload_kg, (list, tuple)):

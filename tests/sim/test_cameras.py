@@ -1,0 +1,77 @@
+"""Depth reads metric distance; the vision stream's pixel follows the hand."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim.runner import CameraSampler
+from sim.scenes import build_identify_scene
+
+WALL_XML = """
+<mujoco>
+  <visual><map znear="0.01" zfar="20"/></visual>
+  <worldbody>
+    <light pos="0 0 3"/>
+    <camera name="cam" pos="0 0 0" xyaxes="0 -1 0 0 0 1" fovy="60"/>
+    <body name="wall" pos="{d} 0 0" euler="0 0 {yaw}">
+      <geom type="box" size="0.01 5 5"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _pixel_rays(width, height, fovy_deg):
+    # camera looks along +x (world), image u to -y, v to -z; pinhole with square pixels
+    f = 0.5 * height / np.tan(np.deg2rad(fovy_deg) / 2)
+    u = np.arange(width) + 0.5 - width / 2
+    v = np.arange(height) + 0.5 - height / 2
+    uu, vv = np.meshgrid(u, v)
+    return np.stack([np.full_like(uu, f), -uu, -vv], axis=-1) / f  # unit depth along the optical axis
+
+
+@pytest.mark.parametrize("distance_m,yaw_deg", [(0.8, 0.0), (2.5, 0.0), (1.2, 30.0)])
+def test_depth_of_a_wall_at_a_known_distance(distance_m, yaw_deg):
+    model = mujoco.MjModel.from_xml_string(WALL_XML.format(d=distance_m + 0.01, yaw=yaw_deg))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    cam = CameraSampler(model, "cam", width=64, height=48)
+    depth = cam.depth(data)
+    cam.close()
+    # ray (1, a, b) * z hits the plane n . p = distance, n = (cos yaw, sin yaw, 0): z = distance / (n . ray)
+    rays = _pixel_rays(64, 48, 60.0)
+    normal = np.array([np.cos(np.deg2rad(yaw_deg)), np.sin(np.deg2rad(yaw_deg)), 0.0])
+    # the wall's front face: its centre is 0.01 m (half thickness) in front of the body origin
+    plane_offset_m = (distance_m + 0.01) * normal[0] - 0.01
+    expected = plane_offset_m / (rays @ normal)
+    np.testing.assert_allclose(depth, expected, atol=1e-3)
+
+
+def test_hand_pixel_follows_the_hand():
+    scene = build_identify_scene(np.random.default_rng(0))
+    model = scene.model
+    data = scene.make_data()
+    cam = CameraSampler(model, "head_cam", width=160, height=120)
+    hand_geoms = np.array([i for i in range(model.ngeom) if (model.geom(i).name or "").startswith("hand")])
+    qidx = scene.joint_qpos_indices()
+    cam_id = model.camera("head_cam").id
+    fovy = model.cam_fovy[cam_id]
+    f = 0.5 * 120 / np.tan(np.deg2rad(fovy) / 2)
+    seen = []
+    for elbow in np.linspace(0.4, 1.3, 5):
+        data.qpos[qidx] = [-0.6, 0.6, 0.3, elbow]
+        mujoco.mj_forward(model, data)
+        uv, count = cam.centroid(data, hand_geoms)
+        assert count > 0
+        # where a pinhole camera images the centre of the hand geoms (expected value only)
+        centre = np.mean([data.geom_xpos[g] for g in hand_geoms], axis=0)
+        rel = data.cam_xmat[cam_id].reshape(3, 3).T @ (centre - data.cam_xpos[cam_id])
+        projected = np.array([80 + f * rel[0] / -rel[2], 60 - f * rel[1] / -rel[2]])
+        seen.append((uv, projected))
+    cam.close()
+    uvs = np.array([s[0] for s in seen])
+    proj = np.array([s[1] for s in seen])
+    motion, expected_motion = np.diff(uvs, axis=0), np.diff(proj, axis=0)
+    cos = np.sum(motion * expected_motion, axis=1) / (np.linalg.norm(motion, axis=1) * np.linalg.norm(expected_motion, axis=1))
+    assert np.all(cos > 0.9), cos
+    assert np.all(np.linalg.norm(uvs - proj, axis=1) < 8.0)
