@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import warnings
 from pathlib import Path
 
 import mujoco
@@ -55,6 +56,22 @@ def _sensor(data: mujoco.MjData) -> np.ndarray:
 def arm():
     model = mujoco.MjModel.from_xml_path(str(ARM4))
     return model
+
+
+@pytest.mark.parametrize("path", [ARM4, SCENE], ids=["arm4", "scene"])
+def test_compiles_without_warnings(path):
+    # compiler warnings reach Python as warnings (XML loader) or through mju_user_warning (C side)
+    c_warnings: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(c_warnings.append)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            mujoco.MjModel.from_xml_path(str(path))
+            mujoco.MjSpec.from_file(str(path)).compile()
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    assert not caught and not c_warnings, [str(w.message) for w in caught] + c_warnings
 
 
 def test_compiles_with_expected_structure(arm):
