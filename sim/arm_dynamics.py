@@ -97,10 +97,13 @@ class ArmDynamics:
     the MJCF root body (the ``chest``) and drops that body's pose in the world, so gravity is rotated
     into the chest frame here, from the chest orientation and ``opt.gravity`` of ``mj_model`` (a
     compiled model that mounts this arm, e.g. a scene) or, when it is None, of ``mjcf_path`` itself.
+    The chest must be welded to the world in that model. ``prefix`` is the name prefix the arm's
+    elements carry in ``mj_model`` (as given to MjSpec ``attach``); it also applies to models passed
+    to ``true_parameters``.
     """
 
     def __init__(self, mjcf_path: str | Path = ARM4_XML, mj_model: mujoco.MjModel | None = None,
-                 sensor_site: str = "ft_sensor", root_body: str = "chest"):
+                 sensor_site: str = "ft_sensor", root_body: str = "chest", prefix: str = ""):
         self.mjcf_path = Path(mjcf_path)
         if not self.mjcf_path.exists():
             raise FileNotFoundError(f"ArmDynamics: MJCF file {self.mjcf_path} not found")
@@ -108,16 +111,21 @@ class ArmDynamics:
         self.data = self.model.createData()
         self.mj_model = mujoco.MjModel.from_xml_path(str(self.mjcf_path)) if mj_model is None else mj_model
         mj = self.mj_model
+        self.prefix = prefix
 
         self.joint_names = tuple(self.model.names[1:])
-        missing = [n for n in self.joint_names if mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, n) < 0]
+        missing = [prefix + n for n in self.joint_names
+                   if mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, prefix + n) < 0]
         if missing:
             raise ValueError(f"ArmDynamics: joints {missing} of {self.mjcf_path} are not in the MuJoCo model")
         self.nq = self.model.nq
 
-        root_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, root_body)
+        root_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, prefix + root_body)
         if root_id < 0:
-            raise ValueError(f"ArmDynamics: root body '{root_body}' not in the MuJoCo model")
+            raise ValueError(f"ArmDynamics: root body '{prefix + root_body}' not in the MuJoCo model")
+        if mj.body_weldid[root_id] != 0:
+            raise ValueError(f"ArmDynamics: root body '{prefix + root_body}' must be welded to the world "
+                             "(gravity in its frame would otherwise depend on the state)")
         mj_data = mujoco.MjData(mj)
         mujoco.mj_kinematics(mj, mj_data)
         r_world_chest = mj_data.xmat[root_id].reshape(3, 3)
@@ -128,11 +136,12 @@ class ArmDynamics:
         if not self.model.existFrame(sensor_site):
             raise ValueError(f"ArmDynamics: site '{sensor_site}' not found in {self.mjcf_path}")
         self.sensor_frame_id = self.model.getFrameId(sensor_site)
-        site_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, sensor_site)
+        site_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, prefix + sensor_site)
         if site_id < 0:
-            raise ValueError(f"ArmDynamics: site '{sensor_site}' not in the MuJoCo model")
-        self.sensor_body = mj.body(mj.site_bodyid[site_id]).name
-        self.link_names = self._links_after(mj, int(mj.site_bodyid[site_id]))
+            raise ValueError(f"ArmDynamics: site '{prefix + sensor_site}' not in the MuJoCo model")
+        self.link_names = tuple(name[len(prefix):] for name in
+                                self._links_after(mj, int(mj.site_bodyid[site_id])))
+        self.sensor_body = self.link_names[0]
         self.link_frame_ids = []
         for name in self.link_names:
             if not self.model.existFrame(name, pin.FrameType.BODY):
@@ -160,9 +169,12 @@ class ArmDynamics:
 
     def home_qpos(self) -> np.ndarray:
         """The ``home`` keyframe's joint positions (rad) of the MuJoCo model, in Pinocchio's joint order."""
-        key = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        key = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_KEY, self.prefix + "home")
+        if key < 0:
+            key = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_KEY, "home")
         qpos = self.mj_model.key_qpos[key] if key >= 0 else self.mj_model.qpos0
-        return np.array([qpos[self.mj_model.jnt_qposadr[self.mj_model.joint(n).id]] for n in self.joint_names])
+        return np.array([qpos[self.mj_model.jnt_qposadr[self.mj_model.joint(self.prefix + n).id]]
+                         for n in self.joint_names])
 
     def _check(self, q, v, a) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         out = []
@@ -287,9 +299,9 @@ class ArmDynamics:
         mujoco.mj_kinematics(mj, data)
         params = []
         for link in self.link_names:
-            link_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, link)
+            link_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, self.prefix + link)
             if link_id < 0:
-                raise ValueError(f"ArmDynamics.true_parameters: body '{link}' not in the given model")
+                raise ValueError(f"ArmDynamics.true_parameters: body '{self.prefix + link}' not in the given model")
             p_link, r_link = data.xpos[link_id], data.xmat[link_id].reshape(3, 3)
             total = np.zeros(N_PARAMS_PER_LINK)
             for b in range(link_id, mj.nbody):

@@ -179,6 +179,35 @@ def test_mount_orientation_comes_from_the_given_model():
     np.testing.assert_allclose(dyn_tilted.sensor_regressor(q, v, a) @ dyn_tilted.true_parameters(), x, atol=1e-8)
 
 
+def test_arm_attached_into_another_model_with_a_prefix():
+    """A composed scene: the arm attached with a name prefix at a tilted frame next to a free box."""
+    world = mujoco.MjSpec()
+    # attach keeps the parent's options: give the scene the arm's 1 kHz implicitfast settings
+    world.option.timestep = 0.001
+    world.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    box = world.worldbody.add_body(name="box", pos=[1.0, 0.0, 0.1])
+    box.add_freejoint()
+    box.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 0.05, 0.05], mass=0.2)
+    mount = world.worldbody.add_frame(pos=[0.0, 0.0, 0.8], quat=[0.9659258, 0.0, 0.258819, 0.0])
+    world.attach(mujoco.MjSpec.from_file(str(ARM4_XML)), prefix="arm/", frame=mount)
+    model = _no_contact(world.compile())
+    dyn_attached = ArmDynamics(mj_model=model, prefix="arm/")
+    assert dyn_attached.link_names == ("upper_arm", "forearm")
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(4)
+    adr = [model.jnt_qposadr[model.joint("arm/" + n).id] for n in dyn_attached.joint_names]
+    dof = [model.jnt_dofadr[model.joint("arm/" + n).id] for n in dyn_attached.joint_names]
+    for q, v, a in zip(*dyn_attached.sample_states(rng, 10)):
+        mujoco.mj_resetData(model, data)
+        data.qpos[adr], data.qvel[dof], data.qacc[dof] = q, v, a
+        mujoco.mj_inverse(model, data)
+        x = np.concatenate([data.sensor("arm/ft_force").data, data.sensor("arm/ft_torque").data])
+        np.testing.assert_allclose(dyn_attached.sensor_regressor(q, v, a) @ dyn_attached.true_parameters(), x,
+                                   atol=1e-8)
+    with pytest.raises(ValueError, match=r"joints \['shoulder_pitch'"):
+        ArmDynamics(mj_model=model)  # without the prefix the arm's joints are not found
+
+
 def test_bad_input_is_named(dyn):
     with pytest.raises(ValueError, match="q must have shape"):
         dyn.sensor_regressor(np.zeros(3), np.zeros(4), np.zeros(4))
