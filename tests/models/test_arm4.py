@@ -117,7 +117,9 @@ def test_head_cam_sees_the_hand_in_front():
     assert 0.75 < data.cam_xpos[cam.id][2] < 1.0  # iCub eye height (m)
 
 
-def test_two_seconds_of_random_controls_without_warnings(arm):
+@pytest.mark.parametrize("path", [ARM4, SCENE], ids=["arm4", "scene"])
+def test_two_seconds_of_random_controls_without_warnings(path):
+    arm = mujoco.MjModel.from_xml_path(str(path))
     rng = np.random.default_rng(1234)
     data = mujoco.MjData(arm)
     mujoco.mj_resetDataKeyframe(arm, data, arm.key("home").id)
