@@ -89,6 +89,8 @@ _MJ_DEFAULT_GEOM_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 _DEFAULT_BATCH_ROWS = 128
 # A live viewer should not lag behind by a whole batch: flush at least this often (wall clock).
 _SPAWN_FLUSH_PERIOD_S = 0.1
+# How long close() waits for a live viewer to take the last data before giving up on it.
+_VIEWER_FLUSH_TIMEOUT_S = 5.0
 
 # rerun ChannelDatatype codes (rerun.encodings.ChannelDatatype) to numpy dtypes, for reading back.
 _CHANNEL_DTYPES = {
@@ -568,6 +570,65 @@ class Recorder:
                 static=True,
             )
 
+    def log_camera(
+        self,
+        model: mujoco.MjModel,
+        camera: str | int,
+        width_px: int | None = None,
+        height_px: int | None = None,
+        root: str = "world",
+        image_plane_distance_m: float = 0.1,
+    ) -> str | None:
+        """Log a MuJoCo camera as a static pinhole in its body's frame; returns its entity path.
+
+        The path is ``<body path>/cameras/<camera>``: images logged there are drawn inside the 3D
+        view (projected from the camera); the frustum alone shows where the camera looks. The
+        focal length is ``f = (height / 2) / tan(fovy / 2)`` pixels (MuJoCo's ``fovy`` is the
+        vertical field of view); a camera given by ``sensorsize``/``focal`` uses
+        ``f_x = width * focal_x / sensor_x`` (and likewise for y). The size defaults to the
+        camera's ``resolution``, else the model's offscreen buffer size. MuJoCo cameras look
+        along -z with y up (rerun's RUB). Only the pose of a ``fixed`` camera is exact; tracking
+        cameras are drawn at their model pose. Returns None for a null recorder.
+        """
+        rec = self._stream()
+        if rec is None:
+            return None
+        cam = int(camera) if isinstance(camera, (int, np.integer)) else mujoco.mj_name2id(
+            model, mujoco.mjtObj.mjOBJ_CAMERA, str(camera))
+        if not 0 <= cam < model.ncam:
+            names = [model.camera(i).name for i in range(model.ncam)]
+            raise ValueError(f"unknown camera {camera!r}; the model has {names}")
+        res = model.cam_resolution[cam]
+        if width_px is None or height_px is None:
+            if res[0] > 1 and res[1] > 1:
+                width_px, height_px = int(res[0]), int(res[1])
+            else:
+                width_px, height_px = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
+        sensor = model.cam_sensorsize[cam]
+        if sensor[0] > 0 and sensor[1] > 0:
+            focal = [width_px * model.cam_intrinsic[cam][0] / sensor[0],
+                     height_px * model.cam_intrinsic[cam][1] / sensor[1]]
+        else:
+            f = 0.5 * height_px / np.tan(0.5 * np.deg2rad(model.cam_fovy[cam]))
+            focal = [f, f]
+        body = int(model.cam_bodyid[cam])
+        name = _sanitize(model.camera(cam).name) or f"camera_{cam}"
+        path = f"{body_entity_paths(model, root)[body]}/cameras/{name}"
+        q = model.cam_quat[cam]
+        rec.log(
+            path,
+            rr.Transform3D(translation=model.cam_pos[cam], quaternion=[q[1], q[2], q[3], q[0]]),
+            rr.Pinhole(
+                width=width_px,
+                height=height_px,
+                focal_length=focal,
+                camera_xyz=rr.ViewCoordinates.RUB,
+                image_plane_distance=image_plane_distance_m,
+            ),
+            static=True,
+        )
+        return path
+
     def _set_layout(self, root: str, layout: _BodyLayout) -> None:
         buf = self._buffers.pop(root, None)
         if buf is not None and self._rec is not None:
@@ -747,7 +808,17 @@ class Recorder:
         if rec is None:
             return
         self._send_buffers(rec)
-        rec.flush()
+        self._flush_sinks(rec)
+
+    def _flush_sinks(self, rec: rr.RecordingStream) -> None:
+        if not self.spawn:
+            rec.flush()
+            return
+        try:
+            rec.flush(timeout_sec=_VIEWER_FLUSH_TIMEOUT_S)
+        except RuntimeError as err:
+            # A viewer that never came up or was closed must not cost the file recording.
+            _log.warning("viewer did not take the recording (%s); the file sink is unaffected", err)
 
     def close(self) -> None:
         """Finish the recording: flush, close the sinks, move the file onto ``path``. Idempotent."""
@@ -757,7 +828,7 @@ class Recorder:
             return
         try:
             self._send_buffers(rec)
-            rec.flush()
+            self._flush_sinks(rec)
             rec.disconnect()  # closes the file sink, which then writes its footer
         except BaseException:
             self.abort()

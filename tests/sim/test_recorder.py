@@ -429,3 +429,42 @@ def test_scalar_rows_of_changing_width_keep_their_order(tmp_path):
     np.testing.assert_allclose(log.times_s, [0.0, 0.01, 0.02, 0.03], atol=1e-9)
     assert [row.tolist() for row in log.columns["Scalars:scalars"]] == [
         [0.0, 0.0], [1.0, 1.0], [2.0, 2.0, 2.0], [3.0, 3.0]]
+
+
+def test_camera_pinhole_from_fovy(tmp_path):
+    m = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="head" pos="0 0 1">'
+        '<camera name="eye" fovy="60" pos="0.05 0 0.1" resolution="64 48"/><geom size=".1"/>'
+        '</body></worldbody></mujoco>'
+    )
+    out = tmp_path / "cam.rrd"
+    with Recorder(out, app_id="test") as rec:
+        path = rec.log_camera(m, "eye")
+        with pytest.raises(ValueError, match="'nose'"):
+            rec.log_camera(m, "nose")
+    assert path == "world/head/cameras/eye"
+    cam = read_recording(out)[path].static
+    f_px = 24.0 / np.tan(np.deg2rad(30.0))  # half of 48 px over tan(fovy / 2)
+    k = np.asarray(cam["Pinhole:image_from_camera"]).reshape(3, 3).T  # stored column-major
+    np.testing.assert_allclose(k, [[f_px, 0, 32.0], [0, f_px, 24.0], [0, 0, 1]], rtol=1e-6)
+    np.testing.assert_allclose(cam["Pinhole:resolution"], [[64, 48]])
+    np.testing.assert_allclose(cam["Transform3D:translation"], [[0.05, 0.0, 0.1]], atol=1e-7)
+    assert Recorder(None, app_id="null").log_camera(m, "eye") is None
+
+
+@pytest.mark.slow
+def test_file_survives_a_viewer_that_never_comes_up(tmp_path, monkeypatch, caplog):
+    # No viewer can start here: the viewer sink fails (after rerun's own ~10 s of retries), and
+    # the file recording must still be complete.
+    import rerun as rr
+
+    spawned = []
+    monkeypatch.setattr(rr.RecordingStream, "spawn", lambda self, **kw: spawned.append(kw))
+    out = tmp_path / "live.rrd"
+    with Recorder(out, app_id="test", spawn=True) as rec:
+        rec.set_time(0.2)
+        rec.log_scalars("metrics/x", [3.0])
+    assert spawned == [{"connect": False}]
+    assert "viewer did not take the recording" in caplog.text
+    log = read_recording(out)["metrics/x"]
+    assert log.times_s.tolist() == [0.2] and log.scalars().tolist() == [[3.0]]
