@@ -58,7 +58,8 @@ def link_parameters(mass_kg: float, com_m: np.ndarray, inertia_com_kgm2: np.ndar
     """
     c = np.asarray(com_m, dtype=float)
     i_o = np.asarray(inertia_com_kgm2, dtype=float) + mass_kg * (c @ c * np.eye(3) - np.outer(c, c))
-    return np.array([mass_kg, *(mass_kg * c), i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
+    return np.array([mass_kg, *(mass_kg * c),
+                     i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
 
 
 @dataclass(frozen=True)
@@ -301,7 +302,8 @@ class ArmDynamics:
         for link in self.link_names:
             link_id = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, self.prefix + link)
             if link_id < 0:
-                raise ValueError(f"ArmDynamics.true_parameters: body '{self.prefix + link}' not in the given model")
+                raise ValueError(f"ArmDynamics.true_parameters: body '{self.prefix + link}' "
+                                 "not in the given model")
             p_link, r_link = data.xpos[link_id], data.xmat[link_id].reshape(3, 3)
             total = np.zeros(N_PARAMS_PER_LINK)
             for b in range(link_id, mj.nbody):

@@ -262,5 +262,5 @@ def test_inertias_match_the_urdf_links():
         assert im.mass == pytest.approx(iu.mass, rel=1e-12)
         np.testing.assert_allclose(im.lever, iu.lever, atol=1e-12)
         np.testing.assert_allclose(im.inertia, iu.inertia, atol=1e-12)
-    assert sum(urdf.inertias[j].mass for j in range(1, 5)) == pytest.approx(0.189 + 0.179 + 0.156157 + 0.727843
-                                                                         + 0.074 + 0.525 + 0.1 + 0.213)
+    urdf_link_masses_kg = (0.189, 0.179, 0.156157, 0.727843, 0.074, 0.525, 0.1, 0.213)
+    assert sum(urdf.inertias[j].mass for j in range(1, 5)) == pytest.approx(sum(urdf_link_masses_kg))

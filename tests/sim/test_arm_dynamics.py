@@ -38,7 +38,8 @@ def _payload_model() -> mujoco.MjModel:
     forearm.mass = 1.05
     forearm.ipos = [-0.01, 0.004, 0.11]
     # a 0.3 kg box gripped in the hand, rotated so its inertia is not diagonal in the forearm frame
-    payload = forearm.add_body(name="payload", pos=[-0.015, 0.03, 0.21], quat=[0.9238795, 0.3826834, 0.0, 0.0])
+    payload = forearm.add_body(name="payload", pos=[-0.015, 0.03, 0.21],
+                               quat=[0.9238795, 0.3826834, 0.0, 0.0])
     payload.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03, 0.02, 0.05], mass=0.3)
     # a 0.1 kg cuff on the upper arm, nested two bodies deep
     cuff = upper.add_body(name="cuff_mount", pos=[0.0, 0.03, 0.05])
@@ -174,9 +175,11 @@ def test_mount_orientation_comes_from_the_given_model():
     dyn_tilted = ArmDynamics(mj_model=tilted)
     np.testing.assert_allclose(dyn_tilted.gravity_chest_mps2, [0.0, 0.0, -9.81], atol=1e-12)
     data = mujoco.MjData(tilted)
-    q, v, a = np.array([-0.3, 0.6, 0.2, 0.9]), np.array([0.1, 0.2, -0.3, 0.4]), np.array([1.0, -2.0, 0.5, 3.0])
+    q, v = np.array([-0.3, 0.6, 0.2, 0.9]), np.array([0.1, 0.2, -0.3, 0.4])
+    a = np.array([1.0, -2.0, 0.5, 3.0])
     x = _mujoco_wrench(tilted, data, q, v, a)
-    np.testing.assert_allclose(dyn_tilted.sensor_regressor(q, v, a) @ dyn_tilted.true_parameters(), x, atol=1e-8)
+    np.testing.assert_allclose(dyn_tilted.sensor_regressor(q, v, a) @ dyn_tilted.true_parameters(), x,
+                               atol=1e-8)
 
 
 def test_arm_attached_into_another_model_with_a_prefix():
