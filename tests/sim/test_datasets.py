@@ -295,3 +295,19 @@ def test_crash_between_episode_file_and_manifest_leaves_a_resumable_directory(fa
     (tmp_path / "cut" / ".0007_bottle4_full_i0_g1.npz.x1y2.tmp").write_bytes(b"half")
     datasets.collect("bottles5", tmp_path / "cut", quick=True, seed=4)
     assert digests(tmp_path / "cut") == digests(tmp_path / "whole")
+
+
+@pytest.mark.slow
+def test_real_grasp_episodes_are_stored_exactly(tmp_path):
+    """With the physics: a quick bottles5 collection loads back as the episodes that produced it."""
+    grasp = pytest.importorskip("sim.grasp")
+    manifest = datasets.collect("bottles5", tmp_path, quick=True, seed=0)
+    ds = datasets.load("bottles5", tmp_path, include_failed=True)
+    assert ds.n_episodes == manifest.n_episodes == 20
+    entry = manifest.episodes[3]
+    again = grasp.run_grasp_episode(entry["object"], seed=entry["seed"], individual=entry["individual"],
+                                    tactile_rate_hz=25.0, window="contact_to_lift", hold_s=4.0, camera=False)
+    assert np.array_equal(ds.episode_tactile(3), again.tactile_reading)
+    assert np.array_equal(ds.episode_tactile(3, truth=True), again.tactile_n)
+    assert ds.class_names == ["empty", "full"] and ds.labels[3] == 1        # bottle1_full, second grasp
+    assert bool(ds.lifted[3]) == again.lifted
