@@ -47,61 +47,61 @@
 
   <worldbody>
     <body name="palm" childclass="bhand">
-      <!-- palm housing 0.5 kg (BH8-280 figure), 120 x 90 x 80 mm box (estimate); origin at the centre
+      <!-- palm housing 0.5 kg (BH8-280 figure), 120 x 70 x 80 mm box (estimate); origin at the centre
            of the palm face, +z the palm normal (the side the fingers extend to) -->
       <inertial pos="0 0 -0.04" mass="0.5" diaginertia="6.0e-4 8.7e-4 9.4e-4"/>
       <site name="palm_pad" class="pad_frame" pos="0 0 0"/>
       <site name="hand_root" class="pad_frame" pos="0 0 -0.08"/>
-      <geom name="palm" class="collision" type="box" size="0.06 0.045 0.04" pos="0 0 -0.04"/>
-      <geom class="visual" type="box" size="0.06 0.045 0.04" pos="0 0 -0.04"/>
+      <geom name="palm" class="collision" type="box" size="0.06 0.035 0.04" pos="0 0 -0.04"/>
+      <geom class="visual" type="box" size="0.06 0.035 0.04" pos="0 0 -0.04"/>
       <geom name="palm_tax_0_0" class="taxel_palm" pos="-0.03500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_0" class="taxel_site" pos="-0.03650 -0.01150 0.00150" size="0.00650 0.00650 0.00100"/>
+      <site name="palm_tax_0_0" class="taxel_site" pos="-0.03650 -0.01150 0.00125" size="0.00650 0.00650 0.00125"/>
       <geom name="palm_tax_0_1" class="taxel_palm" pos="-0.02500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_1" class="taxel_site" pos="-0.02500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_1" class="taxel_site" pos="-0.02500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_2" class="taxel_palm" pos="-0.01500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_2" class="taxel_site" pos="-0.01500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_2" class="taxel_site" pos="-0.01500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_3" class="taxel_palm" pos="-0.00500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_3" class="taxel_site" pos="-0.00500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_3" class="taxel_site" pos="-0.00500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_4" class="taxel_palm" pos="0.00500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_4" class="taxel_site" pos="0.00500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_4" class="taxel_site" pos="0.00500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_5" class="taxel_palm" pos="0.01500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_5" class="taxel_site" pos="0.01500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_5" class="taxel_site" pos="0.01500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_6" class="taxel_palm" pos="0.02500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_6" class="taxel_site" pos="0.02500 -0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_0_6" class="taxel_site" pos="0.02500 -0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_0_7" class="taxel_palm" pos="0.03500 -0.01000 0.00000"/>
-      <site name="palm_tax_0_7" class="taxel_site" pos="0.03650 -0.01150 0.00150" size="0.00650 0.00650 0.00100"/>
+      <site name="palm_tax_0_7" class="taxel_site" pos="0.03650 -0.01150 0.00125" size="0.00650 0.00650 0.00125"/>
       <geom name="palm_tax_1_0" class="taxel_palm" pos="-0.03500 0.00000 0.00000"/>
-      <site name="palm_tax_1_0" class="taxel_site" pos="-0.03650 0.00000 0.00150" size="0.00650 0.00500 0.00100"/>
+      <site name="palm_tax_1_0" class="taxel_site" pos="-0.03650 0.00000 0.00125" size="0.00650 0.00500 0.00125"/>
       <geom name="palm_tax_1_1" class="taxel_palm" pos="-0.02500 0.00000 0.00000"/>
-      <site name="palm_tax_1_1" class="taxel_site" pos="-0.02500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_1" class="taxel_site" pos="-0.02500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_2" class="taxel_palm" pos="-0.01500 0.00000 0.00000"/>
-      <site name="palm_tax_1_2" class="taxel_site" pos="-0.01500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_2" class="taxel_site" pos="-0.01500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_3" class="taxel_palm" pos="-0.00500 0.00000 0.00000"/>
-      <site name="palm_tax_1_3" class="taxel_site" pos="-0.00500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_3" class="taxel_site" pos="-0.00500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_4" class="taxel_palm" pos="0.00500 0.00000 0.00000"/>
-      <site name="palm_tax_1_4" class="taxel_site" pos="0.00500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_4" class="taxel_site" pos="0.00500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_5" class="taxel_palm" pos="0.01500 0.00000 0.00000"/>
-      <site name="palm_tax_1_5" class="taxel_site" pos="0.01500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_5" class="taxel_site" pos="0.01500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_6" class="taxel_palm" pos="0.02500 0.00000 0.00000"/>
-      <site name="palm_tax_1_6" class="taxel_site" pos="0.02500 0.00000 0.00150" size="0.00500 0.00500 0.00100"/>
+      <site name="palm_tax_1_6" class="taxel_site" pos="0.02500 0.00000 0.00125" size="0.00500 0.00500 0.00125"/>
       <geom name="palm_tax_1_7" class="taxel_palm" pos="0.03500 0.00000 0.00000"/>
-      <site name="palm_tax_1_7" class="taxel_site" pos="0.03650 0.00000 0.00150" size="0.00650 0.00500 0.00100"/>
+      <site name="palm_tax_1_7" class="taxel_site" pos="0.03650 0.00000 0.00125" size="0.00650 0.00500 0.00125"/>
       <geom name="palm_tax_2_0" class="taxel_palm" pos="-0.03500 0.01000 0.00000"/>
-      <site name="palm_tax_2_0" class="taxel_site" pos="-0.03650 0.01150 0.00150" size="0.00650 0.00650 0.00100"/>
+      <site name="palm_tax_2_0" class="taxel_site" pos="-0.03650 0.01150 0.00125" size="0.00650 0.00650 0.00125"/>
       <geom name="palm_tax_2_1" class="taxel_palm" pos="-0.02500 0.01000 0.00000"/>
-      <site name="palm_tax_2_1" class="taxel_site" pos="-0.02500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_1" class="taxel_site" pos="-0.02500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_2" class="taxel_palm" pos="-0.01500 0.01000 0.00000"/>
-      <site name="palm_tax_2_2" class="taxel_site" pos="-0.01500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_2" class="taxel_site" pos="-0.01500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_3" class="taxel_palm" pos="-0.00500 0.01000 0.00000"/>
-      <site name="palm_tax_2_3" class="taxel_site" pos="-0.00500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_3" class="taxel_site" pos="-0.00500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_4" class="taxel_palm" pos="0.00500 0.01000 0.00000"/>
-      <site name="palm_tax_2_4" class="taxel_site" pos="0.00500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_4" class="taxel_site" pos="0.00500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_5" class="taxel_palm" pos="0.01500 0.01000 0.00000"/>
-      <site name="palm_tax_2_5" class="taxel_site" pos="0.01500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_5" class="taxel_site" pos="0.01500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_6" class="taxel_palm" pos="0.02500 0.01000 0.00000"/>
-      <site name="palm_tax_2_6" class="taxel_site" pos="0.02500 0.01150 0.00150" size="0.00500 0.00650 0.00100"/>
+      <site name="palm_tax_2_6" class="taxel_site" pos="0.02500 0.01150 0.00125" size="0.00500 0.00650 0.00125"/>
       <geom name="palm_tax_2_7" class="taxel_palm" pos="0.03500 0.01000 0.00000"/>
-      <site name="palm_tax_2_7" class="taxel_site" pos="0.03650 0.01150 0.00150" size="0.00650 0.00650 0.00100"/>
+      <site name="palm_tax_2_7" class="taxel_site" pos="0.03650 0.01150 0.00125" size="0.00650 0.00650 0.00125"/>
       <body name="f1_knuckle" pos="0.05 0.025 0" quat="0 0 0 1">
         <!-- knuckle housing: 0.14 kg ("proximal" mass of the BH8-280 figures), 40 x 30 x 20 mm -->
         <inertial pos="0 0 -0.01" mass="0.14" diaginertia="3.0e-5 4.0e-5 4.5e-5"/>
@@ -121,53 +121,53 @@
             <geom class="visual" type="box" size="0.008 0.012 0.026" pos="0 0 0.028"/>
             <site name="f1_pad" class="pad_frame" pos="0.008 0 0"/>
             <geom name="f1_tax_0_0" class="taxel_finger" pos="0.00800 -0.00750 0.00800"/>
-            <site name="f1_tax_0_0" class="taxel_site" pos="0.00950 -0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f1_tax_0_0" class="taxel_site" pos="0.00925 -0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f1_tax_0_1" class="taxel_finger" pos="0.00800 -0.00750 0.01400"/>
-            <site name="f1_tax_0_1" class="taxel_site" pos="0.00950 -0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_1" class="taxel_site" pos="0.00925 -0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_2" class="taxel_finger" pos="0.00800 -0.00750 0.02000"/>
-            <site name="f1_tax_0_2" class="taxel_site" pos="0.00950 -0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_2" class="taxel_site" pos="0.00925 -0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_3" class="taxel_finger" pos="0.00800 -0.00750 0.02600"/>
-            <site name="f1_tax_0_3" class="taxel_site" pos="0.00950 -0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_3" class="taxel_site" pos="0.00925 -0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_4" class="taxel_finger" pos="0.00800 -0.00750 0.03200"/>
-            <site name="f1_tax_0_4" class="taxel_site" pos="0.00950 -0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_4" class="taxel_site" pos="0.00925 -0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_5" class="taxel_finger" pos="0.00800 -0.00750 0.03800"/>
-            <site name="f1_tax_0_5" class="taxel_site" pos="0.00950 -0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_5" class="taxel_site" pos="0.00925 -0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_6" class="taxel_finger" pos="0.00800 -0.00750 0.04400"/>
-            <site name="f1_tax_0_6" class="taxel_site" pos="0.00950 -0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_0_6" class="taxel_site" pos="0.00925 -0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_0_7" class="taxel_finger" pos="0.00800 -0.00750 0.05000"/>
-            <site name="f1_tax_0_7" class="taxel_site" pos="0.00950 -0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f1_tax_0_7" class="taxel_site" pos="0.00925 -0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
             <geom name="f1_tax_1_0" class="taxel_finger" pos="0.00800 0.00000 0.00800"/>
-            <site name="f1_tax_1_0" class="taxel_site" pos="0.00950 0.00000 0.00700" size="0.00100 0.00375 0.00400"/>
+            <site name="f1_tax_1_0" class="taxel_site" pos="0.00925 0.00000 0.00700" size="0.00125 0.00375 0.00400"/>
             <geom name="f1_tax_1_1" class="taxel_finger" pos="0.00800 0.00000 0.01400"/>
-            <site name="f1_tax_1_1" class="taxel_site" pos="0.00950 0.00000 0.01400" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_1" class="taxel_site" pos="0.00925 0.00000 0.01400" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_2" class="taxel_finger" pos="0.00800 0.00000 0.02000"/>
-            <site name="f1_tax_1_2" class="taxel_site" pos="0.00950 0.00000 0.02000" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_2" class="taxel_site" pos="0.00925 0.00000 0.02000" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_3" class="taxel_finger" pos="0.00800 0.00000 0.02600"/>
-            <site name="f1_tax_1_3" class="taxel_site" pos="0.00950 0.00000 0.02600" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_3" class="taxel_site" pos="0.00925 0.00000 0.02600" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_4" class="taxel_finger" pos="0.00800 0.00000 0.03200"/>
-            <site name="f1_tax_1_4" class="taxel_site" pos="0.00950 0.00000 0.03200" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_4" class="taxel_site" pos="0.00925 0.00000 0.03200" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_5" class="taxel_finger" pos="0.00800 0.00000 0.03800"/>
-            <site name="f1_tax_1_5" class="taxel_site" pos="0.00950 0.00000 0.03800" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_5" class="taxel_site" pos="0.00925 0.00000 0.03800" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_6" class="taxel_finger" pos="0.00800 0.00000 0.04400"/>
-            <site name="f1_tax_1_6" class="taxel_site" pos="0.00950 0.00000 0.04400" size="0.00100 0.00375 0.00300"/>
+            <site name="f1_tax_1_6" class="taxel_site" pos="0.00925 0.00000 0.04400" size="0.00125 0.00375 0.00300"/>
             <geom name="f1_tax_1_7" class="taxel_finger" pos="0.00800 0.00000 0.05000"/>
-            <site name="f1_tax_1_7" class="taxel_site" pos="0.00950 0.00000 0.05100" size="0.00100 0.00375 0.00400"/>
+            <site name="f1_tax_1_7" class="taxel_site" pos="0.00925 0.00000 0.05100" size="0.00125 0.00375 0.00400"/>
             <geom name="f1_tax_2_0" class="taxel_finger" pos="0.00800 0.00750 0.00800"/>
-            <site name="f1_tax_2_0" class="taxel_site" pos="0.00950 0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f1_tax_2_0" class="taxel_site" pos="0.00925 0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f1_tax_2_1" class="taxel_finger" pos="0.00800 0.00750 0.01400"/>
-            <site name="f1_tax_2_1" class="taxel_site" pos="0.00950 0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_1" class="taxel_site" pos="0.00925 0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_2" class="taxel_finger" pos="0.00800 0.00750 0.02000"/>
-            <site name="f1_tax_2_2" class="taxel_site" pos="0.00950 0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_2" class="taxel_site" pos="0.00925 0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_3" class="taxel_finger" pos="0.00800 0.00750 0.02600"/>
-            <site name="f1_tax_2_3" class="taxel_site" pos="0.00950 0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_3" class="taxel_site" pos="0.00925 0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_4" class="taxel_finger" pos="0.00800 0.00750 0.03200"/>
-            <site name="f1_tax_2_4" class="taxel_site" pos="0.00950 0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_4" class="taxel_site" pos="0.00925 0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_5" class="taxel_finger" pos="0.00800 0.00750 0.03800"/>
-            <site name="f1_tax_2_5" class="taxel_site" pos="0.00950 0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_5" class="taxel_site" pos="0.00925 0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_6" class="taxel_finger" pos="0.00800 0.00750 0.04400"/>
-            <site name="f1_tax_2_6" class="taxel_site" pos="0.00950 0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f1_tax_2_6" class="taxel_site" pos="0.00925 0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f1_tax_2_7" class="taxel_finger" pos="0.00800 0.00750 0.05000"/>
-            <site name="f1_tax_2_7" class="taxel_site" pos="0.00950 0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f1_tax_2_7" class="taxel_site" pos="0.00925 0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
           </body>
         </body>
       </body>
@@ -190,53 +190,53 @@
             <geom class="visual" type="box" size="0.008 0.012 0.026" pos="0 0 0.028"/>
             <site name="f2_pad" class="pad_frame" pos="0.008 0 0"/>
             <geom name="f2_tax_0_0" class="taxel_finger" pos="0.00800 -0.00750 0.00800"/>
-            <site name="f2_tax_0_0" class="taxel_site" pos="0.00950 -0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f2_tax_0_0" class="taxel_site" pos="0.00925 -0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f2_tax_0_1" class="taxel_finger" pos="0.00800 -0.00750 0.01400"/>
-            <site name="f2_tax_0_1" class="taxel_site" pos="0.00950 -0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_1" class="taxel_site" pos="0.00925 -0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_2" class="taxel_finger" pos="0.00800 -0.00750 0.02000"/>
-            <site name="f2_tax_0_2" class="taxel_site" pos="0.00950 -0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_2" class="taxel_site" pos="0.00925 -0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_3" class="taxel_finger" pos="0.00800 -0.00750 0.02600"/>
-            <site name="f2_tax_0_3" class="taxel_site" pos="0.00950 -0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_3" class="taxel_site" pos="0.00925 -0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_4" class="taxel_finger" pos="0.00800 -0.00750 0.03200"/>
-            <site name="f2_tax_0_4" class="taxel_site" pos="0.00950 -0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_4" class="taxel_site" pos="0.00925 -0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_5" class="taxel_finger" pos="0.00800 -0.00750 0.03800"/>
-            <site name="f2_tax_0_5" class="taxel_site" pos="0.00950 -0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_5" class="taxel_site" pos="0.00925 -0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_6" class="taxel_finger" pos="0.00800 -0.00750 0.04400"/>
-            <site name="f2_tax_0_6" class="taxel_site" pos="0.00950 -0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_0_6" class="taxel_site" pos="0.00925 -0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_0_7" class="taxel_finger" pos="0.00800 -0.00750 0.05000"/>
-            <site name="f2_tax_0_7" class="taxel_site" pos="0.00950 -0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f2_tax_0_7" class="taxel_site" pos="0.00925 -0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
             <geom name="f2_tax_1_0" class="taxel_finger" pos="0.00800 0.00000 0.00800"/>
-            <site name="f2_tax_1_0" class="taxel_site" pos="0.00950 0.00000 0.00700" size="0.00100 0.00375 0.00400"/>
+            <site name="f2_tax_1_0" class="taxel_site" pos="0.00925 0.00000 0.00700" size="0.00125 0.00375 0.00400"/>
             <geom name="f2_tax_1_1" class="taxel_finger" pos="0.00800 0.00000 0.01400"/>
-            <site name="f2_tax_1_1" class="taxel_site" pos="0.00950 0.00000 0.01400" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_1" class="taxel_site" pos="0.00925 0.00000 0.01400" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_2" class="taxel_finger" pos="0.00800 0.00000 0.02000"/>
-            <site name="f2_tax_1_2" class="taxel_site" pos="0.00950 0.00000 0.02000" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_2" class="taxel_site" pos="0.00925 0.00000 0.02000" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_3" class="taxel_finger" pos="0.00800 0.00000 0.02600"/>
-            <site name="f2_tax_1_3" class="taxel_site" pos="0.00950 0.00000 0.02600" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_3" class="taxel_site" pos="0.00925 0.00000 0.02600" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_4" class="taxel_finger" pos="0.00800 0.00000 0.03200"/>
-            <site name="f2_tax_1_4" class="taxel_site" pos="0.00950 0.00000 0.03200" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_4" class="taxel_site" pos="0.00925 0.00000 0.03200" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_5" class="taxel_finger" pos="0.00800 0.00000 0.03800"/>
-            <site name="f2_tax_1_5" class="taxel_site" pos="0.00950 0.00000 0.03800" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_5" class="taxel_site" pos="0.00925 0.00000 0.03800" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_6" class="taxel_finger" pos="0.00800 0.00000 0.04400"/>
-            <site name="f2_tax_1_6" class="taxel_site" pos="0.00950 0.00000 0.04400" size="0.00100 0.00375 0.00300"/>
+            <site name="f2_tax_1_6" class="taxel_site" pos="0.00925 0.00000 0.04400" size="0.00125 0.00375 0.00300"/>
             <geom name="f2_tax_1_7" class="taxel_finger" pos="0.00800 0.00000 0.05000"/>
-            <site name="f2_tax_1_7" class="taxel_site" pos="0.00950 0.00000 0.05100" size="0.00100 0.00375 0.00400"/>
+            <site name="f2_tax_1_7" class="taxel_site" pos="0.00925 0.00000 0.05100" size="0.00125 0.00375 0.00400"/>
             <geom name="f2_tax_2_0" class="taxel_finger" pos="0.00800 0.00750 0.00800"/>
-            <site name="f2_tax_2_0" class="taxel_site" pos="0.00950 0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f2_tax_2_0" class="taxel_site" pos="0.00925 0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f2_tax_2_1" class="taxel_finger" pos="0.00800 0.00750 0.01400"/>
-            <site name="f2_tax_2_1" class="taxel_site" pos="0.00950 0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_1" class="taxel_site" pos="0.00925 0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_2" class="taxel_finger" pos="0.00800 0.00750 0.02000"/>
-            <site name="f2_tax_2_2" class="taxel_site" pos="0.00950 0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_2" class="taxel_site" pos="0.00925 0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_3" class="taxel_finger" pos="0.00800 0.00750 0.02600"/>
-            <site name="f2_tax_2_3" class="taxel_site" pos="0.00950 0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_3" class="taxel_site" pos="0.00925 0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_4" class="taxel_finger" pos="0.00800 0.00750 0.03200"/>
-            <site name="f2_tax_2_4" class="taxel_site" pos="0.00950 0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_4" class="taxel_site" pos="0.00925 0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_5" class="taxel_finger" pos="0.00800 0.00750 0.03800"/>
-            <site name="f2_tax_2_5" class="taxel_site" pos="0.00950 0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_5" class="taxel_site" pos="0.00925 0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_6" class="taxel_finger" pos="0.00800 0.00750 0.04400"/>
-            <site name="f2_tax_2_6" class="taxel_site" pos="0.00950 0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f2_tax_2_6" class="taxel_site" pos="0.00925 0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f2_tax_2_7" class="taxel_finger" pos="0.00800 0.00750 0.05000"/>
-            <site name="f2_tax_2_7" class="taxel_site" pos="0.00950 0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f2_tax_2_7" class="taxel_site" pos="0.00925 0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
           </body>
         </body>
       </body>
@@ -258,53 +258,53 @@
             <geom class="visual" type="box" size="0.008 0.012 0.026" pos="0 0 0.028"/>
             <site name="f3_pad" class="pad_frame" pos="0.008 0 0"/>
             <geom name="f3_tax_0_0" class="taxel_finger" pos="0.00800 -0.00750 0.00800"/>
-            <site name="f3_tax_0_0" class="taxel_site" pos="0.00950 -0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f3_tax_0_0" class="taxel_site" pos="0.00925 -0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f3_tax_0_1" class="taxel_finger" pos="0.00800 -0.00750 0.01400"/>
-            <site name="f3_tax_0_1" class="taxel_site" pos="0.00950 -0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_1" class="taxel_site" pos="0.00925 -0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_2" class="taxel_finger" pos="0.00800 -0.00750 0.02000"/>
-            <site name="f3_tax_0_2" class="taxel_site" pos="0.00950 -0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_2" class="taxel_site" pos="0.00925 -0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_3" class="taxel_finger" pos="0.00800 -0.00750 0.02600"/>
-            <site name="f3_tax_0_3" class="taxel_site" pos="0.00950 -0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_3" class="taxel_site" pos="0.00925 -0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_4" class="taxel_finger" pos="0.00800 -0.00750 0.03200"/>
-            <site name="f3_tax_0_4" class="taxel_site" pos="0.00950 -0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_4" class="taxel_site" pos="0.00925 -0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_5" class="taxel_finger" pos="0.00800 -0.00750 0.03800"/>
-            <site name="f3_tax_0_5" class="taxel_site" pos="0.00950 -0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_5" class="taxel_site" pos="0.00925 -0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_6" class="taxel_finger" pos="0.00800 -0.00750 0.04400"/>
-            <site name="f3_tax_0_6" class="taxel_site" pos="0.00950 -0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_0_6" class="taxel_site" pos="0.00925 -0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_0_7" class="taxel_finger" pos="0.00800 -0.00750 0.05000"/>
-            <site name="f3_tax_0_7" class="taxel_site" pos="0.00950 -0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f3_tax_0_7" class="taxel_site" pos="0.00925 -0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
             <geom name="f3_tax_1_0" class="taxel_finger" pos="0.00800 0.00000 0.00800"/>
-            <site name="f3_tax_1_0" class="taxel_site" pos="0.00950 0.00000 0.00700" size="0.00100 0.00375 0.00400"/>
+            <site name="f3_tax_1_0" class="taxel_site" pos="0.00925 0.00000 0.00700" size="0.00125 0.00375 0.00400"/>
             <geom name="f3_tax_1_1" class="taxel_finger" pos="0.00800 0.00000 0.01400"/>
-            <site name="f3_tax_1_1" class="taxel_site" pos="0.00950 0.00000 0.01400" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_1" class="taxel_site" pos="0.00925 0.00000 0.01400" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_2" class="taxel_finger" pos="0.00800 0.00000 0.02000"/>
-            <site name="f3_tax_1_2" class="taxel_site" pos="0.00950 0.00000 0.02000" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_2" class="taxel_site" pos="0.00925 0.00000 0.02000" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_3" class="taxel_finger" pos="0.00800 0.00000 0.02600"/>
-            <site name="f3_tax_1_3" class="taxel_site" pos="0.00950 0.00000 0.02600" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_3" class="taxel_site" pos="0.00925 0.00000 0.02600" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_4" class="taxel_finger" pos="0.00800 0.00000 0.03200"/>
-            <site name="f3_tax_1_4" class="taxel_site" pos="0.00950 0.00000 0.03200" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_4" class="taxel_site" pos="0.00925 0.00000 0.03200" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_5" class="taxel_finger" pos="0.00800 0.00000 0.03800"/>
-            <site name="f3_tax_1_5" class="taxel_site" pos="0.00950 0.00000 0.03800" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_5" class="taxel_site" pos="0.00925 0.00000 0.03800" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_6" class="taxel_finger" pos="0.00800 0.00000 0.04400"/>
-            <site name="f3_tax_1_6" class="taxel_site" pos="0.00950 0.00000 0.04400" size="0.00100 0.00375 0.00300"/>
+            <site name="f3_tax_1_6" class="taxel_site" pos="0.00925 0.00000 0.04400" size="0.00125 0.00375 0.00300"/>
             <geom name="f3_tax_1_7" class="taxel_finger" pos="0.00800 0.00000 0.05000"/>
-            <site name="f3_tax_1_7" class="taxel_site" pos="0.00950 0.00000 0.05100" size="0.00100 0.00375 0.00400"/>
+            <site name="f3_tax_1_7" class="taxel_site" pos="0.00925 0.00000 0.05100" size="0.00125 0.00375 0.00400"/>
             <geom name="f3_tax_2_0" class="taxel_finger" pos="0.00800 0.00750 0.00800"/>
-            <site name="f3_tax_2_0" class="taxel_site" pos="0.00950 0.00850 0.00700" size="0.00100 0.00475 0.00400"/>
+            <site name="f3_tax_2_0" class="taxel_site" pos="0.00925 0.00850 0.00700" size="0.00125 0.00475 0.00400"/>
             <geom name="f3_tax_2_1" class="taxel_finger" pos="0.00800 0.00750 0.01400"/>
-            <site name="f3_tax_2_1" class="taxel_site" pos="0.00950 0.00850 0.01400" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_1" class="taxel_site" pos="0.00925 0.00850 0.01400" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_2" class="taxel_finger" pos="0.00800 0.00750 0.02000"/>
-            <site name="f3_tax_2_2" class="taxel_site" pos="0.00950 0.00850 0.02000" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_2" class="taxel_site" pos="0.00925 0.00850 0.02000" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_3" class="taxel_finger" pos="0.00800 0.00750 0.02600"/>
-            <site name="f3_tax_2_3" class="taxel_site" pos="0.00950 0.00850 0.02600" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_3" class="taxel_site" pos="0.00925 0.00850 0.02600" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_4" class="taxel_finger" pos="0.00800 0.00750 0.03200"/>
-            <site name="f3_tax_2_4" class="taxel_site" pos="0.00950 0.00850 0.03200" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_4" class="taxel_site" pos="0.00925 0.00850 0.03200" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_5" class="taxel_finger" pos="0.00800 0.00750 0.03800"/>
-            <site name="f3_tax_2_5" class="taxel_site" pos="0.00950 0.00850 0.03800" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_5" class="taxel_site" pos="0.00925 0.00850 0.03800" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_6" class="taxel_finger" pos="0.00800 0.00750 0.04400"/>
-            <site name="f3_tax_2_6" class="taxel_site" pos="0.00950 0.00850 0.04400" size="0.00100 0.00475 0.00300"/>
+            <site name="f3_tax_2_6" class="taxel_site" pos="0.00925 0.00850 0.04400" size="0.00125 0.00475 0.00300"/>
             <geom name="f3_tax_2_7" class="taxel_finger" pos="0.00800 0.00750 0.05000"/>
-            <site name="f3_tax_2_7" class="taxel_site" pos="0.00950 0.00850 0.05100" size="0.00100 0.00475 0.00400"/>
+            <site name="f3_tax_2_7" class="taxel_site" pos="0.00925 0.00850 0.05100" size="0.00125 0.00475 0.00400"/>
           </body>
         </body>
       </body>
