@@ -14,9 +14,16 @@ Entity paths
   the body frame. :func:`body_entity_paths` gives the path of every body.
 * ``sensors/<stream>/...``, ``metrics/...``, ``learners/<name>/...``: everything else.
 
-Time is the ``sim_time`` timeline (a duration, seconds of simulated time). Rerun's wall-clock
-``log_time`` and ``log_tick`` timelines are switched off, so a recording depends only on what the
-simulation did; a recording starts at ``sim_time = 0``.
+Time is the ``sim_time`` timeline (a duration, seconds of simulated time, stored in whole
+nanoseconds). Rerun's wall-clock ``log_time`` and ``log_tick`` timelines are switched off, so what
+a recording holds depends only on what the simulation did (the files are still not byte-identical
+between runs: rerun stamps rows and chunks with time-based ids). A recording starts at
+``sim_time = 0``.
+
+Cost: body transforms and scalars are kept per entity and sent as column batches
+(``batch_rows``), which makes :meth:`Recorder.log_bodies` and :meth:`Recorder.log_scalars` one to
+two orders of magnitude cheaper than one rerun ``log`` call per entity and step. Images are
+logged at once.
 
 Sinks: a file (written to a temporary file next to the target, renamed onto the target by
 :meth:`Recorder.close`, so no half-written ``.rrd`` is ever left at the target path), a spawned
@@ -29,7 +36,8 @@ and their decoded component values; tests use it to check what a run wrote.
 Example:
 
 >>> import tempfile, pathlib
->>> out = pathlib.Path(tempfile.mkdtemp()) / "demo.rrd"
+>>> folder = tempfile.TemporaryDirectory()
+>>> out = pathlib.Path(folder.name) / "demo.rrd"
 >>> with Recorder(out, app_id="demo") as rec:
 ...     for step in range(3):
 ...         rec.set_time(0.5 * step)
@@ -37,6 +45,7 @@ Example:
 >>> log = read_recording(out)["metrics/error"]
 >>> log.times_s.tolist(), log.scalars()[:, 0].tolist()
 ([0.0, 0.5, 1.0], [1.0, 0.5, 0.3333333333333333])
+>>> folder.cleanup()
 """
 
 from __future__ import annotations
@@ -733,7 +742,9 @@ class Recorder:
             return
         depth = np.asarray(depth_m)
         if depth.ndim != 2 or not np.issubdtype(depth.dtype, np.floating):
-            raise ValueError(f"{path}: expected an (H, W) float depth image in m, got {depth.dtype} {depth.shape}")
+            raise ValueError(
+                f"{path}: expected an (H, W) float depth image in m, got {depth.dtype} {depth.shape}"
+            )
         rec.log(path, rr.DepthImage(depth.astype(np.float32, copy=False), meter=1.0))
 
     def log_segmentation(self, path: str, ids: np.ndarray) -> None:
