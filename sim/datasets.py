@@ -358,7 +358,8 @@ def _jsonable(value: Any) -> Any:
         return value.item()
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
-    return repr(value)
+    # only the type: a repr may carry a memory address, which would break bit-for-bit reproducibility
+    return f"<{type(value).__name__}>"
 
 
 def _episode_arrays(episode: Any, plan_entry: dict, label: int, class_name: str, seed: int,
@@ -551,7 +552,8 @@ class GraspDataset:
     ``object_names``; ``individuals``, ``seeds``, ``lifted`` (E,); ``episode_offsets`` (E + 1,) so
     episode ``e`` owns frames ``episode_offsets[e]:episode_offsets[e + 1]``; ``depth_m`` (E, h, w)
     float32 and ``rgb`` (E, H, W, 3) uint8, the chosen camera frame of each episode, or ``None`` for
-    a tactile-only dataset; ``joint_t_s`` / ``joint_pos_rad`` lists of per-episode arrays; ``files``.
+    a tactile-only dataset; ``joint_t_s`` / ``joint_pos_rad`` lists of per-episode arrays; ``files``;
+    ``infos`` the episodes' ``info`` dicts (scene randomisation: mass, friction, light, ...).
     """
 
     name: str
@@ -577,6 +579,7 @@ class GraspDataset:
     joint_names: list[str]
     files: list[str]
     n_failed_dropped: int = 0
+    infos: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def n_episodes(self) -> int:
@@ -626,7 +629,7 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
     drop = spec["drop_failed"] if include_failed is None else not include_failed
     entries = [e for e in manifest.episodes if e["lifted"] or not drop]
     camera = bool(manifest.config["camera"])
-    per: dict[str, list] = {k: [] for k in ("tactile", "true", "t", "phase", "depth", "rgb", "jt", "jq")}
+    per: dict[str, list] = {k: [] for k in ("tactile", "true", "t", "phase", "depth", "rgb", "jt", "jq", "info")}
     joint_names: list[str] = []
     for entry in entries:
         path = directory / entry["file"]
@@ -637,6 +640,7 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
         per["phase"].append(arrays["phase"])
         per["jt"].append(arrays["joint_t_s"])
         per["jq"].append(arrays["joint_pos_rad"])
+        per["info"].append(json.loads(str(arrays["info_json"])))
         joint_names = [str(j) for j in arrays["joint_names"]]
         if camera:
             n_cam = arrays["depth_m"].shape[0]
@@ -671,6 +675,7 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
         joint_t_s=per["jt"], joint_pos_rad=per["jq"], joint_names=joint_names,
         files=[e["file"] for e in entries],
         n_failed_dropped=len(manifest.episodes) - n_ep,
+        infos=per["info"],
     )
 
 

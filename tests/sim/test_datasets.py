@@ -94,7 +94,8 @@ def make_episode(object_name, *, seed, individual, rate_hz, window, hold_s, came
         depth_m=rng.random((n_cam, 50, 50)).astype(np.float32),
         rgb=rng.integers(0, 256, (n_cam, 6, 8, 3), dtype=np.uint8),
         joint_t_s=t.copy(), joint_pos_rad=rng.random((n, 4)), joint_names=["spread", "f1", "f2", "f3"],
-        lifted=object_name != NEVER_LIFTED, info={"contact_time_s": np.float64(0.25)},
+        lifted=object_name != NEVER_LIFTED,
+        info={"contact_time_s": np.float64(0.25), "light": {"rgb": np.array([0.5, 0.5, 0.5])}, "model": object()},
     )
 
 
@@ -226,6 +227,7 @@ def test_load_gives_the_generated_arrays_and_drops_failed_grasps(fake, tmp_path)
         assert np.array_equal(full.rgb[e], expect.rgb[0])
         assert np.array_equal(full.joint_pos_rad[e], expect.joint_pos_rad)
         assert full.class_names[full.labels[e]] == entry["object"].rsplit("_", 1)[0] == entry["object_class"]
+    assert full.infos[5] == {"contact_time_s": 0.25, "light": {"rgb": [0.5, 0.5, 0.5]}, "model": "<object>"}
     lengths = np.diff(full.episode_offsets)
     assert np.array_equal(full.sequence_ids, np.repeat(np.arange(20), lengths))
     assert np.array_equal(full.frame_labels, full.labels[full.sequence_ids])
