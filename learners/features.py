@@ -73,7 +73,8 @@ CUE_SETS: dict[str, tuple[str, ...]] = {
 def _tactile(tactile: Any) -> np.ndarray:
     arr = np.asarray(tactile, dtype=np.float64)
     if arr.shape[-3:] != (len(PAD_NAMES), *PAD_SHAPE):
-        raise ValueError(f"tactile frames must end in shape (4, 3, 8) (pads x rows x columns), got {arr.shape}")
+        raise ValueError(f"tactile frames must end in shape (4, 3, 8) (pads x rows x columns), "
+                         f"got {arr.shape}")
     return arr
 
 
@@ -101,7 +102,8 @@ def _images(images: Any, name: str, ndim_single: int) -> tuple[np.ndarray, bool]
     if single:
         arr = arr[None]
     if arr.ndim != ndim_single + 1:
-        raise ValueError(f"{name}: expected one image of {ndim_single} dimensions or a batch, got shape {arr.shape}")
+        raise ValueError(f"{name}: expected one image of {ndim_single} dimensions or a batch, "
+                         f"got shape {arr.shape}")
     return arr, single
 
 
@@ -150,8 +152,9 @@ def _spatial_histogram(values: np.ndarray, weights: np.ndarray, n_bins: int, cel
     b0 = lower.astype(np.int64) % n_bins
     b1 = (b0 + 1) % n_bins
     offset = (np.arange(n) * per_image)[:, None, None] + base[None]
-    hist = np.bincount((offset + b0).ravel(), weights=(weights * (1.0 - frac)).ravel(), minlength=n * per_image)
-    hist += np.bincount((offset + b1).ravel(), weights=(weights * frac).ravel(), minlength=n * per_image)
+    size = n * per_image
+    hist = np.bincount((offset + b0).ravel(), weights=(weights * (1.0 - frac)).ravel(), minlength=size)
+    hist += np.bincount((offset + b1).ravel(), weights=(weights * frac).ravel(), minlength=size)
     hist = hist.reshape(n, ry * rx, cy * cx * n_bins)
     return _region_normalise(hist, norm, clip).reshape(n, per_image)
 
@@ -449,7 +452,8 @@ def dictionary_arrays(dataset: Any, *, channels: str = "pads", n_samples: int | 
             raise ValueError(f"object {dataset.object_names[k]!r}, individual {i} has several grasps "
                              f"(episodes {slot[k, i]} and {e}); the dictionary takes one per pair")
         slot[k, i] = e
-    missing = [f"object {dataset.object_names[k]!r}, individual {int(i)}" for k, i in zip(*np.nonzero(slot < 0))]
+    missing = [f"object {dataset.object_names[k]!r}, individual {int(i)}"
+               for k, i in zip(*np.nonzero(slot < 0))]
     if missing:
         raise ValueError("no grasp for " + "; ".join(missing[:5])
                          + (f" and {len(missing) - 5} more" if len(missing) > 5 else "")
@@ -467,7 +471,8 @@ def dictionary_arrays(dataset: Any, *, channels: str = "pads", n_samples: int | 
         channel_names = list(PAD_NAMES)
     else:
         pressure = raw_taxels(tactile)
-        channel_names = [f"{p}_r{r}c{c}" for p in PAD_NAMES for r in range(PAD_SHAPE[0]) for c in range(PAD_SHAPE[1])]
+        channel_names = [f"{p}_r{r}c{c}" for p in PAD_NAMES
+                         for r in range(PAD_SHAPE[0]) for c in range(PAD_SHAPE[1])]
     t0 = np.asarray(dataset.tactile_t_s)[offsets[slot[0, 0]]] if K and I else 0.0
     t_s = np.asarray(dataset.tactile_t_s)[frames[0, 0]] - t0 if K and I else np.zeros(0)
     labels = np.asarray(dataset.labels, dtype=np.int64)[slot[:, 0]] if I else np.zeros(K, np.int64)

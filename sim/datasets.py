@@ -102,7 +102,7 @@ DATASETS: dict[str, dict[str, Any]] = {
         "description": "ten object classes, tactile + depth + RGB, first contact to end of lift (BDH-KDC-10)",
         "objects_key": "objects10",
         "label": "class",
-        "grasps_per_class": 5,         # paper 000: 50 sequences over 10 classes; cycles over a class's instances
+        "grasps_per_class": 5,         # paper 000: 50 sequences over 10 classes (round the instances)
         "individuals": 1,
         "tactile_rate_hz": 25.0,       # paper 000: BDH tactile sampled at 25 Hz
         "window": "contact_to_lift",   # paper 000: "from the initial object contact until the lifting ceases"
@@ -127,7 +127,7 @@ DATASETS: dict[str, dict[str, Any]] = {
         "quick": {"grasps_per_object": 2},
     },
     "dictionary15": {
-        "description": "15 objects x individuals, stable 4 s hold at 250 Hz (1000 samples), tactile + one frame",
+        "description": "15 objects x individuals, 4 s hold at 250 Hz (1000 samples), tactile + one frame",
         "objects_key": "dictionary15",
         "label": "class",
         "grasps_per_object": 1,        # paper 001: one recording per object and individual
@@ -265,7 +265,8 @@ class Manifest:
     """The content of ``manifest.json``: what a dataset directory holds and how it was made.
 
     ``episodes`` is a list of dicts sorted by ``index`` with keys ``index``, ``file``, ``object``,
-    ``object_id``, ``object_class``, ``class`` (the label's name), ``label``, ``individual``, ``grasp``, ``seed``, ``lifted``,
+    ``object_id``, ``object_class``, ``class`` (the label's name), ``label``, ``individual``,
+    ``grasp``, ``seed``, ``lifted``,
     ``n_tactile_frames``, ``n_camera_frames`` and ``sha256``.
     """
 
@@ -629,7 +630,8 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
     drop = spec["drop_failed"] if include_failed is None else not include_failed
     entries = [e for e in manifest.episodes if e["lifted"] or not drop]
     camera = bool(manifest.config["camera"])
-    per: dict[str, list] = {k: [] for k in ("tactile", "true", "t", "phase", "depth", "rgb", "jt", "jq", "info")}
+    keys = ("tactile", "true", "t", "phase", "depth", "rgb", "jt", "jq", "info")
+    per: dict[str, list] = {k: [] for k in keys}
     joint_names: list[str] = []
     for entry in entries:
         path = directory / entry["file"]

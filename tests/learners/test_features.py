@@ -161,7 +161,8 @@ def test_hmp_encoder_pools_patch_codes():
     enc = F.HMPTactileEncoder(n_atoms=6, sparsity=2, n_iter=3, seed=0).fit(pads)
     feats = enc.transform(pads)
     assert feats.shape == (40, 18)
-    codes = np.abs(F.omp(enc.dictionary, F.HMPTactileEncoder.patches(pads).reshape(-1, 9), 2)).reshape(40, 6, 6)
+    patches = F.HMPTactileEncoder.patches(pads).reshape(-1, 9)
+    codes = np.abs(F.omp(enc.dictionary, patches, 2)).reshape(40, 6, 6)
     assert np.allclose(feats[:, :6], codes.max(axis=1))
     assert np.allclose(feats[:, 6:12], codes[:, :3].max(axis=1))
     assert np.allclose(feats[:, 12:], codes[:, 3:].max(axis=1))
@@ -183,7 +184,8 @@ def synthetic_dataset(lengths, labels, objects, individuals, camera=True, name="
     rgb = rng.integers(0, 256, (n_ep, 15, 20, 3), dtype=np.uint8) if camera else None
     t = np.concatenate([np.arange(k) / 250.0 + 10.0 * e for e, k in enumerate(lengths)])
     return GraspDataset(
-        name=name, config=config or {"hold_s": 4.0, "tactile_rate_hz": 250.0, "individuals": max(individuals) + 1},
+        name=name,
+        config=config or {"hold_s": 4.0, "tactile_rate_hz": 250.0, "individuals": max(individuals) + 1},
         class_names=[f"c{i}" for i in range(max(labels) + 1)],
         object_names=[f"o{i}" for i in range(max(objects) + 1)], phase_names=["hold"],
         tactile=tactile, tactile_true_n=tactile * 2.0, tactile_t_s=t, phase=np.zeros(n, np.int64),
@@ -251,6 +253,7 @@ def test_dictionary_arrays_layout():
     with pytest.raises(ValueError, match="individual 1"):
         F.dictionary_arrays(synthetic_dataset([1000] * 5, labels=[0] * 5, objects=[0, 0, 1, 1, 2],
                                               individuals=[0, 1, 0, 1, 0],
-                                              config={"hold_s": 4.0, "tactile_rate_hz": 250.0, "individuals": 2}))
+                                              config={"hold_s": 4.0, "tactile_rate_hz": 250.0,
+                                                      "individuals": 2}))
     with pytest.raises(ValueError, match="fewer than the 1000"):
         F.dictionary_arrays(synthetic_dataset([1000, 999], labels=[0, 1], objects=[0, 1], individuals=[0, 0]))

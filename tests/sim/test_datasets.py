@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,7 +94,8 @@ def make_episode(object_name, *, seed, individual, rate_hz, window, hold_s, came
         rgb=rng.integers(0, 256, (n_cam, 6, 8, 3), dtype=np.uint8),
         joint_t_s=t.copy(), joint_pos_rad=rng.random((n, 4)), joint_names=["spread", "f1", "f2", "f3"],
         lifted=object_name != NEVER_LIFTED,
-        info={"contact_time_s": np.float64(0.25), "light": {"rgb": np.array([0.5, 0.5, 0.5])}, "model": object()},
+        info={"contact_time_s": np.float64(0.25), "light": {"rgb": np.array([0.5, 0.5, 0.5])},
+              "model": object()},
     )
 
 
@@ -188,7 +188,8 @@ def test_config_mismatch_is_reported(fake, tmp_path):
         datasets.ensure("objects10", tmp_path, quick=False, seed=0)
     with pytest.raises(datasets.DatasetConfigError, match="seed: on disk 0, requested 3"):
         datasets.collect("objects10", tmp_path, quick=True, seed=3)
-    with pytest.raises(datasets.DatasetConfigError, match="dataset: on disk 'objects10', requested 'bottles5'"):
+    with pytest.raises(datasets.DatasetConfigError,
+                       match="dataset: on disk 'objects10', requested 'bottles5'"):
         datasets.ensure("bottles5", tmp_path, quick=True, seed=0)
 
 
