@@ -11,7 +11,7 @@ Three datasets mirror the data of the papers the testbed reproduces:
     Like BDH-5 (paper 000, section 4.1): five bottles, each empty and full, 10 grasps each (100
     sequences), tactile only, 25 Hz, same window. The label is empty/full.
 ``dictionary15``
-    Like the glove dictionary of paper 001 (section III): 15 objects grasped by several "individuals"
+    Like the glove dictionary of paper 001 (section III-A): 15 objects grasped by several "individuals"
     (grip styles: harder or softer), a stable hold of 4 s sampled at 250 Hz = 1000 samples per grasp,
     tactile plus one depth/RGB frame per grasp (the other modality that gives OEW its prior).
 
