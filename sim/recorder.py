@@ -217,45 +217,59 @@ def _conj_product_tensor() -> np.ndarray:
 _CONJ_PRODUCT_XYZW = _conj_product_tensor()
 
 
-def _relative_poses(data: mujoco.MjData, layout: _BodyLayout) -> tuple[np.ndarray, np.ndarray]:
-    """Pose of each recorded body in its parent's frame: translation (K, 3) and (x, y, z, w) quaternion.
+def _relative_poses(
+    xpos: np.ndarray, xquat: np.ndarray, xmat: np.ndarray, layout: _BodyLayout
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pose of each recorded body in its parent's frame, from world poses of all bodies.
 
+    ``xpos`` (..., nbody, 3), ``xquat`` (..., nbody, 4) in (w, x, y, z), ``xmat`` (..., nbody, 9)
+    as in ``mjData``, with any leading batch shape. Returns translations (..., K, 3) and rerun
+    (x, y, z, w) quaternions (..., K, 4) for the K recorded bodies:
     p_rel = R_parent^T (x_body - x_parent),  q_rel = conj(q_parent) q_body.
     """
-    xpos = data.xpos
-    xquat = data.xquat
-    xmat = data.xmat
     b, p = layout.body_ids, layout.parent_ids
-    r_parent = xmat[p].reshape(-1, 3, 3)
-    t_rel = np.einsum("kji,kj->ki", r_parent, xpos[b] - xpos[p])
-    q_rel = np.einsum("ijk,nj,nk->ni", _CONJ_PRODUCT_XYZW, xquat[p], xquat[b])
+    r_parent = xmat[..., p, :].reshape(xmat.shape[:-2] + (len(p), 3, 3))
+    t_rel = np.einsum("...kji,...kj->...ki", r_parent, xpos[..., b, :] - xpos[..., p, :])
+    q_rel = np.einsum("ijk,...nj,...nk->...ni", _CONJ_PRODUCT_XYZW, xquat[..., p, :], xquat[..., b, :])
     return t_rel, q_rel
 
 
 class _BodyBuffer:
-    """Body transforms of the last few steps, sent to rerun as one column batch per body."""
+    """World poses of all bodies over the last few steps; at flush they become parent-relative
+    transforms, sent to rerun as one column batch per body. Copying ``mjData``'s arrays is all a
+    step costs; the pose algebra runs once per batch."""
 
     def __init__(self, layout: _BodyLayout, capacity: int):
-        k = len(layout.body_ids)
+        nb = layout.nbody
         self.layout = layout
         self.capacity = capacity
         self.time_ns = np.zeros(capacity, dtype=np.int64)
-        self.translation = np.zeros((capacity, k, 3), dtype=np.float32)
-        self.quaternion = np.zeros((capacity, k, 4), dtype=np.float32)
+        self.xpos = np.zeros((capacity, nb, 3))
+        self.xquat = np.zeros((capacity, nb, 4))
+        self.xmat = np.zeros((capacity, nb, 9))
         self.n = 0
+
+    def append(self, time_ns: int, data: mujoco.MjData) -> None:
+        i = self.n
+        self.time_ns[i] = time_ns
+        self.xpos[i] = data.xpos
+        self.xquat[i] = data.xquat
+        self.xmat[i] = data.xmat
+        self.n = i + 1
 
     def flush(self, rec: rr.RecordingStream) -> None:
         n = self.n
         if n == 0:
             return
+        translation, quaternion = _relative_poses(self.xpos[:n], self.xquat[:n], self.xmat[:n], self.layout)
+        translation = translation.astype(np.float32)
+        quaternion = quaternion.astype(np.float32)
         index = [rr.TimeColumn(SIM_TIMELINE, duration=self.time_ns[:n].astype("timedelta64[ns]"))]
         for j, path in enumerate(self.layout.paths):
             rec.send_columns(
                 path,
                 indexes=index,
-                columns=rr.Transform3D.columns(
-                    translation=self.translation[:n, j], quaternion=self.quaternion[:n, j]
-                ),
+                columns=rr.Transform3D.columns(translation=translation[:, j], quaternion=quaternion[:, j]),
             )
         self.n = 0
 
@@ -663,12 +677,7 @@ class Recorder:
         buf = self._buffers.get(root)
         if buf is None:
             buf = self._buffers[root] = _BodyBuffer(layout, self._batch_rows)
-        t_rel, q_rel = _relative_poses(data, layout)
-        i = buf.n
-        buf.time_ns[i] = self._time_ns
-        buf.translation[i] = t_rel
-        buf.quaternion[i] = q_rel
-        buf.n = i + 1
+        buf.append(self._time_ns, data)
         if buf.n == buf.capacity:
             buf.flush(rec)
         elif self.spawn:

@@ -103,7 +103,12 @@ def test_relative_poses_equal_model_offsets_at_rest(model):
     from sim.recorder import _make_layout
 
     layout = _make_layout(model, "world")
-    t_rel, q_rel = _relative_poses(data, layout)
+    t_rel, q_rel = _relative_poses(data.xpos, data.xquat, data.xmat, layout)
+    # A batch of steps gives the same poses row by row.
+    t_batch, q_batch = _relative_poses(
+        np.stack([data.xpos] * 3), np.stack([data.xquat] * 3), np.stack([data.xmat] * 3), layout)
+    np.testing.assert_array_equal(t_batch[2], t_rel)
+    np.testing.assert_array_equal(q_batch[1], q_rel)
     for k, b in enumerate(layout.body_ids):
         if model.body(b).name == "ball":  # free joint: its qpos0 is the body pose itself
             continue
