@@ -124,3 +124,22 @@ def test_every_class_lifts_over_ten_seeds(cls):
     names = [o for o in DATASET_OBJECTS["objects10"] if object_class(o) == cls]
     lifted = [run_grasp_episode(names[s % len(names)], seed=100 + s, camera=False).lifted for s in range(10)]
     assert sum(lifted) >= 9, lifted
+
+
+def test_individuals_grip_harder_or_softer():
+    from sim.grasp import individual_profile
+    # two individuals with clearly different grip strength
+    profiles = {i: individual_profile(i)["grip_scale"] for i in range(1, 9)}
+    soft, hard = min(profiles, key=profiles.get), max(profiles, key=profiles.get)
+    sums = {}
+    for ind in (soft, hard):
+        ep = run_grasp_episode("tea_box", seed=9, individual=ind, tactile_rate_hz=50.0, window="hold",
+                               hold_s=1.0, camera=False)
+        assert ep.lifted
+        sums[ind] = ep.tactile_n.sum(axis=(1, 2, 3)).mean()
+    # the squeeze is proportional to the grip scale (the 0.1 kg box adds little load): the ratio of
+    # the hold sums follows the ratio of the grip scales within 25 %
+    assert sums[hard] / sums[soft] == pytest.approx(profiles[hard] / profiles[soft], rel=0.25), (sums, profiles)
+    assert individual_profile(3) == individual_profile(3)
+    with pytest.raises(ValueError):
+        individual_profile(-1)
