@@ -1,0 +1,195 @@
+"""Evaluation protocols of the OM-ELM paper (Section 4.2): progressive validation, test accuracy per epoch,
+a stratified split by grasp sequence, and timings.
+
+* :func:`progressive_validation` runs a stream in chronological order: for every sample the learner
+  predicts, the prediction is scored, then the learner learns the sample. The average error rate (AER)
+  after t samples is the number of mistakes so far divided by t (the measure of Fig 5).
+* :func:`epoch_accuracy` passes over a training set E times (20 in the paper) and measures the accuracy
+  on a held-out test set after each pass (Fig 7), with the total training time (Table 2).
+* :func:`stratified_split` keeps about 65 % of each class for training and the rest for testing (Section
+  4.1); given sequence ids, whole grasp sequences go to one side so frames of one grasp never land on both.
+
+Times are wall-clock ``time.perf_counter`` seconds.
+
+>>> import numpy as np
+>>> class Last:
+...     '''Predicts the previous label (a stand-in learner).'''
+...     def __init__(self): self.last = None
+...     def predict_one(self, x): return self.last
+...     def learn_one(self, x, y): self.last = y
+>>> out = progressive_validation(Last(), np.zeros((4, 1)), [1, 1, 2, 2])
+>>> out["n_mistakes"], out["aer"]
+(2, [1.0, 0.5, 0.6666666666666666, 0.5])
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["progressive_validation", "epoch_accuracy", "stratified_split", "accuracy"]
+
+Progress = Callable[..., Iterable]
+
+
+def _label(y: Any) -> Any:
+    return y.item() if isinstance(y, np.generic) else y
+
+
+def _check_stream(X: Any, y: Any, name: str) -> tuple[np.ndarray, list]:
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim != 2:
+        raise ValueError(f"{name}: X must be 2-D (samples x features), got shape {X.shape}")
+    labels = [_label(v) for v in (y.tolist() if isinstance(y, np.ndarray) else list(y))]
+    if len(labels) != X.shape[0]:
+        raise ValueError(f"{name}: X has {X.shape[0]} rows but y has {len(labels)} labels")
+    return X, labels
+
+
+def progressive_validation(learner: Any, X: Any, y: Any, progress: Progress | None = None,
+                           desc: str = "progressive validation") -> dict:
+    """Predict, score, then learn each sample in order; returns the AER curve and timings.
+
+    Returns a JSON-serialisable dict: ``aer`` (list, AER after 1..N samples), ``mistakes`` (list of 0/1
+    per sample), ``n_mistakes``, ``final_aer``, ``n_samples``, ``predictions``, ``train_time_s`` (all
+    ``learn_one`` calls), ``predict_time_s`` (all ``predict_one`` calls), ``mean_update_time_s`` and
+    ``mean_predict_time_s`` (per sample). ``progress`` wraps the loop (e.g. ``ctx.progress``).
+    """
+    X, labels = _check_stream(X, y, "progressive_validation")
+    n = X.shape[0]
+    idx: Iterable = range(n)
+    if progress is not None:
+        idx = progress(idx, total=n, desc=desc)
+    mistakes = np.zeros(n, dtype=np.int64)
+    preds: list = []
+    t_pred = t_learn = 0.0
+    for i in idx:
+        x = X[i]
+        t0 = time.perf_counter()
+        pred = learner.predict_one(x)
+        t1 = time.perf_counter()
+        learner.learn_one(x, labels[i])
+        t2 = time.perf_counter()
+        t_pred += t1 - t0
+        t_learn += t2 - t1
+        pred = _label(pred)
+        preds.append(pred)
+        mistakes[i] = int(pred != labels[i])
+    cum = np.cumsum(mistakes)
+    aer = (cum / np.arange(1, n + 1)).tolist() if n else []
+    return {
+        "n_samples": n,
+        "mistakes": mistakes.tolist(),
+        "n_mistakes": int(cum[-1]) if n else 0,
+        "aer": aer,
+        "final_aer": float(aer[-1]) if n else float("nan"),
+        "predictions": preds,
+        "train_time_s": t_learn,
+        "predict_time_s": t_pred,
+        "mean_update_time_s": t_learn / n if n else float("nan"),
+        "mean_predict_time_s": t_pred / n if n else float("nan"),
+    }
+
+
+def accuracy(learner: Any, X: Any, y: Any) -> float:
+    """Fraction of rows of ``X`` whose prediction equals the label."""
+    X, labels = _check_stream(X, y, "accuracy")
+    if not labels:
+        return float("nan")
+    return float(np.mean([_label(learner.predict_one(x)) == t for x, t in zip(X, labels)]))
+
+
+def epoch_accuracy(factory_or_learner: Any, X_train: Any, y_train: Any, X_test: Any, y_test: Any,
+                   epochs: int = 20, rng: np.random.Generator | int = 0, shuffle: bool = False,
+                   progress: Progress | None = None) -> dict:
+    """Train for ``epochs`` passes over the training set, measuring test accuracy after each pass.
+
+    ``factory_or_learner`` is a learner (trained in place) or a callable ``factory(seed) -> learner``,
+    called with a seed drawn from ``rng``. Passes go in chronological order, as the paper runs them
+    (Section 4.2); ``shuffle=True`` permutes each pass with ``rng`` instead. Returns a JSON-serialisable
+    dict: ``test_accuracy`` (list, one per epoch), ``train_aer`` (list: mistakes in the pass / samples,
+    measured by predicting before learning), ``epoch_time_s`` (training time of each pass),
+    ``train_time_s`` (total), ``mean_update_time_s``, and ``learner`` (the trained learner, not JSON).
+    """
+    if epochs < 1:
+        raise ValueError(f"epoch_accuracy: epochs must be at least 1, got {epochs}")
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    X_train, y_tr = _check_stream(X_train, y_train, "epoch_accuracy (train)")
+    X_test, y_te = _check_stream(X_test, y_test, "epoch_accuracy (test)")
+    learner = factory_or_learner
+    if callable(factory_or_learner) and not hasattr(factory_or_learner, "learn_one"):
+        learner = factory_or_learner(int(rng.integers(2**31)))
+    acc, train_aer, epoch_time = [], [], []
+    n = X_train.shape[0]
+    rounds: Iterable = range(epochs)
+    if progress is not None:
+        rounds = progress(rounds, total=epochs, desc="epochs")
+    for _ in rounds:
+        order = rng.permutation(n) if shuffle else np.arange(n)
+        wrong = 0
+        t_learn = 0.0
+        for i in order:
+            x = X_train[i]
+            wrong += int(_label(learner.predict_one(x)) != y_tr[i])
+            t0 = time.perf_counter()
+            learner.learn_one(x, y_tr[i])
+            t_learn += time.perf_counter() - t0
+        epoch_time.append(t_learn)
+        train_aer.append(wrong / n if n else float("nan"))
+        acc.append(accuracy(learner, X_test, y_te))
+    total = float(sum(epoch_time))
+    return {
+        "test_accuracy": acc,
+        "train_aer": train_aer,
+        "epoch_time_s": epoch_time,
+        "train_time_s": total,
+        "mean_update_time_s": total / (n * epochs) if n else float("nan"),
+        "learner": learner,
+    }
+
+
+def stratified_split(y: Sequence, train_fraction: float = 0.65, rng: np.random.Generator | int = 0,
+                     groups: Sequence | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (train, test), each sorted (chronological), with ~``train_fraction`` of each class in train.
+
+    Without ``groups`` samples are drawn per class. With ``groups`` (a grasp-sequence id per sample)
+    whole sequences are drawn per class: ``round(train_fraction * n_sequences)`` of each class's
+    sequences go to training, at least one to each side when the class has two or more. A sequence
+    whose frames carry different labels raises ``ValueError``.
+    """
+    if not 0.0 < train_fraction < 1.0:
+        raise ValueError(f"stratified_split: train_fraction must lie in (0, 1), got {train_fraction}")
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    labels = [_label(v) for v in (y.tolist() if isinstance(y, np.ndarray) else list(y))]
+    n = len(labels)
+    if groups is None:
+        units = [[i] for i in range(n)]
+    else:
+        gl = [_label(g) for g in (groups.tolist() if isinstance(groups, np.ndarray) else list(groups))]
+        if len(gl) != n:
+            raise ValueError(f"stratified_split: {len(gl)} group ids for {n} labels")
+        by_group: dict = {}
+        for i, g in enumerate(gl):
+            by_group.setdefault(g, []).append(i)
+        units = list(by_group.values())
+        for g, members in by_group.items():
+            if len({labels[i] for i in members}) > 1:
+                raise ValueError(f"stratified_split: sequence {g!r} holds frames of more than one class")
+    by_class: dict = {}
+    for u in units:
+        by_class.setdefault(labels[u[0]], []).append(u)
+    train: list[int] = []
+    test: list[int] = []
+    for cls_units in by_class.values():
+        k = len(cls_units)
+        n_train = int(round(train_fraction * k))
+        if k >= 2:
+            n_train = min(max(n_train, 1), k - 1)
+        else:
+            n_train = 1
+        perm = rng.permutation(k)
+        for r, j in enumerate(perm):
+            (train if r < n_train else test).extend(cls_units[j])
+    return np.array(sorted(train), dtype=np.int64), np.array(sorted(test), dtype=np.int64)

@@ -1,0 +1,296 @@
+"""Kernel extreme learning machine for one cue, solved incrementally (OM-ELM paper, eqs 5-9 and Section 3.4).
+
+:class:`KernelELM` is the per-cue ridge solver that OM-ELM assembles. While few samples are stored it
+keeps the dual (kernel) solution of eq 9, ``f(x) = k(x, S) (I/C + K)^-1 Y``, with the s x s inverse grown
+by one bordered block per added sample (O(s^2), never re-solved). Once the number of stored samples
+would exceed ``n_hidden`` = L it switches, as Section 3.4 describes, to the L x L primal solution
+``B = (I/C + H^T H)^-1 H^T Y`` of eq 7 on a random hidden layer, updated by recursive least squares
+(Sherman-Morrison, O(L^2) per sample) from then on; the stored samples are dropped, so the cost per
+sample stops growing.
+
+The random hidden layer is built from the kernel itself: L hidden neurons ``G(a_k, x) = k(x, a_k)`` centred
+on L stored samples drawn at random, whitened by ``K_AA^(-1/2)`` so that ``h(x) . h(x')`` is the Nystroem
+approximation of ``k(x, x')`` (exact on the span of the centres). The switch therefore changes the
+classifier only by that approximation, and it works for any kernel. The whitening and the first primal
+inverse are computed once, at the switch, from the stored Gram matrix (no kernel is re-evaluated).
+
+Targets: ``coding="pm1"`` (default) codes a sample of class m as +1 on output m and -1 elsewhere, the
+usual ELM classification coding; ``"binary"`` uses the {0, 1} one-hot of Section 3 (``y in {0, 1}^M``).
+With normalised kernels the +-1 outputs have the unit scale that the OM-2 learning rate (eq 16 of the
+OM-ELM paper) presumes; {0, 1} outputs are about half as large, and eq 16 then stops the weight updates
+at margins well below 1. A class that appears later gets a new output column whose target is -1 (or 0)
+for every earlier sample; the column is solved exactly, ``-(I/C + K)^-1 1`` in the dual and
+``-P sum_i h(x_i)`` in the primal, without revisiting the samples. :class:`KernelELMClassifier` wraps one
+KernelELM as an online classifier that learns every sample.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from scipy.linalg.blas import dger
+
+from .base import OnlineClassifier, as_generator
+from .kernels import Kernel, SupportStore
+
+__all__ = ["KernelELM", "KernelELMClassifier", "rank1_update_symmetric"]
+
+# Eigenvalues of the centres' Gram matrix below this fraction of the largest are dropped from the
+# whitening (a rank-deficient kernel, e.g. linear in fewer dimensions than centres, has exact zeros).
+_EIG_RTOL = 1e-10
+
+
+def rank1_update_symmetric(P: np.ndarray, v: np.ndarray, alpha: float) -> None:
+    """``P += alpha v v^T`` in place for a symmetric ``P`` (BLAS dger, no temporary L x L array)."""
+    if P.flags.c_contiguous:
+        out = dger(alpha, v, v, a=P.T, overwrite_a=1)
+        if np.shares_memory(out, P):
+            return
+    P += alpha * np.outer(v, v)
+
+
+class KernelELM:
+    """Incremental kernel ELM ridge solver for one cue, dual then primal (eqs 7, 9; Section 3.4).
+
+    Parameters
+    ----------
+    kernel: the cue's kernel.
+    dim: length of the cue vector.
+    C: ridge trade-off of eq 7 (``I/C`` added to the kernel matrix).
+    n_hidden: L, the number of random hidden neurons of the primal solution; the switch from the
+        s x s dual to the L x L primal happens when the (L+1)-th sample is added. ``None`` never switches.
+    rng: generator that picks the hidden neurons' centres at the switch.
+    """
+
+    def __init__(self, kernel: Kernel, dim: int, C: float = 10.0, n_hidden: int | None = 300,
+                 rng: np.random.Generator | int = 0, coding: str = "pm1"):
+        if not np.isfinite(C) or C <= 0:
+            raise ValueError(f"KernelELM: C must be a positive finite number, got {C!r}")
+        if n_hidden is not None and int(n_hidden) < 1:
+            raise ValueError(f"KernelELM: n_hidden must be a positive integer or None, got {n_hidden!r}")
+        if coding not in ("pm1", "binary"):
+            raise ValueError(f"KernelELM: coding must be 'pm1' or 'binary', got {coding!r}")
+        self.coding = coding
+        self._neg = -1.0 if coding == "pm1" else 0.0  # target of the classes a sample does not belong to
+        self.kernel = kernel
+        self.dim = int(dim)
+        self.C = float(C)
+        self.n_hidden = None if n_hidden is None else int(n_hidden)
+        self.rng = as_generator(rng)
+        self.n_outputs = 0
+        self.mode = "dual"
+        self.n_samples = 0  # samples learned so far (both modes)
+        # dual state (eq 9): supports, Gram matrix K, Ainv = (I/C + K)^-1, targets Y, alpha = Ainv Y
+        self.store = SupportStore(kernel, dim)
+        cap = 16
+        self._K = np.empty((cap, cap))
+        self._Ainv = np.empty((cap, cap))
+        self._Y = np.zeros((cap, 0))
+        self._alpha = np.zeros((cap, 0))
+        # primal state (eq 7): hidden layer (centres in self.store, whitening T), P = (I/C + H^T H)^-1, beta
+        self.T: np.ndarray | None = None
+        self.P: np.ndarray | None = None
+        self.beta: np.ndarray | None = None
+        self.h_sum: np.ndarray | None = None  # sum of h(x_i) over learned samples, for new classes
+        self._memo: tuple | None = None  # (key, scores) of the latest query
+
+    # -- outputs ---------------------------------------------------------------------------
+    def add_output(self) -> None:
+        """Append an output column (a new class) whose target is negative for every past sample (exact)."""
+        self.n_outputs += 1
+        self._memo = None
+        if self.mode == "dual":
+            s = self.store.n
+            y_col = np.zeros((self._Y.shape[0], 1))
+            y_col[:s] = self._neg
+            a_col = np.zeros((self._alpha.shape[0], 1))
+            if s and self._neg:
+                a_col[:s, 0] = self._neg * self._Ainv[:s, :s].sum(axis=1)  # Ainv is symmetric
+            self._Y = np.hstack([self._Y, y_col])
+            self._alpha = np.hstack([self._alpha, a_col])
+        else:
+            self.beta = np.hstack([self.beta, (self._neg * (self.P @ self.h_sum))[:, None]])
+
+    # -- prediction --------------------------------------------------------------------------
+    def hidden(self, x: np.ndarray) -> np.ndarray:
+        """Primal hidden-layer output h(x) (eq 6 column); only after the switch."""
+        if self.mode != "primal":
+            raise RuntimeError("KernelELM.hidden: the hidden layer exists only after the switch to primal")
+        return self.store.row(x) @ self.T
+
+    def scores(self, x: np.ndarray) -> np.ndarray:
+        """ELM outputs f(x) for every class column: eq 9 (dual) or ``h(x) B`` (primal, eq 7)."""
+        key = (x.tobytes(), self.n_samples, self.n_outputs)
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        if self.mode == "dual":
+            s = self.store.n
+            out = self.store.row(x) @ self._alpha[:s] if s else np.zeros(self.n_outputs)
+        else:
+            out = self.hidden(x) @ self.beta
+        self._memo = (key, out)
+        return out
+
+    # -- learning ----------------------------------------------------------------------------
+    def target(self, index: int) -> np.ndarray:
+        """Target vector of a sample of class ``index``: +1 there, -1 (or 0 for "binary") elsewhere."""
+        t = np.full(self.n_outputs, self._neg)
+        t[index] = 1.0
+        return t
+
+    def add(self, x: np.ndarray, target: np.ndarray) -> None:
+        """Learn one sample with target vector ``target`` (length n_outputs; see :meth:`target`)."""
+        target = np.asarray(target, dtype=np.float64)
+        if target.shape != (self.n_outputs,):
+            raise ValueError(f"KernelELM.add: target has shape {target.shape}, expected ({self.n_outputs},)")
+        if self.mode == "dual":
+            if self.n_hidden is not None and self.store.n >= self.n_hidden:
+                self._switch_to_primal(x, target)
+            else:
+                self._add_dual(x, target)
+        else:
+            h = self.hidden(x)
+            self._add_primal(h, target)
+            self.h_sum += h
+        self.n_samples += 1
+        self._memo = None
+
+    def _grow_dual(self) -> None:
+        cap = self._K.shape[0]
+        new = 2 * cap if self.n_hidden is None else min(2 * cap, self.n_hidden + 1)
+        new = max(new, cap + 1)
+        for name in ("_K", "_Ainv"):
+            old = getattr(self, name)
+            grown = np.empty((new, new))
+            grown[:cap, :cap] = old
+            setattr(self, name, grown)
+        for name in ("_Y", "_alpha"):
+            old = getattr(self, name)
+            grown = np.zeros((new, old.shape[1]))
+            grown[:cap] = old
+            setattr(self, name, grown)
+
+    def _add_dual(self, x: np.ndarray, target: np.ndarray) -> None:
+        s = self.store.n
+        k = self.store.row(x)  # memoised: usually computed already by scores(x)
+        kxx = float(self.kernel.diag(x[None, :])[0])
+        if s + 1 > self._K.shape[0]:
+            self._grow_dual()
+        # bordered inverse of (I/C + K): with u = Ainv k and Schur complement
+        # c = kxx + 1/C - k.u, the new inverse is [[Ainv + u u^T/c, -u/c], [-u^T/c, 1/c]]
+        Ainv = self._Ainv[:s, :s]
+        u = Ainv @ k
+        schur = kxx + 1.0 / self.C - float(k @ u)
+        if schur <= 0:  # only by rounding: the matrix is positive definite for C > 0
+            schur = 1.0 / self.C
+        residual = target - k @ self._alpha[:s]
+        if s:
+            Ainv += np.outer(u, u / schur)  # in place on the view of the preallocated buffer
+            self._alpha[:s] -= np.outer(u, residual / schur)
+        self._Ainv[:s, s] = -u / schur
+        self._Ainv[s, :s] = -u / schur
+        self._Ainv[s, s] = 1.0 / schur
+        self._alpha[s] = residual / schur
+        self._K[:s, s] = k
+        self._K[s, :s] = k
+        self._K[s, s] = kxx
+        self._Y[s] = target
+        self.store.add(x)
+
+    def _switch_to_primal(self, x: np.ndarray, target: np.ndarray) -> None:
+        """Build the L random hidden neurons and the L x L primal solution once, from the stored samples."""
+        s = self.store.n
+        k = self.store.row(x)
+        kxx = float(self.kernel.diag(x[None, :])[0])
+        K = np.empty((s + 1, s + 1))
+        K[:s, :s] = self._K[:s, :s]
+        K[:s, s] = k
+        K[s, :s] = k
+        K[s, s] = kxx
+        Y = np.vstack([self._Y[:s], target[None, :]])
+        L = self.n_hidden
+        centres = np.sort(self.rng.choice(s + 1, size=L, replace=False))
+        K_AA = K[np.ix_(centres, centres)]
+        lam, U = np.linalg.eigh(K_AA)
+        keep = lam > _EIG_RTOL * max(float(lam[-1]), 0.0)
+        T = U[:, keep] / np.sqrt(lam[keep])[None, :]
+        H = K[:, centres] @ T  # hidden-layer outputs of all stored samples, eq 6
+        G = np.eye(T.shape[1]) / self.C + H.T @ H
+        P = scipy.linalg.inv(G, check_finite=False)
+        P = 0.5 * (P + P.T)
+        self.beta = P @ (H.T @ Y)
+        self.P = np.ascontiguousarray(P)
+        self.T = T
+        self.h_sum = H.sum(axis=0)
+        X_all = np.vstack([self.store.X, x[None, :]])
+        self.store.keep(centres)  # only the centres stay: they are the hidden neurons
+        self.store._data[:L] = X_all[centres]
+        self.mode = "primal"
+        self._K = self._Ainv = self._Y = self._alpha = None
+
+    def _add_primal(self, h: np.ndarray, target: np.ndarray) -> None:
+        # recursive least squares: P <- P - P h h^T P / (1 + h^T P h), B <- B + P_new h (t - h^T B)
+        Ph = self.P @ h
+        denom = 1.0 + float(h @ Ph)
+        residual = target - h @ self.beta
+        rank1_update_symmetric(self.P, Ph, -1.0 / denom)
+        self.beta += np.outer(Ph / denom, residual)
+
+    @property
+    def dual_coef_(self) -> np.ndarray:
+        """alpha = (I/C + K)^-1 Y of eq 9 for the stored samples (dual mode only), shape (s, n_outputs)."""
+        if self.mode != "dual":
+            raise RuntimeError("KernelELM.dual_coef_: the dual solution is gone after the switch to primal")
+        return self._alpha[:self.store.n].copy()
+
+
+class KernelELMClassifier(OnlineClassifier):
+    """A single-cue kernel ELM classifier (eq 5) that learns every sample it is given.
+
+    Predicts ``argmax_m f(x, m)`` over the classes seen so far; ``predict_proba_one`` is the softmax of
+    the ELM outputs (a ranking, not a calibrated probability). A label never seen in ``learn_one`` gets a
+    new output column when it first appears; before any learning ``predict_one`` returns None.
+    """
+
+    def __init__(self, kernel: Kernel, C: float = 10.0, n_hidden: int | None = 300, coding: str = "pm1",
+                 seed: Any = 0):
+        if not isinstance(kernel, Kernel):
+            raise ValueError(f"KernelELMClassifier: kernel must be a Kernel, got {type(kernel).__name__}")
+        self.kernel = kernel
+        self.C = float(C)
+        self.n_hidden = n_hidden
+        self.coding = coding
+        self.rng = as_generator(seed)
+        self.classes_: list = []
+        self._index: dict = {}
+        self.elm: KernelELM | None = None
+
+    def _scores(self, x: np.ndarray) -> np.ndarray:
+        return self.elm.scores(x) if self.elm is not None else np.zeros(0)
+
+    def learn_one(self, x: Any, y: Any) -> None:
+        x, y = self._check_xy(x, y)
+        if self.elm is None:
+            self.elm = KernelELM(self.kernel, x.shape[0], C=self.C, n_hidden=self.n_hidden,
+                                 rng=int(self.rng.integers(2**63)), coding=self.coding)
+        if y not in self._index:
+            self._index[y] = len(self.classes_)
+            self.classes_.append(y)
+            self.elm.add_output()
+        self.elm.add(x, self.elm.target(self._index[y]))
+
+    def predict_one(self, x: Any) -> Any:
+        x = self._check_x(x)
+        if not self.classes_:
+            return None
+        return self.classes_[int(np.argmax(self._scores(x)))]
+
+    def predict_proba_one(self, x: Any) -> dict:
+        x = self._check_x(x)
+        if not self.classes_:
+            return {}
+        f = self._scores(x)
+        e = np.exp(f - f.max())
+        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}

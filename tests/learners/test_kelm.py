@@ -1,0 +1,92 @@
+import numpy as np
+import pytest
+
+from learners.checks import check_learner
+from learners.kelm import KernelELM, KernelELMClassifier
+from learners.kernels import LinearKernel, RBFKernel
+
+
+def _stream(n=70, d=4, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, d))
+    labels = np.minimum(np.arange(n) // (n // 4), 3)  # classes appear one after another
+    return X, labels
+
+
+def _feed(elm, X, labels):
+    n_out = 0
+    for x, lab in zip(X, labels):
+        while lab >= n_out:
+            elm.add_output()
+            n_out += 1
+        elm.scores(x)
+        elm.add(x, elm.target(lab))
+
+
+def _targets(labels, n_classes, neg=-1.0):
+    Y = np.full((len(labels), n_classes), neg)
+    Y[np.arange(len(labels)), labels] = 1.0
+    return Y
+
+
+@pytest.mark.parametrize("coding, neg", [("pm1", -1.0), ("binary", 0.0)])
+def test_incremental_dual_equals_batch_closed_form_eq9(coding, neg):
+    X, labels = _stream()
+    k, C = RBFKernel(0.4), 5.0
+    elm = KernelELM(k, 4, C=C, n_hidden=None, rng=0, coding=coding)
+    _feed(elm, X, labels)
+    Y = _targets(labels, 4, neg)
+    alpha = np.linalg.solve(np.eye(len(X)) / C + k(X, X), Y)  # eq 9
+    np.testing.assert_allclose(elm.dual_coef_, alpha, atol=1e-10)
+    Xq = np.random.default_rng(5).normal(size=(6, 4))
+    np.testing.assert_allclose([elm.scores(q) for q in Xq], k(Xq, X) @ alpha, atol=1e-10)
+
+
+def test_incremental_primal_equals_batch_ridge_eq7_on_its_hidden_layer():
+    X, labels = _stream()
+    C = 5.0
+    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=25, rng=3)
+    _feed(elm, X, labels)  # switches at the 26th sample; two classes appear after the switch
+    assert elm.mode == "primal"
+    H = np.array([elm.hidden(x) for x in X])
+    Y = _targets(labels, 4)
+    B = np.linalg.solve(np.eye(H.shape[1]) / C + H.T @ H, H.T @ Y)  # eq 7 primal form
+    np.testing.assert_allclose(elm.beta, B, atol=1e-9)
+
+
+def test_dual_and_primal_agree_when_the_hidden_layer_spans_the_kernel():
+    # a linear kernel in 4 dimensions is reproduced exactly by hidden neurons centred on >= 4 samples,
+    # so the primal (L x L) and the dual (s x s) solutions are the same function
+    X, labels = _stream()
+    C = 2.0
+    dual = KernelELM(LinearKernel(), 4, C=C, n_hidden=None, rng=0)
+    primal = KernelELM(LinearKernel(), 4, C=C, n_hidden=8, rng=0)
+    _feed(dual, X, labels)
+    _feed(primal, X, labels)
+    assert dual.mode == "dual" and primal.mode == "primal"
+    Xq = np.random.default_rng(9).normal(size=(6, 4))
+    np.testing.assert_allclose([primal.scores(q) for q in Xq], [dual.scores(q) for q in Xq], atol=1e-9)
+    # and both equal the primal ridge closed form in the input space
+    Y = _targets(labels, 4)
+    B = np.linalg.solve(np.eye(4) / C + X.T @ X, X.T @ Y)
+    np.testing.assert_allclose([dual.scores(q) for q in Xq], Xq @ B, atol=1e-9)
+
+
+def test_classifier_generic_checks_and_unseen_class():
+    X, labels = _stream(n=30)
+    check_learner(lambda s: KernelELMClassifier(RBFKernel(0.5), n_hidden=10, seed=s), X, labels)
+    clf = KernelELMClassifier(RBFKernel(0.5), seed=0)
+    assert clf.predict_one(X[0]) is None and clf.predict_proba_one(X[0]) == {}
+    clf.learn_one(X[0], "a")
+    assert clf.predict_one(X[1]) == "a"
+    clf.learn_one(X[1], "b")
+    proba = clf.predict_proba_one(X[1])
+    assert set(proba) == {"a", "b"} and proba["b"] > proba["a"]
+    assert sum(proba.values()) == pytest.approx(1.0)
+
+
+def test_rejects_bad_parameters():
+    with pytest.raises(ValueError, match="C must be"):
+        KernelELM(RBFKernel(), 2, C=0.0)
+    with pytest.raises(ValueError, match="coding"):
+        KernelELM(RBFKernel(), 2, coding="onehot")

@@ -1,0 +1,116 @@
+import numpy as np
+import pytest
+
+from learners.checks import check_learner
+from learners.evaluation import progressive_validation
+from learners.kernels import RBFKernel
+from learners.om_elm import OMELM, default_p, grad_conjugate_group_norm
+
+
+def two_cue_stream(n, seed, noise=0.15):
+    """Four classes; cue 1 tells only c // 2, cue 2 only c % 2, so each cue alone is ambiguous."""
+    rng = np.random.default_rng(seed)
+    y = rng.integers(0, 4, n)
+    centres = np.array([[0.0, 0.0], [1.0, 1.0]])
+    cue1 = centres[y // 2] + noise * rng.normal(size=(n, 2))
+    cue2 = centres[y % 2] + noise * rng.normal(size=(n, 2))
+    return np.hstack([cue1, cue2]), y
+
+
+def _model(**kw):
+    kw.setdefault("seed", 0)
+    return OMELM(cue_dims=[2, 2], kernels=[RBFKernel(2.0), RBFKernel(2.0)], **kw)
+
+
+def test_generic_checks():
+    X, y = two_cue_stream(40, 0)
+    check_learner(lambda s: _model(n_hidden=12, seed=s), X, y)
+
+
+def test_unseen_class_handling():
+    X, y = two_cue_stream(10, 1)
+    m = _model()
+    assert m.predict_one(X[0]) is None and m.predict_proba_one(X[0]) == {}
+    m.learn_one(X[0], "first")  # one class known: learned against an unseen class of score 0
+    assert m.n_updates == 1 and m.predict_one(X[1]) == "first"
+    m.learn_one(X[1], "second")
+    proba = m.predict_proba_one(X[1])
+    assert list(proba) == ["first", "second"] and sum(proba.values()) == pytest.approx(1.0)
+    assert m.weight_matrix_.shape == (2, 2)
+
+
+def test_default_p_and_settable_p():
+    assert default_p(5) == pytest.approx(2 * np.log(5) / (2 * np.log(5) - 1))
+    assert default_p(2) == 2.0 and default_p(1) == 2.0
+    m = _model(p=1.5)
+    assert m.q == pytest.approx(3.0)
+    with pytest.raises(ValueError, match="p must lie"):
+        _model(p=3.0)
+
+
+def test_eq15_closed_form():
+    theta = np.array([[3.0, 0.0, 1.0], [4.0, 0.0, 0.0]])
+    q = 3.0
+    # group norms 5, 0, 1; ||theta||_{2,q} = (125 + 1)^(1/3)
+    total = 126.0 ** (1 / 3)
+    expected = np.array([[3 * (5 / total) ** (q - 2) / q, 0.0, (1 / total) ** (q - 2) / q],
+                         [4 * (5 / total) ** (q - 2) / q, 0.0, 0.0]])
+    np.testing.assert_allclose(grad_conjugate_group_norm(theta, q), expected, rtol=1e-13)
+
+
+def test_weights_stay_non_negative_where_the_dual_goes_negative():
+    X, y = two_cue_stream(250, 2, noise=0.4)
+    m = _model(n_hidden=40)
+    saw_negative_dual = False
+    for x, label in zip(X, y):
+        m.learn_one(x, label)
+        assert np.all(m.W_ >= 0.0)
+        saw_negative_dual |= bool(np.any(m.gamma_ < 0.0))
+        np.testing.assert_allclose(m.W_, grad_conjugate_group_norm(np.maximum(m.gamma_, 0.0), m.q))
+    assert saw_negative_dual  # so the projection onto W' >= 0 was exercised
+    assert np.all(m.kernel_weights_ >= 0.0)
+
+
+def test_one_kernel_reduces_to_a_kernel_elm_trained_on_its_update_set():
+    rng = np.random.default_rng(3)
+    y = rng.integers(0, 3, 150)
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])[y] + 0.3 * rng.normal(size=(150, 2))
+    k, C = RBFKernel(1.5), 10.0
+    m = OMELM(cue_dims=[2], kernels=[k], C=C, n_hidden=None, weight_sharing="cue", seed=0)
+    update_set = []
+    for x, label in zip(X, y):
+        before = m.n_updates
+        m.learn_one(x, label)
+        if m.n_updates > before:
+            update_set.append((x, label))
+    assert 0 < len(update_set) < len(X)
+    S = np.array([x for x, _ in update_set])
+    Y = -np.ones((len(S), 3))
+    Y[np.arange(len(S)), [m.classes_.index(label) for _, label in update_set]] = 1.0
+    alpha = np.linalg.solve(np.eye(len(S)) / C + k(S, S), Y)  # eq 9 on the update set
+    Xq = np.random.default_rng(4).normal(0.5, 0.6, size=(50, 2))
+    elm_scores = k(Xq, S) @ alpha
+    w = m.kernel_weights_[0]
+    assert w > 0
+    np.testing.assert_allclose([m.decision_function(q) for q in Xq], w * elm_scores, atol=1e-9)
+    assert [m.predict_one(q) for q in Xq] == [m.classes_[i] for i in np.argmax(elm_scores, axis=1)]
+
+
+def test_fusing_two_ambiguous_cues_beats_each_cue_alone():
+    X, y = two_cue_stream(400, 5)
+    fused = progressive_validation(_model(n_hidden=60), X, y)["final_aer"]
+    single = []
+    for cue in (slice(0, 2), slice(2, 4)):
+        one = OMELM(cue_dims=[2], kernels=[RBFKernel(2.0)], n_hidden=60, seed=0)
+        single.append(progressive_validation(one, X[:, cue], y)["final_aer"])
+    # each cue alone cannot do better than chance between the two classes it confuses (AER >= ~0.5)
+    assert min(single) > 0.4
+    assert fused < 0.1 < max(single)
+    assert fused < min(single)
+
+
+def test_zero_error_in_the_tail_of_a_separable_stream():
+    X, y = two_cue_stream(400, 6, noise=0.08)
+    out = progressive_validation(_model(n_hidden=60), X, y)
+    assert sum(out["mistakes"][-200:]) == 0
+    assert out["n_mistakes"] < 40
