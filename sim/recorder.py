@@ -133,6 +133,8 @@ def body_entity_paths(model: mujoco.MjModel, root: str = "world") -> list[str]:
     ['world', 'world/arm', 'world/arm/hand']
     """
     root = root.strip("/")
+    if not root:
+        raise ValueError("the root entity path must not be empty")
     paths = [root]
     taken: set[str] = {root}
     for b in range(1, model.nbody):
@@ -156,7 +158,9 @@ class _BodyLayout:
     paths: list[str]  # (K,) entity paths of the recorded bodies
 
 
-def _resolve_bodies(model: mujoco.MjModel, bodies: Iterable[str | int]) -> set[int]:
+def _resolve_bodies(model: mujoco.MjModel, bodies: Iterable[str | int] | str | int) -> set[int]:
+    if isinstance(bodies, (str, int, np.integer)):  # one name, not an iterable of characters
+        bodies = [bodies]
     ids: set[int] = set()
     unknown: list[str] = []
     for b in bodies:

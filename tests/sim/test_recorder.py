@@ -210,7 +210,7 @@ def test_skipped_bodies_leave_their_subtree_out(model, tmp_path):
     out = tmp_path / "skip.rrd"
     data = mujoco.MjData(model)
     with Recorder(out, app_id="test") as rec:
-        rec.log_model(model, skip_bodies=["lower"])
+        rec.log_model(model, skip_bodies="lower")  # one name, as a plain string
         for step in range(3):
             mujoco.mj_step(model, data)
             rec.set_time(data.time)
