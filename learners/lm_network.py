@@ -30,10 +30,11 @@ Choices the paper leaves open, made here:
   the weights of the best validation epoch are kept. The hidden size (default 5, 20, 50, 100, 150, the
   paper's list) with the lowest validation error is selected.
 
-Cost. ``J^T J`` is assembled block by block: the output weights of axis ``j`` only touch the
-residuals of axis ``j``, so only the hidden-hidden block needs the full ``(l m) x (n+1) nu`` Jacobian
-(built in sample chunks, ``dsyrk``), and the output blocks are block-diagonal. One epoch costs
-about ``l m ((n+1) nu)^2`` flops; see the testbed's measurements in its README for wall-clock times.
+Cost. ``J^T J`` is assembled block by block, never storing the (l m) x W Jacobian: the output
+weights of axis ``j`` only touch the residuals of axis ``j`` (block-diagonal output blocks), and the
+hidden-hidden block is a sum of Kronecker products (see ``_normal_equations``), so one epoch costs
+about ``2 l (nu (n+1))^2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
+tried damping value.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
@@ -51,7 +52,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg.blas import dsyrk
 
 from .base import as_generator, check_array
 from .lssvm import MinMaxScaler
@@ -122,15 +122,37 @@ class LMResult:
     mu: float = 0.0
 
 
+def _sym_index(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Upper-triangle indices of an n x n matrix and the map (n, n) -> position among them."""
+    iu = np.triu_indices(n)
+    pos = np.empty((n, n), dtype=np.intp)
+    pos[iu] = np.arange(len(iu[0]))
+    pos[iu[1], iu[0]] = pos[iu]
+    return np.ravel_multi_index(iu, (n, n)), pos
+
+
 def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
                       n_out: int) -> tuple[np.ndarray, np.ndarray]:
-    """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18."""
+    """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18.
+
+    With ``U_ijh = go_ij V_jh sh_ih`` the hidden-layer Jacobian row of residual (i, j) is
+    ``U_ij. (x) x1_i`` (Kronecker product), so the hidden-hidden block is
+    ``sum_i (U_i^T U_i) (x) (x1_i x1_i^T)``: a (nu^2 x l) by (l x (n+1)^2) matrix product (on the upper
+    triangles of both symmetric factors, 4 times fewer flops) instead of the (l m)-row Gram matrix,
+    and the full Jacobian is never stored. The hidden-output blocks are
+    ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
+    """
     l, n1 = X1.shape
     W, V = _unpack(w, n1 - 1, n_hidden, n_out)
     kh = n1 * n_hidden
+    nv = n_hidden + 1
     A = np.zeros((len(w), len(w)))
     g = np.zeros(len(w))
-    Hh = np.zeros((kh, kh))
+    flat_h, pos_h = _sym_index(n_hidden)
+    flat_k, pos_k = _sym_index(n1)
+    hh_sym = np.zeros((len(flat_h), len(flat_k)))
+    gh = np.zeros((n_hidden, n1))
+    ho = np.zeros((kh, n_out * nv))
     for start in range(0, l, JACOBIAN_CHUNK):
         x1 = X1[start:start + JACOBIAN_CHUNK]
         c = len(x1)
@@ -140,20 +162,27 @@ def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: in
         E = T[start:start + JACOBIAN_CHUNK] - O
         go = 1.0 - O * O  # d tanh / dz at the outputs, (c, m)
         sh = 1.0 - H * H  # d tanh / da at the hidden units, (c, nu)
-        # d O_ij / d W_hk = go_ij V_jh sh_ih x1_ik, rows (i, j), columns (h, k)
+        # d O_ij / d W_hk = U_ijh x1_ik
         U = go[:, :, None] * V[None, :, :-1] * sh[:, None, :]  # (c, m, nu)
-        Jh = (U[:, :, :, None] * x1[:, None, None, :]).reshape(c, n_out, kh)
-        Jh_rows = Jh.reshape(c * n_out, kh)
-        Hh = dsyrk(1.0, Jh_rows.T, beta=1.0, c=Hh, trans=0, lower=0, overwrite_c=1)
-        g[:kh] += Jh_rows.T @ E.ravel()
+        P = (U.transpose(0, 2, 1) @ U).reshape(c, n_hidden * n_hidden)[:, flat_h]
+        Q = (x1[:, :, None] * x1[:, None, :]).reshape(c, n1 * n1)[:, flat_k]
+        hh_sym += P.T @ Q
+        gh += np.einsum("ijh,ij->ih", U, E).T @ x1
+        Jo = go[:, :, None] * H1[:, None, :]  # d O_ij / d V_j, (c, m, nu+1)
+        S = (sh[:, :, None] * x1[:, None, :]).reshape(c, kh)
+        ho += S.T @ (go[:, :, None] * Jo).reshape(c, n_out * nv)
         for j in range(n_out):
-            o = kh + j * (n_hidden + 1)
-            Jo = go[:, j:j + 1] * H1  # d O_ij / d V_j, (c, nu+1)
-            A[o:o + n_hidden + 1, o:o + n_hidden + 1] += Jo.T @ Jo
-            A[:kh, o:o + n_hidden + 1] += Jh[:, j, :].T @ Jo
-            g[o:o + n_hidden + 1] += Jo.T @ E[:, j]
-    A[:kh, :kh] = np.triu(Hh) + np.triu(Hh, 1).T
+            o = kh + j * nv
+            A[o:o + nv, o:o + nv] += Jo[:, j].T @ Jo[:, j]
+            g[o:o + nv] += Jo[:, j].T @ E[:, j]
+    # hh4[(h, g), (k, l)] -> A[(h, k), (g, l)]
+    hh4 = hh_sym[pos_h[:, :, None, None], pos_k[None, None, :, :]]
+    A[:kh, :kh] = hh4.transpose(0, 2, 1, 3).reshape(kh, kh)
+    # ho[(h, k), (j, h')] carries every factor but V_jh
+    v_rows = np.repeat(V[:, :-1].T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
+    A[:kh, kh:] = (ho.reshape(kh, n_out, nv) * v_rows[:, :, None]).reshape(kh, n_out * nv)
     A[kh:, :kh] = A[:kh, kh:].T
+    g[:kh] = gh.ravel()
     return A, g
 
 

@@ -148,3 +148,18 @@ def test_tiny_training_set_and_bad_input():
         net.predict(X[:, :3])
     with pytest.raises(ValueError, match="before fit"):
         LMNetwork().predict(X)
+
+
+def test_normal_equations_are_the_same_across_sample_chunks(monkeypatch):
+    import learners.lm_network as lm
+
+    X, T = _teacher(45, 3, 5, 4, 15)
+    X1 = np.hstack([X, np.ones((len(X), 1))])
+    w = nguyen_widrow_init(3, 5, 4, 2)
+    A_one, g_one = lm._normal_equations(w, X1, T, 5, 4)
+    monkeypatch.setattr(lm, "JACOBIAN_CHUNK", 8)  # 6 chunks, the last one partial
+    A_many, g_many = lm._normal_equations(w, X1, T, 5, 4)
+    np.testing.assert_allclose(A_many, A_one, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(g_many, g_one, rtol=1e-12, atol=1e-12)
+    J = _numeric_jacobian(w, X, 5, 4)
+    np.testing.assert_allclose(A_many, J.T @ J, atol=1e-8)
