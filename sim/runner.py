@@ -133,6 +133,10 @@ class StreamedRun:
         self.chunk_steps = max(1, int(round(chunk_s / self.dt_s)))
         self.qpos_idx = scene.joint_qpos_indices(self.joints)
         self.dof_idx = scene.joint_dof_indices(self.joints)
+        # encoders read the motor side when the transmissions are elastic (truth stays link side)
+        self.encoder_joints = tuple(scene.info.get("encoder_joints", self.joints))
+        self.enc_qpos_idx = scene.joint_qpos_indices(self.encoder_joints)
+        self.enc_dof_idx = scene.joint_dof_indices(self.encoder_joints)
         self._state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self._ft = self._sensor_slice("ft_force", "ft_torque")
         self._cameras: dict[tuple, CameraSampler] = {}
@@ -177,7 +181,6 @@ class StreamedRun:
         mujoco.mj_getState(model, data, state, self._state_spec)
         parts: dict[str, list[StreamData]] = {name: [] for name in self.specs}
         traces = {k: [] for k in ("t", "qpos", "qvel", "qacc", "wrench", "ctrl")}
-        enc_hist = np.empty((0, len(self.joints)))
         corr_state: dict[str, dict] = {name: {} for name in self.specs}
         record_next = 0
         bar = progress(total=n_total, desc="simulating") if progress else None
@@ -197,9 +200,7 @@ class StreamedRun:
             t_end = (step0 + n) * self.dt_s
             for name, spec in self.specs.items():
                 parts[name].append(self._sample(spec, t, qpos, qvel, qacc, wrench, pre, t[0], t_end,
-                                                enc_hist, corr_state[name]))
-            q_enc = qpos[:, self.qpos_idx]
-            enc_hist = np.vstack([enc_hist, q_enc])[-64:]
+                                                corr_state[name]))
             for key, value in (("t", t), ("qpos", qpos), ("qvel", qvel), ("qacc", qacc), ("wrench", wrench),
                                ("ctrl", ctrl)):
                 traces[key].append(value)
@@ -219,15 +220,16 @@ class StreamedRun:
                          info={"dt_s": self.dt_s, "n_steps": n_total})
 
     # -- per-modality sampling -----------------------------------------------------------------
-    def _sample(self, spec: StreamSpec, t, qpos, qvel, qacc, wrench, pre, t0, t1, enc_hist, cstate) -> StreamData:
+    def _sample(self, spec: StreamSpec, t, qpos, qvel, qacc, wrench, pre, t0, t1, cstate) -> StreamData:
         rng = self._rngs[spec.name]
         instants = sample_instants(spec.rate_hz, t0, t1)
         if spec.modality == "proprio":
             q_true = qpos[:, self.qpos_idx]
+            q_sensed = qpos[:, self.enc_qpos_idx]
             # the encoder reading is corrupted at the physics (DSP) rate, before differentiation
-            q_enc, _ = spec.corruption.apply(q_true, t, rng, drift_start=cstate.get("drift"))
+            q_enc, _ = spec.corruption.apply(q_sensed, t, rng, drift_start=cstate.get("drift"))
             if np.any(spec.corruption.drift_std_per_sqrt_s):
-                cstate["drift"] = (q_enc - q_true)[-1]
+                cstate["drift"] = (q_enc - q_sensed - np.asarray(spec.corruption.bias))[-1]
             truth = np.hstack([q_true, qvel[:, self.dof_idx], qacc[:, self.dof_idx]])
             if spec.options.get("derivatives", "numerical") == "numerical":
                 window = int(spec.options.get("window", 35))
@@ -240,7 +242,7 @@ class StreamedRun:
                 cstate["enc"] = full[-(2 * window + 1):]
                 value_steps = np.hstack([q_enc, qd_full[k:], qdd_full[k:]])
             else:
-                value_steps = np.hstack([q_enc, qvel[:, self.dof_idx], qacc[:, self.dof_idx]])
+                value_steps = np.hstack([q_enc, qvel[:, self.enc_dof_idx], qacc[:, self.enc_dof_idx]])
             value = interpolate_trace(t, value_steps, instants, hold=True)
             tr = interpolate_trace(t, truth, instants, hold=True)
             channels = [f"{kind}_{j}" for kind in ("q", "qd", "qdd") for j in self.joints]
