@@ -137,6 +137,10 @@ class _DictionaryExperts(OnlineLearner):
                 index[i] = len(objects)
                 objects.append(i)
         self.dictionary = refs
+        n_rounds = n_samples // int(M)
+        blocks = refs[:, :n_rounds * int(M), :].reshape(n_entries, n_rounds, int(M) * n_channels)
+        #: sum_s ||y_s||^2 of every entry over every round's M samples, (N, T // M): eq. (1)'s denominator
+        self.entry_energy = np.einsum("nrj,nrj->nr", blocks, blocks)
         self.objects = objects
         self.entry_object = np.array([index[i] for i in ids], dtype=np.int64)
         self.M = int(M)
@@ -197,7 +201,7 @@ class _DictionaryExperts(OnlineLearner):
         arr = self._check_batch(batch)
         start = self.rounds_done * self.M
         refs = self.dictionary[:, start:start + self.M, :]
-        per_entry = scale_invariant_loss(arr, refs)
+        per_entry = scale_invariant_loss(arr, refs, self.entry_energy[:, self.rounds_done])
         return normalise_inf(combine_by_object(per_entry, self.entry_object, self.n_objects, self.combine))
 
     def _check_loss(self, loss: Any) -> np.ndarray:

@@ -9,10 +9,11 @@ the same indices,
 
 The minimiser is ``alpha* = sum <x, y> / sum ||y||^2``; the loss is zero when the batch is a
 positive (or any) multiple of the reference over the batch, so a person who grips harder or softer
-than the reference's individual is not penalised for it. The loss is computed here as
-``sum ||x - alpha* y||^2``, which equals the right-hand side of eq. (1) exactly but does not lose
-digits to cancellation when the match is close. Where a reference is zero over the whole batch (no
-contact), every alpha gives the same value ``sum ||x||^2``, which is the loss.
+than the reference's individual is not penalised for it. The right-hand side of eq. (1) is used (one
+matrix-vector product per round; the reference energies can be computed once per dictionary); where
+it is below ``1e-6 sum ||x||^2`` it has lost digits to cancellation and those references are
+recomputed as ``sum ||x - alpha* y||^2``, its exact equal. Where a reference is zero over the whole
+batch (no contact), every alpha gives the same value ``sum ||x||^2``, which is the loss.
 
 The paper bounds the loss by one by dividing the loss vector by its infinity norm in every round
 (end of section II-A); :func:`normalised_object_loss` does that after combining the references of
@@ -49,17 +50,35 @@ def optimal_scale(batch: np.ndarray, references: np.ndarray) -> np.ndarray:
     return alpha
 
 
-def scale_invariant_loss(batch: np.ndarray, references: np.ndarray) -> np.ndarray:
+#: below this fraction of the batch energy the closed form is recomputed from the residual
+_CANCELLATION_FRACTION = 1e-6
+
+
+def scale_invariant_loss(batch: np.ndarray, references: np.ndarray,
+                         reference_energy: np.ndarray | None = None) -> np.ndarray:
     """Unnormalised eq. (1) loss of one batch against every reference, shape ``(N,)``.
 
     ``batch``: ``(M, C)`` samples of the unknown grasp in round t (C taxels or pads).
     ``references``: ``(N, M, C)`` the samples of each of N dictionary entries at the same indices.
+    ``reference_energy``: optional ``(N,)`` precomputed ``sum_s ||y_{s,k}||^2`` over the batch.
     The minimum is over all real alpha, as in eq. (1); for pressures (non-negative) the minimiser is
     non-negative anyway. Cost O(N M C), the paper's O(MK) per round.
     """
-    alpha = optimal_scale(batch, references)
-    residual = batch[None, :, :] - alpha[:, None, None] * references
-    return np.einsum("nmc,nmc->n", residual, residual)
+    n = references.shape[0]
+    flat = references.reshape(n, -1)
+    sxx = float(np.dot(batch.ravel(), batch.ravel()))
+    sxy = flat @ batch.ravel()
+    syy = np.einsum("nj,nj->n", flat, flat) if reference_energy is None else reference_energy
+    explained = np.zeros(n)
+    np.divide(sxy * sxy, syy, out=explained, where=syy > 0.0)
+    loss = sxx - explained
+    close = np.flatnonzero(loss <= _CANCELLATION_FRACTION * sxx)
+    if close.size:
+        alpha = np.zeros(close.size)
+        np.divide(sxy[close], syy[close], out=alpha, where=syy[close] > 0.0)
+        residual = batch[None, :, :] - alpha[:, None, None] * references[close]
+        loss[close] = np.einsum("nmc,nmc->n", residual, residual)
+    return loss
 
 
 def combine_by_object(entry_loss: np.ndarray, entry_object: np.ndarray, n_objects: int,

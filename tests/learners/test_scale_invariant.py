@@ -78,3 +78,15 @@ def test_normalised_object_loss_uses_best_individual():
     assert out[0] == pytest.approx(0.0, abs=1e-15)
     assert out[1] == pytest.approx(1.0)
     assert raw[0] > 0.0  # the other individual of object 0 does not match
+
+
+def test_close_match_and_precomputed_energy():
+    rng = np.random.default_rng(4)
+    refs = rng.uniform(0.1, 1.0, (3, 10, 4))
+    x = 1.7 * refs[1] + 1e-6 * rng.standard_normal((10, 4))  # loss ~1e-11: the cancellation-safe path
+    loss = scale_invariant_loss(x, refs)
+    value, _ = _numeric_min(x, refs[1])
+    assert 0.0 < loss[1] < 1e-9
+    assert loss[1] == pytest.approx(value, rel=1e-6)
+    energy = np.einsum("nmc,nmc->n", refs, refs)
+    np.testing.assert_array_equal(scale_invariant_loss(x, refs, energy), loss)
