@@ -75,7 +75,8 @@ LIFT_HEIGHT_M = 0.10
 RELEASE_S = 0.6
 GRIP_LEVER_M = 0.10            # flexion axis to the pad centre, about (70 mm + 56 mm / 2)
 BASE_GRIP_FORCE_N = 4.0        # nominal squeeze per finger
-GRIP_LOAD_RATIO = 1.2          # extra grip force per newton of load, per finger (grip-load coupling)
+GRIP_SPREAD_REL = 0.10         # log-normal spread of the squeeze from grasp to grasp (estimate)
+GRIP_LOAD_RATIO = 0.6          # extra grip force per newton of load, per finger (grip-load coupling)
 # finger 3 opposes fingers 1 and 2 together: twice their torque balances the squeeze on the object
 OPPOSITION = np.array([1.0, 1.0, 2.0])
 MAX_GRIP_TORQUE_NM = 2.4       # below the actuators' 2.5 N m force range
@@ -383,7 +384,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     lift_end_t = np.nan
     hold_start_t = np.nan
     tare = None
-    base_force = BASE_GRIP_FORCE_N * profile["grip_scale"]
+    # grasp-to-grasp spread of the squeeze: torque control of a cable/worm drive repeats to about 10 %
+    base_force = BASE_GRIP_FORCE_N * profile["grip_scale"] * float(np.exp(ctrl_rng.normal(0.0, GRIP_SPREAD_REL)))
     grip_force = base_force
     tremor_phase = float(ctrl_rng.uniform(0, 2 * np.pi))
     drift_phase = float(ctrl_rng.uniform(0, 2 * np.pi))

@@ -30,10 +30,10 @@
       <geom type="cylinder" size="0.0220 0.0120" pos="0.0000 0.0000 0.1820" mass="0.0200" rgba="0.5 0.5 0.52 1" friction="0.70 0.005 0.0001"/>
       <geom type="cylinder" size="0.0240 0.0100" pos="0.0000 0.0000 0.2040" mass="0.0200" rgba="0.1 0.1 0.1 1" friction="0.70 0.005 0.0001"/>
     </body>
-    <!-- mug: d 70 mm h 96 mm, 0.32 kg -->
+    <!-- mug: d 70 mm h 96 mm, handle on +x, 0.32 kg -->
     <body name="mug" pos="0.450 0 0" childclass="object">
       <geom type="cylinder" size="0.0350 0.0480" pos="0.0000 0.0000 0.0480" mass="0.3000" rgba="0.92 0.92 0.9 1" friction="0.80 0.005 0.0001"/>
-      <geom type="box" size="0.0180 0.0060 0.0300" pos="0.0000 0.0470 0.0520" mass="0.0200" rgba="0.92 0.92 0.9 1" friction="0.80 0.005 0.0001"/>
+      <geom type="box" size="0.0060 0.0180 0.0300" pos="0.0410 0.0000 0.0520" mass="0.0200" rgba="0.92 0.92 0.9 1" friction="0.80 0.005 0.0001"/>
     </body>
     <!-- apple: sphere d 74 mm 0.18 kg -->
     <body name="apple" pos="0.600 0 0" childclass="object">

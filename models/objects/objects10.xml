@@ -68,20 +68,20 @@
     <body name="ball_2" pos="1.650 0 0" childclass="object">
       <geom type="sphere" size="0.0374" pos="0.0000 0.0000 0.0374" mass="0.0720" rgba="0.8 0.9 0.2 1" friction="1.10 0.005 0.0001"/>
     </body>
-    <!-- mug: d 68 mm h 95 mm, handle on +y; 0.30 kg; scaled 0.9 -->
+    <!-- mug: d 68 mm h 95 mm, handle on +x (away from the hand); 0.30 kg; scaled 0.9 -->
     <body name="mug_0" pos="1.800 0 0" childclass="object">
       <geom type="cylinder" size="0.0306 0.0428" pos="0.0000 0.0000 0.0428" mass="0.2380" rgba="0.15 0.3 0.8 1" friction="0.70 0.005 0.0001"/>
-      <geom type="box" size="0.0162 0.0060 0.0270" pos="0.0000 0.0414 0.0470" mass="0.0170" rgba="0.15 0.3 0.8 1" friction="0.70 0.005 0.0001"/>
+      <geom type="box" size="0.0060 0.0162 0.0270" pos="0.0366 0.0000 0.0470" mass="0.0170" rgba="0.15 0.3 0.8 1" friction="0.70 0.005 0.0001"/>
     </body>
-    <!-- mug: d 68 mm h 95 mm, handle on +y; 0.30 kg; scaled 1.0 -->
+    <!-- mug: d 68 mm h 95 mm, handle on +x (away from the hand); 0.30 kg; scaled 1.0 -->
     <body name="mug_1" pos="1.950 0 0" childclass="object">
       <geom type="cylinder" size="0.0340 0.0475" pos="0.0000 0.0000 0.0475" mass="0.2800" rgba="0.15 0.3 0.8 1" friction="0.90 0.005 0.0001"/>
-      <geom type="box" size="0.0180 0.0060 0.0300" pos="0.0000 0.0460 0.0523" mass="0.0200" rgba="0.15 0.3 0.8 1" friction="0.90 0.005 0.0001"/>
+      <geom type="box" size="0.0060 0.0180 0.0300" pos="0.0400 0.0000 0.0523" mass="0.0200" rgba="0.15 0.3 0.8 1" friction="0.90 0.005 0.0001"/>
     </body>
-    <!-- mug: d 68 mm h 95 mm, handle on +y; 0.30 kg; scaled 1.1 -->
+    <!-- mug: d 68 mm h 95 mm, handle on +x (away from the hand); 0.30 kg; scaled 1.1 -->
     <body name="mug_2" pos="2.100 0 0" childclass="object">
       <geom type="cylinder" size="0.0374 0.0523" pos="0.0000 0.0000 0.0523" mass="0.3360" rgba="0.15 0.3 0.8 1" friction="1.10 0.005 0.0001"/>
-      <geom type="box" size="0.0198 0.0060 0.0330" pos="0.0000 0.0506 0.0575" mass="0.0240" rgba="0.15 0.3 0.8 1" friction="1.10 0.005 0.0001"/>
+      <geom type="box" size="0.0060 0.0198 0.0330" pos="0.0434 0.0000 0.0575" mass="0.0240" rgba="0.15 0.3 0.8 1" friction="1.10 0.005 0.0001"/>
     </body>
     <!-- cone: stepped traffic-cone-like, base d 68 mm h 120 mm, 0.12 kg, scaled 0.9 -->
     <body name="cone_0" pos="2.250 0 0" childclass="object">

@@ -143,3 +143,20 @@ def test_individuals_grip_harder_or_softer():
     assert individual_profile(3) == individual_profile(3)
     with pytest.raises(ValueError):
         individual_profile(-1)
+
+
+def test_recorder_gets_hand_object_camera_pads_and_phase(tmp_path):
+    from sim.recorder import Recorder, read_recording
+    path = tmp_path / "grasp.rrd"
+    rec = Recorder(path, "grasp-test")
+    ep = run_grasp_episode("can_0", seed=4, hold_s=0.5, recorder=rec)
+    rec.close()
+    logs = read_recording(path)
+    for entity in ("sensors/depth", "sensors/rgb", "sensors/grasp/phase",
+                   "sensors/tactile/f1", "sensors/tactile/palm"):
+        assert entity in logs, sorted(logs)[:20]
+    assert any(p.startswith("world/") and "obj" in p for p in logs)
+    # one logged frame per rendered camera frame (the episode keeps the frames up to its window end)
+    n_logged = len(logs["sensors/depth"].times_s)
+    assert n_logged >= len(ep.camera_t_s) and n_logged > 0
+    np.testing.assert_allclose(logs["sensors/depth"].times_s[: len(ep.camera_t_s)], ep.camera_t_s, atol=1e-6)
