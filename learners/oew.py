@@ -146,16 +146,27 @@ class _DictionaryExperts(OnlineLearner):
         self.M = int(M)
         self.n_features = int(n_channels)
         self.combine = combine
-        if prior is None:
-            self.log_prior = np.full(len(objects), -math.log(len(objects)))
-        else:
-            with np.errstate(divide="ignore"):  # a zero prior weight is log 0 = -inf: that object stays excluded
-                self.log_prior = np.log(self._check_prior(prior))
-        self.rounds_done = 0
-        self.pending = np.zeros((0, n_channels))
-        self.history: dict = {key: [] for key in self._history_keys}
+        self.log_prior = self._log_prior(prior)
+        self._start()
 
     _history_keys: tuple = ("loss", "eta", "belief")
+
+    def _log_prior(self, prior: Any) -> np.ndarray:
+        if prior is None:
+            return np.full(self.n_objects, -math.log(self.n_objects))
+        with np.errstate(divide="ignore"):  # a zero prior weight is log 0 = -inf: that object stays excluded
+            return np.log(self._check_prior(prior))
+
+    def _start(self) -> None:
+        """Round 0: no sample seen, the belief is the prior."""
+        self.rounds_done = 0
+        self.pending = np.zeros((0, self.n_features))
+        self.history: dict = {key: [] for key in self._history_keys}
+
+    def reset(self, prior: np.ndarray | dict | None = None) -> None:
+        """Start over for a new unknown grasp with the same dictionary and a new prior (``None``: uniform)."""
+        self.log_prior = self._log_prior(prior)
+        self._start()
 
     # -- validation -----------------------------------------------------------------------
     def _check_prior(self, prior: Any) -> np.ndarray:
@@ -296,6 +307,9 @@ class OptimisticExponentialWeights(_DictionaryExperts):
     def __init__(self, dictionary: np.ndarray | Sequence[np.ndarray], object_ids: Sequence[Hashable] | None = None,
                  M: int = 10, prior: np.ndarray | dict | None = None, combine: str = "min"):
         super().__init__(dictionary, object_ids, M, prior, combine)
+
+    def _start(self) -> None:
+        super()._start()
         self.log_p_prime = self.log_prior.copy()   # p'_0
         self.loss_prev = np.zeros(self.n_objects)  # l_0 = 0
         self.D = 0.0                               # D_1 = 0
@@ -333,13 +347,16 @@ class ExponentialWeights(_DictionaryExperts):
     def __init__(self, dictionary: np.ndarray | Sequence[np.ndarray], object_ids: Sequence[Hashable] | None = None,
                  M: int = 10, prior: np.ndarray | dict | None = None, combine: str = "min",
                  eta: str | float = "adaptive"):
-        super().__init__(dictionary, object_ids, M, prior, combine)
         if isinstance(eta, str):
             if eta not in ("adaptive", "anytime"):
                 raise ValueError(f"ExponentialWeights: eta must be 'adaptive', 'anytime' or a positive float, got {eta!r}")
         elif isinstance(eta, bool) or not isinstance(eta, (int, float)) or not (math.isfinite(eta) and eta > 0):
             raise ValueError(f"ExponentialWeights: eta must be 'adaptive', 'anytime' or a positive float, got {eta!r}")
         self.eta_rule = eta if isinstance(eta, str) else float(eta)
+        super().__init__(dictionary, object_ids, M, prior, combine)
+
+    def _start(self) -> None:
+        super()._start()
         self.log_p = self.log_prior.copy()
         self.loss_prev = np.zeros(self.n_objects)
         self.D = 0.0

@@ -23,7 +23,7 @@ import numpy as np
 from learners.base import as_generator
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights, rounds_to_concentrate
 
-__all__ = ["synthetic_grasps", "scaled_copy", "run_bench", "default_config", "quick_config", "run"]
+__all__ = ["synthetic_grasps", "scaled_copy", "run_bench", "run_tables", "default_config", "quick_config", "run"]
 
 #: glove sampling rate, section III-A of the paper
 GLOVE_RATE_HZ = 250.0
@@ -142,13 +142,85 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
                        "paper_oew_50_rounds_s": PAPER_OEW_50_ROUNDS_S}}
 
 
+def _timed(fn):
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def _oew_probabilities(refs, ids, unknown, M, prior=None) -> tuple[np.ndarray, float]:
+    def go():
+        learner = OptimisticExponentialWeights(refs, ids, M=M, prior=prior)
+        learner.run(unknown)
+        return learner.belief
+    return _timed(go)
+
+
+def _offline(model, X, y, unknown, n_objects) -> tuple[np.ndarray, float]:
+    def go():
+        p = model.fit(X, y).object_probabilities(unknown)
+        return np.array([p.get(k, 0.0) for k in range(n_objects)])
+    return _timed(go)
+
+
+def run_tables(seed: int = 0, quick: bool = False) -> dict:
+    """Synthetic counterparts of Tables I and II: probability of the true object and seconds per method.
+
+    Table I: 15 dissimilar objects, the unknown is a new individual's grasp of object 0 (the book);
+    OEW with a uniform prior, Exponential Weights, and the offline L-SVM, K-SVM (RBF, parameter
+    searched over [0.001, 1000] on a held-out individual) and LR, trained on the dictionary samples
+    and applied to the 1000 unknown samples with the section III-B vote. Table II: object 1 is a near
+    copy of object 0 (the flask and the bottle); U-OEW (uniform prior), NU-OEW (prior three times
+    heavier on the bottle), L-SVM, P-SVM (degree searched over 2..4), G-SVM. Offline times include
+    fitting and prediction for the selected parameter; ``search_s`` is the parameter search.
+    """
+    from learners.offline import KernelSVM, LinearSVM, LogisticRegression, dictionary_samples, select_kernel_parameter
+
+    M, n_objects, n_individuals = 20, 15, 3
+    gammas = [1e-3, 1e-1, 10.0, 1e3] if quick else [1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3]
+    degrees = [2, 3] if quick else [2, 3, 4]
+    max_train = 300 if quick else 1000
+    out: dict = {}
+    for table, similar in (("I", 0), ("II", 1)):
+        rng = np.random.default_rng(seed + (0 if table == "I" else 1))
+        refs, ids, templates = synthetic_grasps(n_objects, n_individuals, rng, similar_pairs=similar)
+        unknown = scaled_copy(templates[0], rng)
+        X, y, groups = dictionary_samples(refs, ids)
+        rows: dict = {}
+        rows["OEW" if table == "I" else "U-OEW"] = _oew_probabilities(refs, ids, unknown, M)
+        if table == "I":
+            ew = ExponentialWeights(refs, ids, M=M)
+            rows["EW"] = _timed(lambda: (ew.run(unknown), ew.belief)[1])
+        else:
+            prior = np.ones(n_objects)
+            prior[0] = 3.0
+            rows["NU-OEW"] = _oew_probabilities(refs, ids, unknown, M, prior=prior)
+        rows["L-SVM"] = _offline(LinearSVM(seed=seed), X, y, unknown, n_objects)
+        searches = [("K-SVM" if table == "I" else "G-SVM", "rbf", "gamma", gammas)]
+        if table == "II":
+            searches.insert(0, ("P-SVM", "poly", "degree", degrees))
+        search_s: dict = {}
+        for name, kernel, param, values in searches:
+            make = (lambda v, kernel=kernel, param=param:
+                    KernelSVM(kernel, **{param: v}, max_train=max_train, seed=seed))
+            (best, scores), search_s[name] = _timed(lambda: select_kernel_parameter(make, values, X, y, groups, seed))
+            rows[name] = _offline(make(best), X, y, unknown, n_objects)
+            search_s[name + " " + param] = best
+        if table == "I":
+            rows["LR"] = _offline(LogisticRegression(seed=seed), X, y, unknown, n_objects)
+        out[table] = {name: {"p_true": float(p[0]), "p_similar": float(p[1]), "p_others": float(1.0 - p[0] - p[1]),
+                             "time_s": float(dt)} for name, (p, dt) in rows.items()}
+        out[table]["search"] = search_s
+    return out
+
+
 # -- scenario interface (scenarios/base.py) ---------------------------------------------------
 def default_config() -> dict:
-    return {"quick": False}
+    return {"quick": False, "tables": True}
 
 
 def quick_config() -> dict:
-    return {"quick": True}
+    return {"quick": True, "tables": False}
 
 
 def _fmt_rounds(value: Any) -> str:
@@ -169,9 +241,19 @@ def run(config: dict, ctx: Any) -> dict:
                      and (c["ew"]["rounds"] is None or c["oew"]["rounds"] < c["ew"]["rounds"]))
     results["notes"] = [
         "timings are on this machine, not the paper's 2.9 GHz one; the dictionary is synthetic",
+        "timing: the paper's 0.128 s for 50 rounds at K = 15 includes its own implementation and machine; here"
+        f" 50 rounds take {results['timing'][0]['oew_50_rounds_s']:.4f} s at K = 15 and"
+        f" {results['timing'][-1]['oew_50_rounds_s']:.4f} s at K = {results['timing'][-1]['n_objects']}",
         f"OEW reached belief 0.9 on the true object in fewer rounds than EW (same adaptive step) in "
         f"{oew_faster} of {len(conc)} seeds; rounds OEW/EW/EW-anytime per seed: "
         + ", ".join(f"{_fmt_rounds(c['oew']['rounds'])}/{_fmt_rounds(c['ew']['rounds'])}/"
                     f"{_fmt_rounds(c['ew_anytime']['rounds'])}" for c in conc),
     ]
+    if config.get("tables", False):
+        tables = run_tables(seed=ctx.seed, quick=bool(config.get("quick", False)))
+        results["tables"] = tables
+        for name, table in tables.items():
+            results["notes"].append(f"Table {name} (synthetic): " + "; ".join(
+                f"{method} p_true {row['p_true']:.3f} p_similar {row['p_similar']:.3f} {row['time_s']:.3f} s"
+                for method, row in table.items() if method != "search"))
     return results

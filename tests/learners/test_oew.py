@@ -203,3 +203,17 @@ def test_input_validation():
         ExponentialWeights(refs, ids, eta=-1.0)
     with pytest.raises(ValueError, match="stream reaches sample 50"):
         OptimisticExponentialWeights(refs, ids, M=10).run(np.ones((50, 3)))
+
+
+def test_reset_starts_over_with_a_new_prior():
+    refs, ids, templates = _dictionary(seed=5)
+    unknown = scaled_copy(templates[1], 3)
+    oew = OptimisticExponentialWeights(refs, ids, M=10)
+    first = oew.run(unknown)
+    oew.reset(prior=np.array([0.1, 0.6, 0.2, 0.1]))
+    assert oew.rounds_done == 0 and oew.history["belief"] == []
+    np.testing.assert_allclose(oew.belief, [0.1, 0.6, 0.2, 0.1])
+    fresh = OptimisticExponentialWeights(refs, ids, M=10, prior=np.array([0.1, 0.6, 0.2, 0.1]))
+    np.testing.assert_array_equal(oew.run(unknown), fresh.run(unknown))
+    oew.reset()
+    np.testing.assert_array_equal(oew.run(unknown), first)
