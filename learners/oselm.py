@@ -1,0 +1,243 @@
+"""Online sequential ELM (OS-ELM) and the ensemble of F OS-ELM networks, one per cue (OM-ELM paper, Section 4.2).
+
+One network (:class:`OSELM`) has L Gaussian hidden neurons ``G(a, b, x) = exp(-b ||x - a||^2)`` with random
+centres ``a`` and impact factors ``b`` (L = 2000 in the paper). After an initial block of N0 samples,
+solved in batch as ``P0 = (I/C + H0^T H0)^-1``, ``B0 = P0 H0^T T0``, it learns one sample per step by the
+recursive least-squares update
+
+    P <- P - P H^T (I + H P H^T)^-1 H P,        B <- B + P H^T (T - H B),
+
+which with the same hidden layer gives exactly the batch ridge ELM ``(I/C + H^T H)^-1 H^T T`` on all
+samples so far (eq 7 of the paper in its primal form). The ridge term makes the block solvable for any
+N0 (the unregularised OS-ELM needs N0 >= L), so the default block is small.
+
+The hidden layer is drawn when the initial block is complete, from the block itself, because the input
+scale is not known before: centres at random points on segments between two random block samples (a
+continuous distribution over the data's convex hull), impact factors ``b = gamma0 * u``, ``u ~ U(0.5, 1.5)``,
+with ``gamma0`` given or, by default, 1 / median squared distance between block samples. Until the block
+is complete a network predicts the most frequent label seen so far.
+
+:class:`OSELMEnsemble` trains one network per cue, each on its cue alone, and combines their outputs
+with weights proportional to the inverse of each network's accumulated average error rate (eq 17).
+
+Targets are coded +1 for the sample's class and -1 for the others. A class that appears later gets a
+new output column with target -1 for all earlier samples, solved exactly as ``-P sum_i h(x_i)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.linalg
+
+from .base import OnlineClassifier, as_generator
+from .kelm import rank1_update_symmetric
+from .kernels import check_cue_dims, split_cues
+
+__all__ = ["OSELM", "OSELMEnsemble"]
+
+
+class OSELM(OnlineClassifier):
+    """One OS-ELM network with Gaussian hidden neurons.
+
+    Parameters
+    ----------
+    n_hidden: L, number of hidden neurons (2000 in the paper, Section 4.2).
+    C: ridge trade-off (``I/C``); 100 was chosen on the testbed's synthetic streams.
+    n_initial: N0, samples of the initial batch block.
+    gamma: base impact factor of the Gaussian neurons; None takes 1 / median squared distance in the block.
+    seed: int or Generator for the hidden layer.
+    """
+
+    def __init__(self, n_hidden: int = 2000, C: float = 100.0, n_initial: int = 50, gamma: float | None = None,
+                 seed: Any = 0, n_features: int | None = None):
+        if int(n_hidden) < 1:
+            raise ValueError(f"OSELM: n_hidden must be a positive integer, got {n_hidden!r}")
+        if not np.isfinite(C) or C <= 0:
+            raise ValueError(f"OSELM: C must be a positive finite number, got {C!r}")
+        if int(n_initial) < 1:
+            raise ValueError(f"OSELM: n_initial must be at least 1, got {n_initial!r}")
+        if gamma is not None and (not np.isfinite(gamma) or gamma <= 0):
+            raise ValueError(f"OSELM: gamma must be a positive finite number or None, got {gamma!r}")
+        self.n_hidden = int(n_hidden)
+        self.C = float(C)
+        self.n_initial = int(n_initial)
+        self.gamma = gamma
+        self.rng = as_generator(seed)
+        self.n_features = n_features
+        self.classes_: list = []
+        self._index: dict = {}
+        self._counts: dict = {}  # label -> count (a plain dict survives checkpoints)
+        self._block_X: list = []
+        self._block_y: list = []
+        self.centres: np.ndarray | None = None
+        self._centre_sq: np.ndarray | None = None
+        self.impact: np.ndarray | None = None
+        self.P: np.ndarray | None = None
+        self.beta: np.ndarray | None = None
+        self.h_sum: np.ndarray | None = None
+        self.n_samples = 0
+
+    # -- hidden layer ----------------------------------------------------------------------------
+    def hidden(self, X: np.ndarray) -> np.ndarray:
+        """Hidden-layer outputs ``exp(-b_k ||x - a_k||^2)`` for a sample (L,) or rows of ``X`` (n, L)."""
+        X2 = np.atleast_2d(X)
+        d2 = (np.einsum("ij,ij->i", X2, X2)[:, None] + self._centre_sq[None, :] - 2.0 * (X2 @ self.centres.T))
+        np.maximum(d2, 0.0, out=d2)
+        H = np.exp(-d2 * self.impact[None, :])
+        return H[0] if np.ndim(X) == 1 else H
+
+    def _build(self) -> None:
+        Xb = np.array(self._block_X)
+        n = Xb.shape[0]
+        i = self.rng.integers(0, n, self.n_hidden)
+        j = self.rng.integers(0, n, self.n_hidden)
+        u = self.rng.random((self.n_hidden, 1))
+        self.centres = Xb[i] + u * (Xb[j] - Xb[i])
+        self._centre_sq = np.einsum("ij,ij->i", self.centres, self.centres)
+        gamma0 = self.gamma
+        if gamma0 is None:
+            d2 = np.sum((Xb[:, None, :] - Xb[None, :, :]) ** 2, axis=2)[np.triu_indices(n, 1)]
+            d2 = d2[d2 > 0]
+            gamma0 = 1.0 / float(np.median(d2)) if d2.size else 1.0
+        self.impact = gamma0 * self.rng.uniform(0.5, 1.5, self.n_hidden)
+        H0 = self.hidden(Xb)
+        T0 = self._targets(self._block_y)
+        # P0 = (I/C + H0^T H0)^-1 by Woodbury through the N0 x N0 system: C I - C^2 H0^T (I + C H0 H0^T)^-1 H0
+        inner = np.eye(n) + self.C * (H0 @ H0.T)
+        Z = scipy.linalg.solve(inner, H0, assume_a="pos", check_finite=False)
+        P = self.C * np.eye(self.n_hidden) - self.C ** 2 * (H0.T @ Z)
+        self.P = np.ascontiguousarray(0.5 * (P + P.T))
+        self.beta = self.P @ (H0.T @ T0)
+        self.h_sum = H0.sum(axis=0)
+        self._block_X, self._block_y = [], []
+
+    def _targets(self, labels: Sequence) -> np.ndarray:
+        T = -np.ones((len(labels), len(self.classes_)))
+        T[np.arange(len(labels)), [self._index[y] for y in labels]] = 1.0
+        return T
+
+    # -- protocol ------------------------------------------------------------------------------
+    @property
+    def ready(self) -> bool:
+        """True once the initial block is solved and the network learns recursively."""
+        return self.P is not None
+
+    def decision_function(self, x: Any) -> np.ndarray:
+        """Network outputs ``h(x) B`` per known class (class frequencies before the block is complete)."""
+        x = self._check_x(x)
+        if not self.ready:
+            total = max(1, sum(self._counts.values()))
+            return np.array([self._counts.get(c, 0) / total for c in self.classes_])
+        return self.hidden(x) @ self.beta
+
+    def predict_one(self, x: Any) -> Any:
+        f = self.decision_function(x)
+        return self.classes_[int(np.argmax(f))] if self.classes_ else None
+
+    def predict_proba_one(self, x: Any) -> dict:
+        """Softmax of the outputs (a ranking, not calibrated); class frequencies before the block is done."""
+        f = self.decision_function(x)
+        if not self.classes_:
+            return {}
+        if not self.ready:
+            return {c: float(v) for c, v in zip(self.classes_, f)}
+        e = np.exp(f - f.max())
+        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
+
+    def learn_one(self, x: Any, y: Any) -> None:
+        x, y = self._check_xy(x, y)
+        if y not in self._index:
+            self._index[y] = len(self.classes_)
+            self.classes_.append(y)
+            if self.ready:  # exact new column: target -1 for every earlier sample
+                self.beta = np.hstack([self.beta, -(self.P @ self.h_sum)[:, None]])
+        self._counts[y] = self._counts.get(y, 0) + 1
+        self.n_samples += 1
+        if not self.ready:
+            self._block_X.append(x)
+            self._block_y.append(y)
+            if len(self._block_X) >= self.n_initial:
+                self._build()
+            return
+        h = self.hidden(x)
+        t = -np.ones(len(self.classes_))
+        t[self._index[y]] = 1.0
+        # one sample: (I + h P h^T)^-1 is the scalar 1 / (1 + h.Ph)
+        Ph = self.P @ h
+        denom = 1.0 + float(h @ Ph)
+        residual = t - h @ self.beta
+        rank1_update_symmetric(self.P, Ph, -1.0 / denom)
+        self.beta += np.outer(Ph / denom, residual)
+        self.h_sum += h
+
+
+class OSELMEnsemble(OnlineClassifier):
+    """F OS-ELM networks, one per cue, combined by inverse accumulated error (eq 17 of the OM-ELM paper).
+
+    ``f(x) = sum_i (E_i^-1 / sum_k E_k^-1) f_i(x)`` where ``E_i`` is network i's average error rate so
+    far, counted by predicting each training sample before learning it. ``E_i`` is smoothed as
+    ``(mistakes_i + 1) / (samples + 2)`` so that a network without mistakes gets a finite weight.
+
+    Unseen classes: each network adds an output column when a label first appears (see :class:`OSELM`);
+    only labels seen in ``learn_one`` can be predicted.
+    """
+
+    def __init__(self, cue_dims: Sequence[int], n_hidden: int = 2000, C: float = 100.0, n_initial: int = 50,
+                 gammas: Sequence[float | None] | None = None, seed: Any = 0):
+        self.cue_dims = check_cue_dims(cue_dims, None, "OSELMEnsemble")
+        self.n_features = int(sum(self.cue_dims))
+        F = len(self.cue_dims)
+        if gammas is None:
+            gammas = [None] * F
+        if len(gammas) != F:
+            raise ValueError(f"OSELMEnsemble: {len(gammas)} gamma(s) for {F} cue(s)")
+        rng = as_generator(seed)
+        self.nets = [OSELM(n_hidden=n_hidden, C=C, n_initial=n_initial, gamma=g,
+                           seed=int(rng.integers(2**63)), n_features=d) for g, d in zip(gammas, self.cue_dims)]
+        self.classes_: list = []
+        self.mistakes = np.zeros(F, dtype=np.int64)
+        self.n_samples = 0
+
+    def network_weights(self) -> np.ndarray:
+        """Normalised eq 17 weights of the F networks."""
+        err = (self.mistakes + 1.0) / (self.n_samples + 2.0)
+        inv = 1.0 / err
+        return inv / inv.sum()
+
+    def _outputs(self, x: np.ndarray) -> np.ndarray:
+        """(F, M) network outputs in the ensemble's class order."""
+        out = np.zeros((len(self.nets), len(self.classes_)))
+        for i, (net, xc) in enumerate(zip(self.nets, split_cues(x, self.cue_dims))):
+            f = net.decision_function(xc)
+            for c, v in zip(net.classes_, f):
+                out[i, self.classes_.index(c)] = v
+        return out
+
+    def decision_function(self, x: Any) -> np.ndarray:
+        x = self._check_x(x)
+        if not self.classes_:
+            return np.zeros(0)
+        return self.network_weights() @ self._outputs(x)
+
+    def predict_one(self, x: Any) -> Any:
+        f = self.decision_function(x)
+        return self.classes_[int(np.argmax(f))] if self.classes_ else None
+
+    def predict_proba_one(self, x: Any) -> dict:
+        """Softmax of the combined outputs (a ranking, not calibrated)."""
+        f = self.decision_function(x)
+        if not self.classes_:
+            return {}
+        e = np.exp(f - f.max())
+        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
+
+    def learn_one(self, x: Any, y: Any) -> None:
+        x, y = self._check_xy(x, y)
+        if y not in self.classes_:
+            self.classes_.append(y)
+        for i, (net, xc) in enumerate(zip(self.nets, split_cues(x, self.cue_dims))):
+            self.mistakes[i] += int(net.predict_one(xc) != y)
+            net.learn_one(xc, y)
+        self.n_samples += 1
