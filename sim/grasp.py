@@ -36,7 +36,7 @@ from sim.tactile import PADS, TactileReader
 __all__ = [
     "PHASES", "GraspEpisode", "run_grasp_episode", "build_grasp_scene", "DATASET_OBJECTS",
     "object_class", "object_file", "individual_profile", "default_tactile_corruption",
-    "CAMERA_RATE_HZ", "DEPTH_SIZE_PX", "RGB_SIZE_PX",
+    "CAMERA_RATE_HZ", "DEPTH_SIZE_PX", "RGB_SIZE_PX", "KinectCamera",
 ]
 
 PHASES = ("approach", "close", "lift", "hold", "release")
@@ -275,7 +275,12 @@ def _min_jerk(s: float) -> float:
 
 @dataclass
 class GraspEpisode:
-    """One grasp: tactile, camera and joint series with the phase of the primitive at each sample."""
+    """One grasp: tactile, camera and joint series with the phase of the primitive at each sample.
+
+    Times are seconds since the approach began (the object has settled on the table by then). Camera
+    frames run at ``CAMERA_RATE_HZ`` from the start of the approach to the end of the tactile window
+    (the frames before contact are what the depth modality sees before touch, paper 000).
+    """
 
     object_name: str
     object_class: str
@@ -288,14 +293,18 @@ class GraspEpisode:
     camera_t_s: np.ndarray         # (F,) s
     depth_m: np.ndarray            # (F, 50, 50) float32, m
     rgb: np.ndarray                # (F, H, W, 3) uint8
-    joint_t_s: np.ndarray          # (P,) s
-    joint_pos_rad: np.ndarray      # (P, n_joints) rad
+    joint_t_s: np.ndarray          # (P,) s, the tactile instants
+    joint_pos_rad: np.ndarray      # (P, n_joints) rad, hand joints in model order
     joint_names: list[str]
     lifted: bool
     info: dict = field(default_factory=dict)
 
 
-class _Camera:
+class KinectCamera:
+    """Kinect-like camera of the grasp scene: 50 x 50 metric depth (z-depth along the optical axis, m;
+    0 outside the 0.4-4 m range) and an RGB frame, rendered with ``mujoco.Renderer`` from camera
+    ``kinect``. Collision-only geoms (group 3) and sites are not seen."""
+
     def __init__(self, model: mujoco.MjModel):
         self.depth = mujoco.Renderer(model, DEPTH_SIZE_PX[0], DEPTH_SIZE_PX[1])
         self.depth.enable_depth_rendering()
@@ -306,6 +315,7 @@ class _Camera:
             self.opt.sitegroup[group] = 0
 
     def grab(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(depth (50, 50) float32 m, rgb (H, W, 3) uint8) of the current state."""
         self.depth.update_scene(data, camera=CAMERA_NAME, scene_option=self.opt)
         depth = self.depth.render().astype(np.float32)
         # a Kinect reports 0 (no reading) outside its range
@@ -390,9 +400,10 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     tremor_phase = float(ctrl_rng.uniform(0, 2 * np.pi))
     drift_phase = float(ctrl_rng.uniform(0, 2 * np.pi))
     squeeze_since = np.nan
+    hold_end = None   # (object z, object position, palm position) when the hold ends
 
     log_t, log_tac, log_phase, log_q = [], [], [], []
-    cam = _Camera(model) if (camera or (recorder is not None)) else None
+    cam = KinectCamera(model) if (camera or (recorder is not None)) else None
     cam_t, cam_depth, cam_rgb = [], [], []
     next_cam_t = t0
     rec = recorder
@@ -478,9 +489,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         if name in ("lift", "hold") and phase_idx == 3 and np.isnan(hold_start_t):
             hold_start_t = t
         if name == "hold" and phase_idx == 4:
-            obj_z_hold_end = float(data.qpos[obj_qadr + 2])
-            palm_pos_hold_end = data.xpos[model.body(HAND_PREFIX + "palm").id].copy()
-            obj_pos_hold_end = data.xpos[obj_id].copy()
+            hold_end = (float(data.qpos[obj_qadr + 2]), data.xpos[obj_id].copy(),
+                        data.xpos[model.body(HAND_PREFIX + "palm").id].copy())
         mujoco.mj_step(model, data)
     if cam is not None:
         cam.close()
@@ -490,15 +500,13 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     log_phase = np.asarray(log_phase, dtype=np.int64)
     log_q = np.asarray(log_q)
 
-    reached_hold_end = "obj_z_hold_end" in locals()
     lifted = False
-    if reached_hold_end:
-        rose = obj_z_hold_end - obj_z0
-        in_hand = float(np.linalg.norm(obj_pos_hold_end - palm_pos_hold_end)) < 0.2
-        lifted = bool(rose > LIFT_SUCCESS_M and in_hand)
+    if hold_end is not None:
+        obj_z_end, obj_pos_end, palm_pos_end = hold_end
+        in_hand = float(np.linalg.norm(obj_pos_end - palm_pos_end)) < 0.2
+        lifted = bool(obj_z_end - obj_z0 > LIFT_SUCCESS_M and in_hand)
 
     # tactile sample instants of the window, on the physics clock
-    step_idx = lambda ts: np.clip(np.round(ts / dt).astype(np.int64), 0, len(log_t) - 1)  # noqa: E731
     if window == "contact_to_lift":
         t_a = first_contact_t if not np.isnan(first_contact_t) else (log_t[log_phase == 1][0]
                                                                      if np.any(log_phase == 1) else 0.0)
@@ -509,7 +517,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         t_a = hold_start_t if not np.isnan(hold_start_t) else log_t[-1] - hold_s
         n = int(round(hold_s * tactile_rate_hz))
         inst = t_a + np.arange(n) / tactile_rate_hz
-    idx = step_idx(inst)
+    idx = np.clip(np.round(inst / dt).astype(np.int64), 0, len(log_t) - 1)
     tactile_t = log_t[idx]
     tactile_n = log_tac[idx]
     phase = log_phase[idx]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import sim  # noqa: F401  (headless rendering backend)
-from sim.grasp import (CAMERA_NAME, DATASET_OBJECTS, DEPTH_SIZE_PX, OBJECT_PREFIX, PHASES, _Camera,
+from sim.grasp import (CAMERA_NAME, DATASET_OBJECTS, DEPTH_SIZE_PX, OBJECT_PREFIX, PHASES, KinectCamera,
                        build_grasp_scene, object_class, run_grasp_episode)
 
 CLASSES10 = ["can", "bottle", "box", "ball", "mug", "cone", "spray", "block", "tube", "sponge"]
@@ -86,7 +86,7 @@ def test_depth_frame_shows_the_object_where_the_geometry_says():
     d.mocap_pos[0] = [-0.6, 0.0, 0.5]
     d.qpos[m.jnt_qposadr[m.joint("carrier_free").id]:][:3] = [-0.6, 0.0, 0.5]
     mujoco.mj_forward(m, d)
-    cam = _Camera(m)
+    cam = KinectCamera(m)
     depth, rgb = cam.grab(d)
     cam.close()
     assert depth.shape == DEPTH_SIZE_PX and depth.dtype == np.float32 and rgb.dtype == np.uint8
