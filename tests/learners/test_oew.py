@@ -217,3 +217,21 @@ def test_reset_starts_over_with_a_new_prior():
     np.testing.assert_array_equal(oew.run(unknown), fresh.run(unknown))
     oew.reset()
     np.testing.assert_array_equal(oew.run(unknown), first)
+
+
+def test_bench_quick_reports_consistent_numbers():
+    from types import SimpleNamespace
+
+    from scenarios import bench_oew
+
+    config = {**bench_oew.default_config(), **bench_oew.quick_config()}
+    results = bench_oew.run(config, SimpleNamespace(seed=0))
+    timing = results["timing"]
+    assert [r["n_objects"] for r in timing] == [15, 200]
+    for r in timing:
+        assert r["oew_50_rounds_s"] == pytest.approx(50 * r["oew_round_s"])
+        assert r["ratio_to_paper"] == pytest.approx(r["oew_50_rounds_s"] / 0.128)
+    assert len(results["table"]["rows"]) == 2 and len(results["table"]["columns"]) == 7
+    for c in results["concentration"]:  # the optimistic step puts OEW one round ahead
+        assert c["oew"]["rounds"] is not None and c["oew"]["rounds"] < c["ew"]["rounds"]
+    assert any("fewer rounds than EW" in note for note in results["notes"])
