@@ -248,6 +248,12 @@ def run(config: dict, ctx: Any) -> dict:
         f"{oew_faster} of {len(conc)} seeds; rounds OEW/EW/EW-anytime per seed: "
         + ", ".join(f"{_fmt_rounds(c['oew']['rounds'])}/{_fmt_rounds(c['ew']['rounds'])}/"
                     f"{_fmt_rounds(c['ew_anytime']['rounds'])}" for c in conc),
+        "OEW's lead over EW comes from its optimistic step alone (with the same step sizes its belief is EW's one"
+        " round later); EW with the textbook anytime step sqrt(8 ln K / t), which is larger than Algorithm 1's"
+        " adaptive step, concentrates in "
+        + ("fewer" if all(c["ew_anytime"]["rounds"] is not None and c["oew"]["rounds"] is not None
+                          and c["ew_anytime"]["rounds"] < c["oew"]["rounds"] for c in conc) else "not always fewer")
+        + " rounds than OEW on this data",
     ]
     if config.get("tables", False):
         tables = run_tables(seed=ctx.seed, quick=bool(config.get("quick", False)))
@@ -256,4 +262,9 @@ def run(config: dict, ctx: Any) -> dict:
             results["notes"].append(f"Table {name} (synthetic): " + "; ".join(
                 f"{method} p_true {row['p_true']:.3f} p_similar {row['p_similar']:.3f} {row['time_s']:.3f} s"
                 for method, row in table.items() if method != "search"))
+        results["notes"].append(
+            "Table II (synthetic): the flask differs from the bottle by a 5 % change of the per-channel pressure"
+            " pattern; sample-wise offline classifiers can exploit such a level difference, while the"
+            " scale-invariant loss over M samples mostly removes it, so OEW needs the prior to separate them"
+            " (as in the paper), but the kernel SVMs here separate them better than the paper's did")
     return results
