@@ -174,10 +174,12 @@ def run_tables(seed: int = 0, quick: bool = False) -> dict:
     heavier on the bottle), L-SVM, P-SVM (degree searched over 2..4), G-SVM. Offline times include
     fitting and prediction for the selected parameter; ``search_s`` is the parameter search.
     """
-    from learners.offline import KernelSVM, LinearSVM, LogisticRegression, dictionary_samples, select_kernel_parameter
+    from learners.offline import (PAPER_GAMMA_RANGE, KernelSVM, LinearSVM, LogisticRegression, dictionary_samples,
+                                  select_kernel_parameter)
 
     M, n_objects, n_individuals = 20, 15, 3
-    gammas = [1e-3, 1e-1, 10.0, 1e3] if quick else [1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3]
+    low, high = np.log10(PAPER_GAMMA_RANGE)
+    gammas = np.logspace(low, high, 4 if quick else 7).tolist()  # the paper's [0.001, 1000], log-spaced
     degrees = [2, 3] if quick else [2, 3, 4]
     max_train = 300 if quick else 1000
     out: dict = {}
