@@ -77,7 +77,7 @@ def vote_probabilities(decision: np.ndarray, rule: str = "ovr") -> np.ndarray:
         if ratio.sum() > 0.0:
             return ratio / ratio.sum()
         warnings.warn("vote_probabilities: no one-vs-rest classifier accepted any sample; using argmax votes",
-                      RuntimeWarning, stacklevel=2)
+                      UserWarning, stacklevel=2)
     elif rule != "argmax":
         raise ValueError(f"vote_probabilities: rule must be 'ovr' or 'argmax', got {rule!r}")
     return np.bincount(np.argmax(decision, axis=1), minlength=decision.shape[1]) / decision.shape[0]

@@ -55,7 +55,7 @@ def test_vote_probabilities_by_hand():
     np.testing.assert_allclose(vote_probabilities(decision), [0.5, 0.5, 0.0])
     # argmax labels 0, 0, 1, 2
     np.testing.assert_allclose(vote_probabilities(decision, "argmax"), [0.5, 0.25, 0.25])
-    with pytest.warns(RuntimeWarning, match="no one-vs-rest classifier"):
+    with pytest.warns(UserWarning, match="no one-vs-rest classifier"):
         np.testing.assert_allclose(vote_probabilities(-np.abs(decision) - 0.1), [0.5, 0.25, 0.25])
 
 
