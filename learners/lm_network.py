@@ -33,8 +33,9 @@ Choices the paper leaves open, made here:
 Cost. ``J^T J`` is assembled block by block, never storing the (l m) x W Jacobian: the output
 weights of axis ``j`` only touch the residuals of axis ``j`` (block-diagonal output blocks), and the
 hidden-hidden block is a sum of Kronecker products (see ``_normal_equations``), so one epoch costs
-about ``2 l (nu (n+1))^2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
-tried damping value.
+about ``l (nu (n+1))^2 / 2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
+tried damping value. Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's
+``trainlm`` allows 1000); with early stopping most runs end well before.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
