@@ -62,14 +62,16 @@ SETTLE_S = 0.3                 # object settles on the table before the approach
 APPROACH_S = 1.0
 APPROACH_CLEARANCE_M = 0.06    # palm starts this far in front of the object
 PALM_STANDOFF_M = 0.002        # palm stops at least this far from the object's near face
+PALM_GRASP_HALF_DEPTH_M = 0.04  # objects at least this deep (half, along the approach) meet the palm
+PALM_PRESS_M = 0.004           # guarded palm move aims this far past the near face
 PAD_REACH_M = 0.095            # palm face to object centre: middle of the distal pads (70 + 56/2 mm)
 CLOSE_SPEED_RAD_S = 1.5        # BH8-280 closes 140 deg in about 1 s
 CLOSE_TIMEOUT_S = 2.5
 CONTACT_FORCE_N = 0.05         # pad force that counts as a touch
 STALL_TORQUE_NM = 0.35         # servo effort that counts as a finger blocked by the object ...
 STALL_SPEED_RAD_S = 0.2        # ... when the finger has (nearly) stopped
-SQUEEZE_SETTLE_S = 0.4
-LIFT_S = 1.0
+SQUEEZE_SETTLE_S = 0.8
+LIFT_S = 3.0                   # a slow, careful lift by the arm
 GRASP_Z_MIN_M = 0.04          # palm half height 35 mm + 5 mm above the table
 LIFT_HEIGHT_M = 0.10
 RELEASE_S = 0.6
@@ -376,7 +378,14 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, 0.09))
     # fingertip grasp: the object's middle sits beyond the proximal links (70 mm) so the distal pads
     # close on it; the palm meets objects deeper than that
-    x_stop = min(seen_centre[0] - PAD_REACH_M, lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0])) - PALM_STANDOFF_M)
+    near_face = lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0]))
+    palm_grasp = bool(0.5 * (hi[0] - lo[0]) >= PALM_GRASP_HALF_DEPTH_M)
+    if palm_grasp:
+        # deep object: it reaches from the palm to the distal pads; a guarded move brings the palm
+        # onto its near face (the approach stops at the first palm contact)
+        x_stop = near_face + PALM_PRESS_M
+    else:
+        x_stop = min(seen_centre[0] - PAD_REACH_M, near_face - PALM_STANDOFF_M)
     start = np.array([x_stop - APPROACH_CLEARANCE_M, seen_centre[1], grasp_z])
     stop = np.array([x_stop, seen_centre[1], grasp_z])
     data.mocap_pos[mocap_id] = start
@@ -405,7 +414,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     log_t, log_tac, log_phase, log_q = [], [], [], []
     cam = KinectCamera(model) if (camera or (recorder is not None)) else None
     cam_t, cam_depth, cam_rgb = [], [], []
-    next_cam_t = t0
+    next_cam_t = 0.0
     rec = recorder
     if rec is not None:
         rec.log_model(model, root="world")
@@ -421,8 +430,10 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         name = PHASES[phase_idx]
         if name == "approach":
             s = _min_jerk((t - (t_phase - t0)) / APPROACH_S)
-            data.mocap_pos[mocap_id] = start + s * (stop - start)
-            if s >= 1.0:
+            palm_touch = palm_grasp and pad_force[3] > CONTACT_FORCE_N
+            if not palm_touch:
+                data.mocap_pos[mocap_id] = start + s * (stop - start)
+            if s >= 1.0 or palm_touch:
                 phase_idx, t_phase = 1, data.time
                 tare = data.site_xmat[wrist_site].reshape(3, 3) @ data.sensordata[wrist_adr:wrist_adr + 3]
         elif name == "close":
@@ -472,7 +483,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         log_tac.append(tac)
         log_phase.append(phase_idx)
         log_q.append(data.qpos[hand_qadr].copy())
-        if cam is not None and t >= next_cam_t - 1e-9:
+        window_over = (phase_idx >= 4) if window == "hold" else (not np.isnan(lift_end_t) and t > lift_end_t + 1e-9)
+        if cam is not None and t >= next_cam_t - 1e-9 and (rec is not None or not window_over):
             depth, rgb = cam.grab(data)
             cam_t.append(t)
             cam_depth.append(depth)
@@ -539,7 +551,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     info.update(
         individual_profile=profile, grip_force_base_n=base_force, grasp_height_m=grasp_z,
         first_contact_s=float(first_contact_t), lift_end_s=float(lift_end_t), hold_start_s=float(hold_start_t),
-        contact_flex_rad=[float(v) for v in contact_q], window=window, tactile_rate_hz=float(tactile_rate_hz),
+        contact_flex_rad=[float(v) for v in contact_q], palm_grasp=palm_grasp, window=window, tactile_rate_hz=float(tactile_rate_hz),
         reading_valid=valid, max_load_n=float(max(load_log, default=0.0)), episode_s=float(log_t[-1]), mujoco_warnings={
             mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number > 0},
     )

@@ -43,9 +43,9 @@
     <body name="can" pos="0.750 0 0" childclass="object">
       <geom type="cylinder" size="0.0330 0.0610" pos="0.0000 0.0000 0.0610" mass="0.3500" rgba="0.8 0.15 0.1 1" friction="0.80 0.005 0.0001"/>
     </body>
-    <!-- tea box: 70 x 60 x 130 mm 0.10 kg -->
+    <!-- tea box: 90 (deep) x 55 x 130 mm 0.10 kg -->
     <body name="tea_box" pos="0.900 0 0" childclass="object">
-      <geom type="box" size="0.0350 0.0300 0.0650" pos="0.0000 0.0000 0.0650" mass="0.1000" rgba="0.2 0.65 0.25 1" friction="0.80 0.005 0.0001"/>
+      <geom type="box" size="0.0450 0.0275 0.0650" pos="0.0000 0.0000 0.0650" mass="0.1000" rgba="0.2 0.65 0.25 1" friction="0.80 0.005 0.0001"/>
     </body>
     <!-- tennis ball: d 67 mm 0.058 kg -->
     <body name="tennis_ball" pos="1.050 0 0" childclass="object">

@@ -44,17 +44,17 @@
       <geom type="cylinder" size="0.0143 0.0275" pos="0.0000 0.0000 0.1925" mass="0.0100" rgba="0.2 0.65 0.25 1" friction="1.10 0.005 0.0001"/>
       <geom type="cylinder" size="0.0165 0.0080" pos="0.0000 0.0000 0.2280" mass="0.0050" rgba="0.92 0.92 0.9 1" friction="1.10 0.005 0.0001"/>
     </body>
-    <!-- box: 60 x 50 x 120 mm carton 0.15 kg, scaled 0.9 -->
+    <!-- box: 100 (deep) x 44 x 120 mm carton 0.15 kg, scaled 0.9 -->
     <body name="box_0" pos="0.900 0 0" childclass="object">
-      <geom type="box" size="0.0270 0.0225 0.0540" pos="0.0000 0.0000 0.0540" mass="0.1275" rgba="0.9 0.8 0.15 1" friction="0.70 0.005 0.0001"/>
+      <geom type="box" size="0.0450 0.0198 0.0540" pos="0.0000 0.0000 0.0540" mass="0.1275" rgba="0.9 0.8 0.15 1" friction="0.70 0.005 0.0001"/>
     </body>
-    <!-- box: 60 x 50 x 120 mm carton 0.15 kg, scaled 1.0 -->
+    <!-- box: 100 (deep) x 44 x 120 mm carton 0.15 kg, scaled 1.0 -->
     <body name="box_1" pos="1.050 0 0" childclass="object">
-      <geom type="box" size="0.0300 0.0250 0.0600" pos="0.0000 0.0000 0.0600" mass="0.1500" rgba="0.9 0.8 0.15 1" friction="0.90 0.005 0.0001"/>
+      <geom type="box" size="0.0500 0.0220 0.0600" pos="0.0000 0.0000 0.0600" mass="0.1500" rgba="0.9 0.8 0.15 1" friction="0.90 0.005 0.0001"/>
     </body>
-    <!-- box: 60 x 50 x 120 mm carton 0.15 kg, scaled 1.1 -->
+    <!-- box: 100 (deep) x 44 x 120 mm carton 0.15 kg, scaled 1.1 -->
     <body name="box_2" pos="1.200 0 0" childclass="object">
-      <geom type="box" size="0.0330 0.0275 0.0660" pos="0.0000 0.0000 0.0660" mass="0.1800" rgba="0.9 0.8 0.15 1" friction="1.10 0.005 0.0001"/>
+      <geom type="box" size="0.0550 0.0242 0.0660" pos="0.0000 0.0000 0.0660" mass="0.1800" rgba="0.9 0.8 0.15 1" friction="1.10 0.005 0.0001"/>
     </body>
     <!-- ball: tennis-ball-like d 68 mm 0.06 kg, scaled 0.9 -->
     <body name="ball_0" pos="1.350 0 0" childclass="object">

@@ -37,7 +37,7 @@ def test_bottles_differ_only_in_mass_not_in_look():
     assert visible(empty) == visible(full)
 
 
-@pytest.mark.parametrize("name", ["can_1", "box_0", "ball_2"])
+@pytest.mark.parametrize("name", ["can_1", "box_0", "tube_2"])
 def test_quick_grasp_lifts(name):
     ep = run_grasp_episode(name, seed=3, camera=False)
     assert ep.lifted, ep.info
@@ -45,13 +45,20 @@ def test_quick_grasp_lifts(name):
     np.testing.assert_allclose(np.diff(ep.tactile_t_s), 1 / 25, atol=1e-9)
     assert ep.tactile_t_s[0] == pytest.approx(ep.info["first_contact_s"], abs=1 / 25)
     assert ep.tactile_t_s[-1] <= ep.info["lift_end_s"] + 1e-9
-    assert set(np.unique(ep.phase)) <= {PHASES.index("close"), PHASES.index("lift")}
+    # a guarded palm approach (deep objects) may touch first, still in the approach
+    assert set(np.unique(ep.phase)) <= {PHASES.index("approach"), PHASES.index("close"), PHASES.index("lift")}
+    assert ep.phase[-1] == PHASES.index("lift")
     assert ep.tactile_n.shape == ep.tactile_reading.shape == (len(ep.tactile_t_s), 4, 3, 8)
     # while the object is held, all three finger pads carry load
     held = ep.tactile_n[ep.phase == PHASES.index("lift")].sum(axis=(2, 3))
     assert np.all(held[-1, :3] > 0.5)
     # finger 3 balances fingers 1 and 2 (the object is in equilibrium horizontally)
     assert held[-1, 2] == pytest.approx(held[-1, 0] + held[-1, 1], rel=0.35)
+    # the deep box reaches the palm (guarded palm approach); the round objects stay clear of it
+    if name.startswith("box"):
+        assert ep.info["palm_grasp"] and held[-1, 3] > 0.5
+    else:
+        assert not ep.info["palm_grasp"] and held[-1, 3] == 0.0
 
 
 def test_same_seed_same_episode_and_hold_window():
@@ -133,11 +140,11 @@ def test_individuals_grip_harder_or_softer():
     soft, hard = min(profiles, key=profiles.get), max(profiles, key=profiles.get)
     sums = {}
     for ind in (soft, hard):
-        ep = run_grasp_episode("tea_box", seed=9, individual=ind, tactile_rate_hz=50.0, window="hold",
+        ep = run_grasp_episode("glue_stick", seed=9, individual=ind, tactile_rate_hz=50.0, window="hold",
                                hold_s=1.0, camera=False)
         assert ep.lifted
         sums[ind] = ep.tactile_n.sum(axis=(1, 2, 3)).mean()
-    # the squeeze is proportional to the grip scale (the 0.1 kg box adds little load): the ratio of
+    # the squeeze is proportional to the grip scale (light glue stick, no palm contact): the ratio of
     # the hold sums follows the ratio of the grip scales within 25 %
     assert sums[hard] / sums[soft] == pytest.approx(profiles[hard] / profiles[soft], rel=0.25), (sums, profiles)
     assert individual_profile(3) == individual_profile(3)
