@@ -7,7 +7,11 @@ placed with seeded pose jitter, a Kinect-like camera and a seeded light.
 
 The grasp primitive (``run_grasp_episode``) is a side grasp: approach the object with the palm facing
 it, close the three fingers until each touches (tactile or a stalled finger), squeeze with a target
-torque, lift 10 cm, hold, release. The squeeze follows the grip-load coupling of human and robot
+torque, lift 10 cm, hold, release. The hand model has no breakaway clutch (models/bhand/README.md), so
+the object's middle is put at the distal pads (a fingertip grasp); objects deep enough to reach from
+the palm to the pads get a guarded palm approach instead (stop at the first palm contact), so their
+grasps light the palm pad as well. Finger 3 squeezes with twice the torque of fingers 1 and 2, which
+it opposes together. The squeeze follows the grip-load coupling of human and robot
 grasping (the grip force rises with the load felt at the wrist), so heavier objects are held harder.
 Each simulated "individual" (paper 001: "person A generally grasping objects more firmly than person B,
 or person A experiencing more hand tremors") has a grip-strength factor, a tremor and a slow drift of

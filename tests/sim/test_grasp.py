@@ -167,3 +167,17 @@ def test_recorder_gets_hand_object_camera_pads_and_phase(tmp_path):
     n_logged = len(logs["sensors/depth"].times_s)
     assert n_logged >= len(ep.camera_t_s) and n_logged > 0
     np.testing.assert_allclose(logs["sensors/depth"].times_s[: len(ep.camera_t_s)], ep.camera_t_s, atol=1e-6)
+
+
+def test_tremor_shows_in_the_hold_spectrum():
+    from sim.grasp import individual_profile
+    profiles = {i: individual_profile(i) for i in range(1, 9)}
+    ind = max(profiles, key=lambda i: profiles[i]["tremor_rel"])
+    ep = run_grasp_episode("can_1", seed=5, individual=ind, tactile_rate_hz=250.0, window="hold", camera=False)
+    total = ep.tactile_n.sum(axis=(1, 2, 3))
+    x = total - total.mean()
+    freq = np.fft.rfftfreq(len(x), 1 / 250.0)
+    power = np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
+    band = (freq > 5.0) & (freq < 20.0)
+    # the grip force oscillates at the individual's tremor frequency (0.25 Hz bins over 4 s)
+    assert freq[band][np.argmax(power[band])] == pytest.approx(profiles[ind]["tremor_hz"], abs=0.5)
