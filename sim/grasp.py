@@ -420,8 +420,10 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     cam_t, cam_depth, cam_rgb = [], [], []
     next_cam_t = 0.0
     rec = recorder
+    cam_path = None
     if rec is not None:
         rec.log_model(model, root="world")
+        cam_path = rec.log_camera(model, CAMERA_NAME, width_px=DEPTH_SIZE_PX[1], height_px=DEPTH_SIZE_PX[0])
     total_s = SETTLE_S + APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
     n_steps_max = int(total_s / dt)
 
@@ -498,6 +500,9 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
                 rec.set_time(t)
                 rec.log_bodies(model, data, root="world")
                 rec.log_depth("sensors/depth", depth)
+                if cam_path is not None:
+                    rec.log_depth(f"{cam_path}/depth", depth)   # drawn inside the 3D view
+                rec.log_scalars("sensors/tactile/pad_sum_n", pad_force, names=list(PADS))
                 rec.log_image("sensors/rgb", rgb)
                 for p, pad in enumerate(PADS):
                     rec.log_tensor(f"sensors/tactile/{pad}", tac[p])

@@ -163,6 +163,7 @@ def test_recorder_gets_hand_object_camera_pads_and_phase(tmp_path):
                    "sensors/tactile/f1", "sensors/tactile/palm"):
         assert entity in logs, sorted(logs)[:20]
     assert any(p.startswith("world/") and "obj" in p for p in logs)
+    assert any(p.endswith("cameras/kinect/depth") for p in logs)      # the camera's frustum and image in 3D
     # one logged frame per rendered camera frame (the episode keeps the frames up to its window end)
     n_logged = len(logs["sensors/depth"].times_s)
     assert n_logged >= len(ep.camera_t_s) and n_logged > 0
