@@ -1,5 +1,14 @@
 """Online learners of the testbed: one module per algorithm family, one small protocol (``learners.base``)."""
 
+import os
+
+# Single-threaded BLAS by default: the testbed's matrices are small to medium, and OpenBLAS threads
+# spin-waiting on busy cores made solves 25-60x slower when other work shares the CPU (measured on
+# a 2-core machine). Set OPENBLAS_NUM_THREADS (or OMP_NUM_THREADS) yourself to override; it must be
+# set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 from .base import OnlineClassifier, OnlineLearner, OnlineRegressor, load_checkpoint, save_checkpoint
 
 __all__ = ["OnlineLearner", "OnlineClassifier", "OnlineRegressor", "save_checkpoint", "load_checkpoint"]

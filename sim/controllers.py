@@ -139,6 +139,10 @@ class MinimumJerkPointToPoint:
     margin_rad: float = 0.05
     q_start: np.ndarray | None = None
     max_step_rad: np.ndarray | None = None
+    #: optional check of a candidate move (start, target) -> bool, e.g. collision avoidance; rejected
+    #: targets are redrawn (the paper avoided self-collisions the same way)
+    is_valid: object = None
+    max_tries: int = 200
     _targets: list = field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -156,10 +160,15 @@ class MinimumJerkPointToPoint:
         lo = self.joint_ranges[:, 0] + self.margin_rad
         hi = self.joint_ranges[:, 1] - self.margin_rad
         while len(self._targets) < n_moves + 1:
-            target = self.rng.uniform(lo, hi)
-            if self.max_step_rad is not None:
-                prev = self._targets[-1]
-                target = np.clip(target, prev - self.max_step_rad, prev + self.max_step_rad)
+            prev = self._targets[-1]
+            for _ in range(self.max_tries):
+                target = self.rng.uniform(lo, hi)
+                if self.max_step_rad is not None:
+                    target = np.clip(target, prev - self.max_step_rad, prev + self.max_step_rad)
+                if self.is_valid is None or self.is_valid(prev, target):
+                    break
+            else:
+                raise RuntimeError(f"no valid point-to-point target found in {self.max_tries} draws from {prev}")
             self._targets.append(target)
 
     def trajectory(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -809,6 +809,25 @@ class Recorder:
             return
         rec.log(path, rr.BarChart(np.asarray(values, dtype=np.float64).reshape(-1)))
 
+    def log_curve(self, path: str, x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray,
+                  label: str | None = None, color: Sequence[int] | None = None) -> None:
+        """A static 2-D curve (a line strip through ``(x, y)``), for plots whose axis is not time.
+
+        Used for learning curves, e.g. log10 NMSE against log10 training size; open the entity in a
+        2-D view. Non-finite points are dropped.
+        """
+        rec = self._stream()
+        if rec is None:
+            return
+        pts = np.column_stack([np.asarray(x, dtype=np.float32), np.asarray(y, dtype=np.float32)])
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        kwargs: dict[str, Any] = {}
+        if label is not None:
+            kwargs["labels"] = [label]
+        if color is not None:
+            kwargs["colors"] = [list(color)]
+        rec.log(path.strip("/"), rr.LineStrips2D([pts], **kwargs), rr.Points2D(pts, radii=0.02), static=True)
+
     def log_static_text(self, path: str, text: str, markdown: bool = False) -> None:
         """Log a text document that holds for the whole recording (a config, a results table)."""
         rec = self._stream()

@@ -26,8 +26,8 @@ import numpy as np
 from mujoco import rollout
 
 from .scenes import ARM_JOINTS, Scene
-from .streams import (Corruption, StreamData, StreamSpec, apply_overrides, backward_difference,
-                      interpolate_trace, sample_instants)
+from .streams import (TIME_TOLERANCE_S, Corruption, StreamData, StreamSpec, apply_overrides,
+                      backward_difference, interpolate_trace, sample_instants)
 
 __all__ = ["ARM_STREAMS", "StreamedRun", "RunResult", "arm_streams", "CameraSampler"]
 
@@ -171,8 +171,13 @@ class StreamedRun:
         return self._hand_geoms[prefix]
 
     def run(self, commands: Callable[[np.ndarray], np.ndarray], duration_s: float, *,
-            data: mujoco.MjData | None = None, progress=None) -> RunResult:
-        """Simulate ``duration_s`` seconds; ``commands(t_s) -> (N, nu)`` gives the actuator commands."""
+            data: mujoco.MjData | None = None, progress=None,
+            applied_wrench: Callable[[np.ndarray], np.ndarray] | None = None) -> RunResult:
+        """Simulate ``duration_s`` seconds; ``commands(t_s) -> (N, nu)`` gives the actuator commands.
+
+        ``applied_wrench(t_s) -> (N, nbody, 6)``: external force (N) and torque (N m) on each body's
+        centre of mass, in world coordinates (MuJoCo's ``xfrc_applied``), e.g. pushes on the arm.
+        """
         model = self.model
         data = self.scene.make_data() if data is None else data
         n_total = int(round(duration_s / self.dt_s))
@@ -189,7 +194,13 @@ class StreamedRun:
             n = min(self.chunk_steps, n_total - step0)
             t = (step0 + np.arange(n)) * self.dt_s
             ctrl = np.asarray(commands(t), dtype=float).reshape(n, model.nu)
-            states, sensordata = rollout.rollout(model, data, state[None], ctrl[None])
+            if applied_wrench is None:
+                states, sensordata = rollout.rollout(model, data, state[None], ctrl[None])
+            else:
+                xfrc = np.asarray(applied_wrench(t), dtype=float).reshape(n, model.nbody * 6)
+                spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+                states, sensordata = rollout.rollout(model, data, state[None], np.hstack([ctrl, xfrc])[None],
+                                                     control_spec=spec)
             states, sensordata = states[0], sensordata[0]
             pre = np.vstack([state[None], states[:-1]])  # the state each step started from, at time t
             qpos = pre[:, 1:1 + nq]
@@ -264,7 +275,7 @@ class StreamedRun:
         if getattr(self, "_render_data", None) is None:
             self._render_data = mujoco.MjData(self.model)
         data = self._render_data
-        step_idx = np.clip(np.searchsorted(t, instants + 1e-12, side="right") - 1, 0, len(t) - 1)
+        step_idx = np.clip(np.searchsorted(t, instants + TIME_TOLERANCE_S, side="right") - 1, 0, len(t) - 1)
         frames, stamps = [], t[step_idx]
         for k in step_idx:
             mujoco.mj_setState(self.model, data, pre[k], self._state_spec)
@@ -299,7 +310,7 @@ class StreamedRun:
             self._rec_data = mujoco.MjData(self.model)
         data = self._rec_data
         instants = sample_instants(self.record_rate_hz, t[0], t_end)
-        idx = np.clip(np.searchsorted(t, instants + 1e-12, side="right") - 1, 0, len(t) - 1)
+        idx = np.clip(np.searchsorted(t, instants + TIME_TOLERANCE_S, side="right") - 1, 0, len(t) - 1)
         for tk, k in zip(instants, idx):
             mujoco.mj_setState(self.model, data, pre[k], self._state_spec)
             mujoco.mj_kinematics(self.model, data)

@@ -199,6 +199,10 @@ class StreamData:
                           channels=list(first.channels))
 
 
+#: two times closer than this are the same instant (s)
+TIME_TOLERANCE_S = 1e-9
+
+
 def sample_instants(rate_hz: float, t_start_s: float, t_end_s: float) -> np.ndarray:
     """Nominal sample instants ``k / rate_hz`` with ``t_start_s <= t < t_end_s``.
 
@@ -206,7 +210,7 @@ def sample_instants(rate_hz: float, t_start_s: float, t_end_s: float) -> np.ndar
     holds exactly ``round(10 * rate_hz)`` samples whatever the physics step.
     """
     # a tolerance of a nanosecond keeps an instant that sits exactly on a chunk boundary in one chunk only
-    eps = 1e-9
+    eps = TIME_TOLERANCE_S
     k0 = math.ceil(t_start_s * rate_hz - eps * rate_hz)
     k1 = math.ceil(t_end_s * rate_hz - eps * rate_hz)
     return np.arange(k0, k1, dtype=np.int64) / rate_hz
@@ -216,17 +220,20 @@ def interpolate_trace(trace_t_s: np.ndarray, trace: np.ndarray, instants_s: np.n
                       hold: bool = False) -> np.ndarray:
     """Values of a per-step ``trace`` (N, ...) at ``instants_s``: linear between steps, or zero-order hold.
 
-    Instants before the first step take the first value (the state the run started from).
+    Instants before the first step take the first value (the state the run started from). An
+    instant within a nanosecond of a step counts as that step (``k / rate`` and ``n dt`` computed in
+    floating point may differ by an ulp where they are the same time).
     """
     trace_t_s = np.asarray(trace_t_s, dtype=float)
     trace = np.asarray(trace)
-    idx = np.searchsorted(trace_t_s, instants_s, side="right")  # first step strictly after the instant
+    idx = np.searchsorted(trace_t_s, np.asarray(instants_s) + TIME_TOLERANCE_S, side="right")
     lo = np.clip(idx - 1, 0, len(trace_t_s) - 1)
     if hold:
         return trace[lo]
     hi = np.clip(idx, 0, len(trace_t_s) - 1)
     span = trace_t_s[hi] - trace_t_s[lo]
     w = np.where(span > 0, (instants_s - trace_t_s[lo]) / np.where(span > 0, span, 1.0), 0.0)
+    w = np.where(np.abs(instants_s - trace_t_s[lo]) <= TIME_TOLERANCE_S, 0.0, w)
     w = np.clip(w, 0.0, 1.0).reshape((-1,) + (1,) * (trace.ndim - 1))
     return trace[lo] * (1.0 - w) + trace[hi] * w
 

@@ -72,6 +72,18 @@ def test_dual_and_primal_agree_when_the_hidden_layer_spans_the_kernel():
     np.testing.assert_allclose([dual.scores(q) for q in Xq], Xq @ B, atol=1e-9)
 
 
+@pytest.mark.parametrize("n_hidden", [16, 17])
+def test_switch_when_the_store_is_exactly_full(n_hidden):
+    # the store starts with 64 slots and doubles; a switch at a power of two must not overrun it
+    X, labels = _stream(n=40)
+    elm = KernelELM(RBFKernel(0.4), 4, C=5.0, n_hidden=n_hidden, rng=0)
+    elm.store = type(elm.store)(elm.kernel, 4, capacity=16)
+    _feed(elm, X, labels)
+    assert elm.mode == "primal" and elm.store.n == n_hidden
+    centres = elm.store.X
+    assert all(np.any(np.all(np.isclose(X, c), axis=1)) for c in centres)  # every centre is a sample
+
+
 def test_classifier_generic_checks_and_unseen_class():
     X, labels = _stream(n=30)
     check_learner(lambda s: KernelELMClassifier(RBFKernel(0.5), n_hidden=10, seed=s), X, labels)

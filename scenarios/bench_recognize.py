@@ -1,0 +1,292 @@
+"""``bench_recognize``: per-sample update and prediction time of the online multi-kernel classifiers at the
+scale of the OM-ELM paper's BDH-KDC-10 data set, against the paper's Table 2.
+
+The stream is synthetic, with the dimensions of BDH-KDC-10 (Section 4.1, Table 1): 10 object classes,
+4856 training frames, five cues and five kernels:
+
+* raw tactile readings, 96 taxels (three fingers with 3 x 8 pads and a 24-taxel palm), RBF kernel;
+* four depth-image descriptors: a gradient-orientation histogram of the whole frame (36 bins of 10
+  degrees) and of its 3 x 1 horizontal decomposition (3 x 36), a hue histogram of the whole frame
+  (36 bins) and of the 3 x 1 decomposition (3 x 36), exponential chi-square kernels.
+
+Frames come in grasp sequences (about 150 frames per grasp: 7470 frames in 50 grasps in the paper),
+in chronological order: taxel readings ramp up from first contact to a plateau (the firm grasp and
+lift), the depth descriptors of one grasp stay close to a per-grasp perturbation of the class's
+prototype (placement and illumination change between grasps, not within one). Kernel widths are
+1 / median distance over the first 200 frames.
+
+Each learner runs progressive validation (predict, then learn, each frame once) and the benchmark
+reports the mean ``learn_one`` and ``predict_one`` times per frame, the share of that spent computing
+kernel rows (the paper's timings exclude kernel computation: "we have not considered the time for
+activities such as kernel pre-computation"), and the final AER. The paper's per-sample figures are its
+Table 2 totals for 20 epochs divided by 20 x 4856 frames (OM-ELM: 6362.6 s -> 65.51 ms; the
+6.36-65.51 ms range over its four data sets). BLAS runs single-threaded while timing, since one
+sample's matrices are too small to gain from threads and oversubscribed threads dominate the time on a
+shared machine.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import logging
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from learners.evaluation import progressive_validation
+from learners.kernels import ExpChi2Kernel, RBFKernel, SupportStore, median_gamma
+
+__all__ = ["synthetic_objects10", "make_learners", "run_bench", "default_config", "quick_config", "run",
+           "PAPER_MS_PER_SAMPLE", "CUE_NAMES", "CUE_DIMS"]
+
+log = logging.getLogger(__name__)
+
+#: the five cues of BDH-KDC-10 (Section 4.1) and their lengths in this benchmark
+CUE_NAMES = ("tactile", "orientation", "orientation_3x1", "hue", "hue_3x1")
+CUE_DIMS = (96, 36, 108, 36, 108)
+N_TAXELS_PAD = 24  # 3 x 8 taxels per finger pad and 24 on the palm (Table 1 of the OM-ELM paper)
+N_BINS = 36  # histogram bins of 10 degrees (a choice of this benchmark; the paper does not give them)
+# difficulty of the synthetic stream (chosen so that the learners' AER lands in the 5-30 % of the
+# paper's Fig 5a rather than near 0): taxel noise in full-scale units, share of the contact pattern
+# that depends on the object, share of a histogram that is a random view, share of that view which
+# changes from frame to frame (the rest is fixed per grasp), and the shape of the per-frame
+# multiplicative histogram noise
+TAXEL_NOISE = 0.3
+OBJECT_SHARE = 0.15
+VIEW_MIX = 0.95
+FRAME_SHARE = 0.8
+FRAME_SHAPE = 5.0
+
+#: Table 2 of the OM-ELM paper, BDH-KDC-10 column: seconds for 20 epochs over 4856 training frames,
+#: as milliseconds per frame and epoch
+PAPER_TOTAL_S = {"OM-ELM": 6362.6, "OM-2": 12028.2, "OMCL": 7791.7, "OMKC(S,D)": 38013.0, "OS-ELM": 10293.4}
+PAPER_MS_PER_SAMPLE = {k: 1e3 * v / (20 * 4856) for k, v in PAPER_TOTAL_S.items()}
+PAPER_RANGE_MS = (6.36, 65.51)  # OM-ELM's average update time over the paper's four data sets
+
+
+def synthetic_objects10(n_samples: int = 4856, seed: int = 0, frames_per_grasp: int = 150,
+                        n_classes: int = 10) -> dict:
+    """A chronological stream with BDH-KDC-10's dimensions; returns X, y, groups (grasp ids), cue_dims."""
+    rng = np.random.default_rng(seed)
+    n_pads = CUE_DIMS[0] // N_TAXELS_PAD
+    # class prototypes: a contact pattern per pad (taxel readings normalised to full scale 1) and
+    # a peak grip level; histograms drawn around a Dirichlet prototype
+    # most of every contact pattern is common to all objects (the hand's own shape), the rest the object's
+    contact = ((1 - OBJECT_SHARE) * rng.random((1, n_pads, N_TAXELS_PAD)) ** 3
+               + OBJECT_SHARE * rng.random((n_classes, n_pads, N_TAXELS_PAD)) ** 3)
+    grip = rng.uniform(0.5, 1.0, n_classes)
+    # pairs of classes share most of their appearance (2c and 2c + 1): the depth cues alone confuse them
+    base_hist = rng.dirichlet(np.full(N_BINS, 0.7), size=(n_classes // 2 + 1, 2, 4))
+    own_hist = rng.dirichlet(np.full(N_BINS, 0.7), size=(n_classes, 2, 4))
+    hist_proto = 0.8 * base_hist[np.arange(n_classes) // 2] + 0.2 * own_hist  # (class, kind, part 0..3)
+    n_grasps = int(np.ceil(n_samples / frames_per_grasp))
+    labels = np.resize(rng.permutation(n_classes), n_grasps)
+    rng.shuffle(labels)
+    X_parts, y, groups = [], [], []
+    for g, c in enumerate(labels):
+        n = min(frames_per_grasp, n_samples - g * frames_per_grasp)
+        if n <= 0:
+            break
+        t = np.arange(n) / max(1, n - 1)
+        rise = rng.uniform(0.2, 0.4)  # share of the grasp spent closing the hand
+        force = grip[c] * np.minimum(1.0, t / rise) * rng.uniform(0.8, 1.2)
+        # the object sits differently in every grasp: pads press harder or softer, taxels shift in weight
+        pattern = contact[c] * rng.uniform(0.5, 1.5, (n_pads, 1)) * rng.uniform(0.6, 1.4, (n_pads, N_TAXELS_PAD))
+        tactile = force[:, None] * pattern.reshape(-1)[None, :] + TAXEL_NOISE * rng.normal(size=(n, CUE_DIMS[0]))
+        tactile = np.clip(tactile, 0.0, 1.0)  # a taxel saturates at full scale and reads no negative force
+        cues = [tactile]
+        for kind in range(2):  # gradient orientation, hue
+            # this grasp's view: the prototype mixed with a random histogram (placement, illumination)
+            # this grasp's view, and each frame's own (the hand and arm move through the image)
+            grasp_view = rng.dirichlet(np.full(N_BINS, 0.7), size=4)
+            frame_view = rng.dirichlet(np.full(N_BINS, 0.7), size=(n, 4))
+            view = ((1 - VIEW_MIX) * hist_proto[c, kind][None]
+                    + VIEW_MIX * (FRAME_SHARE * frame_view + (1 - FRAME_SHARE) * grasp_view[None]))
+            # per-frame depth noise: multiplicative, Gamma with mean 1 and shape FRAME_SHAPE
+            frames = view * rng.gamma(FRAME_SHAPE, 1.0 / FRAME_SHAPE, size=(n, 4, N_BINS))
+            whole = frames[:, 0] / frames[:, 0].sum(axis=1, keepdims=True)
+            parts = frames[:, 1:] / frames[:, 1:].sum(axis=(1, 2), keepdims=True)
+            cues += [whole, parts.reshape(n, 3 * N_BINS)]
+        X_parts.append(np.hstack([cues[0], cues[1], cues[2], cues[3], cues[4]]))
+        y.extend([int(c)] * n)
+        groups.extend([g] * n)
+    X = np.vstack(X_parts)
+    return {"X": X, "y": np.array(y), "groups": np.array(groups), "cue_dims": list(CUE_DIMS),
+            "cue_names": list(CUE_NAMES)}
+
+
+def kernels_for(X: np.ndarray, seed: int = 0, n_calibration: int = 200) -> list:
+    """RBF for the tactile cue, exponential chi-square for the histograms; widths by median distance."""
+    bounds = np.cumsum([0, *CUE_DIMS])
+    head = X[:n_calibration]
+    out = []
+    for j in range(len(CUE_DIMS)):
+        cue = head[:, bounds[j]:bounds[j + 1]]
+        if j == 0:
+            out.append(RBFKernel(median_gamma(cue, "sqeuclidean", rng=seed)))
+        else:
+            out.append(ExpChi2Kernel(median_gamma(cue, "chi2", rng=seed)))
+    return out
+
+
+def make_learners(cue_dims: list, kernels: list, quick: bool = False, seed: int = 0,
+                  om_elm_hidden: int | None = None, oselm_hidden: int | None = None) -> dict[str, Callable]:
+    """Factories of the five learners with the benchmark's settings."""
+    from learners.om2 import OM2
+    from learners.om_elm import OMELM
+    from learners.omcl import OMCL
+    from learners.omkc import OMKC
+    from learners.oselm import OSELMEnsemble
+
+    L = om_elm_hidden or (100 if quick else 300)
+    L_os = oselm_hidden or (200 if quick else 2000)  # 2000 in the paper (Section 4.2)
+    return {
+        "OM-ELM": lambda: OMELM(cue_dims, kernels, C=10.0, n_hidden=L, seed=seed),
+        "OM-2": lambda: OM2(cue_dims, kernels, seed=seed),
+        "OMCL": lambda: OMCL(cue_dims, kernels, eta=0.1, C=1.0, seed=seed),
+        "OMKC(S,D)": lambda: OMKC(cue_dims, kernels, beta=0.8, delta=0.01, seed=seed),
+        "OS-ELM": lambda: OSELMEnsemble(cue_dims, n_hidden=L_os, C=100.0, n_initial=50, seed=seed),
+    }
+
+
+def _stores(obj: Any, seen: set | None = None) -> list[SupportStore]:
+    """Every SupportStore reachable from a learner's attributes (to read their kernel time)."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return []
+    seen.add(id(obj))
+    if isinstance(obj, SupportStore):
+        return [obj]
+    if isinstance(obj, (list, tuple)):
+        return [s for v in obj for s in _stores(v, seen)]
+    if hasattr(obj, "__dict__") and not isinstance(obj, (np.ndarray, np.random.Generator, type)):
+        return [s for v in vars(obj).values() for s in _stores(v, seen)]
+    return []
+
+
+def _openblas_thread_setters() -> list[tuple[Callable, Callable]]:
+    """(get, set) thread-count functions of every OpenBLAS loaded in this process (Linux)."""
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({line.split()[-1] for line in fh if "openblas" in line.lower() and "/" in line})
+    except OSError:
+        return []
+    out = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                get = getattr(lib, f"{prefix}_get_num_threads{suffix}", None)
+                put = getattr(lib, f"{prefix}_set_num_threads{suffix}", None)
+                if get is not None and put is not None:
+                    get.restype = ctypes.c_int
+                    put.argtypes = [ctypes.c_int]
+                    out.append((get, put))
+                    break
+            else:
+                continue
+            break
+    return out
+
+
+@contextlib.contextmanager
+def single_threaded_blas():
+    """Run the block with OpenBLAS limited to one thread, restoring the previous counts afterwards."""
+    setters = _openblas_thread_setters()
+    if not setters:
+        log.warning("bench_recognize: no OpenBLAS found to limit; timings use the default BLAS threads")
+    before = [get() for get, _ in setters]
+    for _, put in setters:
+        put(1)
+    try:
+        yield len(setters)
+    finally:
+        for (_, put), n in zip(setters, before):
+            put(n)
+
+
+def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
+              learners: list[str] | None = None, progress: Callable | None = None) -> dict:
+    """Time every learner's per-sample update and prediction on the synthetic objects10-scale stream.
+
+    ``n_samples`` defaults to 4856 (BDH-KDC-10's training set), 400 with ``quick``. Returns a
+    JSON-serialisable dict with ``per_learner`` (ms per sample: ``update_ms``, ``predict_ms``,
+    ``kernel_ms`` (kernel rows, inside both), ``total_excl_kernel_ms`` (update + predict - kernel),
+    ``final_aer``, ``paper_ms``,
+    ``paper_over_ours``), ``table``, ``notes`` and the configuration.
+    """
+    n = int(n_samples if n_samples is not None else (400 if quick else 4856))
+    data = synthetic_objects10(n, seed=seed, frames_per_grasp=60 if quick else 150)
+    X, y, cue_dims = data["X"], data["y"], data["cue_dims"]
+    kernels = kernels_for(X, seed=seed)
+    factories = make_learners(cue_dims, kernels, quick=quick, seed=seed)
+    names = list(factories) if learners is None else list(learners)
+    unknown = [k for k in names if k not in factories]
+    if unknown:
+        raise ValueError(f"run_bench: unknown learner(s) {unknown}; valid: {', '.join(factories)}")
+    per: dict = {}
+    with single_threaded_blas() as n_blas:
+        for name in names:
+            learner = factories[name]()
+            t0 = time.perf_counter()
+            out = progressive_validation(learner, X, y, progress=progress, desc=name)
+            wall = time.perf_counter() - t0
+            kernel_s = sum(s.kernel_time_s for s in _stores(learner))
+            upd = 1e3 * out["mean_update_time_s"]
+            pred = 1e3 * out["mean_predict_time_s"]
+            paper = PAPER_MS_PER_SAMPLE[name]
+            kern = 1e3 * kernel_s / n
+            per[name] = {"update_ms": upd, "predict_ms": pred, "kernel_ms": kern,
+                         "total_excl_kernel_ms": upd + pred - kern,
+                         "final_aer": out["final_aer"], "wall_s": wall, "paper_ms": paper,
+                         "paper_over_ours": paper / upd if upd > 0 else float("inf"),
+                         "aer_curve": out["aer"][max(0, n // 50 - 1)::max(1, n // 50)]}
+    rows = [[k, round(v["update_ms"], 3), round(v["predict_ms"], 3), round(v["kernel_ms"], 3),
+             round(v["total_excl_kernel_ms"], 3), round(v["final_aer"], 4), round(v["paper_ms"], 2),
+             round(v["paper_over_ours"], 1)] for k, v in per.items()]
+    notes = [
+        f"Synthetic stream with BDH-KDC-10's dimensions: {n} frames, 10 classes, cues {dict(zip(CUE_NAMES, CUE_DIMS))}.",
+        "paper ms = Table 2 (BDH-KDC-10) seconds for 20 epochs / (20 x 4856 frames), Matlab 2014a on a 2.3 GHz "
+        f"Core i7; the paper's OM-ELM range over four data sets is {PAPER_RANGE_MS[0]}-{PAPER_RANGE_MS[1]} ms.",
+        "Our times are one progressive-validation pass; the paper's include 20 passes, where OM-2, OMCL and "
+        "OMKC keep adding supports, so their later passes cost more than the first.",
+        "update ms includes the kernel rows the learner computes; the paper excluded kernel pre-computation.",
+    ]
+    if n_blas == 0:
+        notes.append("BLAS threads could not be limited: timings include thread oversubscription.")
+    if "OM-ELM" in per:
+        others = [k for k in ("OM-2", "OMCL") if k in per]
+        faster = [k for k in others if per["OM-ELM"]["update_ms"] < per[k]["update_ms"]]
+        notes.append(f"OM-ELM update {per['OM-ELM']['update_ms']:.3g} ms per sample "
+                     f"({'at or below' if per['OM-ELM']['update_ms'] <= 1.0 else 'above'} the 1 ms aim); "
+                     f"faster than {', '.join(faster) if faster else 'none'} of {', '.join(others)}.")
+    return {
+        "benchmark": "recognize",
+        "per_learner": per,
+        "table": {"title": f"Online multi-kernel classifiers, objects10 scale ({n} frames, ms per sample)",
+                  "columns": ["learner", "update ms", "predict ms", "kernel ms", "excl. kernel ms", "AER",
+                              "paper ms", "paper/ours"],
+                  "rows": rows},
+        "notes": notes,
+        "config": {"n_samples": n, "seed": seed, "quick": quick, "cue_dims": list(cue_dims),
+                   "kernels": [repr(k) for k in kernels], "blas_libraries_limited": n_blas},
+    }
+
+
+def default_config() -> dict:
+    return {"n_samples": 4856, "learners": ["OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"]}
+
+
+def quick_config() -> dict:
+    return {"n_samples": 400}
+
+
+def run(config: dict, ctx: Any) -> dict:
+    quick = int(config.get("n_samples", 4856)) < 1000
+    return run_bench(n_samples=config["n_samples"], seed=ctx.seed, quick=quick,
+                     learners=config.get("learners"), progress=ctx.progress)

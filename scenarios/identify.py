@@ -1,0 +1,375 @@
+"""``testbed identify``: internal-force estimation from the shoulder F/T sensor (paper 003).
+
+The arm makes random point-to-point moves (bell-shaped velocity, constant duration, collision-free);
+40 000 samples of (q, qdot, qddot, F/T) at 50 Hz are shuffled and split in halves. Training subsets
+of increasing size come from the first half, the second half is the common test set. Estimators:
+
+- ``model_cad``: the rigid-body regressor of ``arm4.xml`` (Pinocchio) with the nominal CAD parameters;
+- ``model_wls``: the same regressor, base parameters identified by weighted least squares
+  (eqs. 1.9-1.11); ``model_rls``: its recursive, per-sample version;
+- ``lssvm``: LS-SVM with RBF kernel, one machine per axis, exact leave-one-out model selection
+  (eqs. 1.13-1.15);
+- ``network``: one hidden layer of tanh units trained by Levenberg-Marquardt (eqs. 1.16-1.19).
+
+Inputs P = q, PV = (q, qdot), PVA = (q, qdot, qddot), PA = (q, qddot); the regressor gets the same
+information (missing derivatives set to zero). NMSE = MSE / variance per axis, averaged over the six
+axes, on the test half. Then Euclidean against random subsampling (section 1.4.3) for LS-SVM on P
+and PVA, and external-contact detection ``x_E = x - x_I`` on a run where the arm is pushed.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from learners.linear_id import RecursiveLeastSquares, weighted_least_squares
+from learners.lm_network import LMNetwork
+from learners.lssvm import LSSVMRegressor
+from learners.metrics import nmse, nmse_per_axis
+from learners.subsample import euclidean_subset_of_size
+from sim.arm_dynamics import ArmDynamics
+from sim.identification import ARM_PRESETS, collect_identification_data, push_schedule
+from sim.recorder import blueprint_for
+
+from .base import RunContext
+
+INPUTS = ("P", "PV", "PVA", "PA")
+METHODS = ("model_cad", "model_wls", "model_rls", "lssvm", "network")
+AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+
+def default_config() -> dict:
+    return {
+        "arm": "realistic",  # "rigid": the rigid-body model is exact; "realistic": see sim.identification
+        "n_samples": 40000,
+        "rate_hz": 50.0,
+        "move_duration_s": 4.0,
+        "window": 35,
+        "train_sizes": [5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000],
+        "inputs": list(INPUTS),
+        "methods": list(METHODS),
+        # LS-SVM: LOO selection on at most selection_size samples, final machines on at most
+        # max_train_size samples (O(n^3) solve; see learners.lssvm)
+        "lssvm": {"selection_size": 1500, "max_train_size": 5000},
+        # network: hidden sizes searched on a validation split; trained on at most max_train_size
+        "network": {"hidden_sizes": [5, 20, 50, 100, 150], "max_epochs": 100, "max_train_size": 3000},
+        "subsampling": {"inputs": ["P", "PVA"], "sizes": [20, 50, 100, 200, 500, 1000, 2000]},
+        "detection": {"duration_s": 240.0, "n_pushes": 60, "magnitudes_n": [0.5, 1.0, 2.0, 4.0, 8.0],
+                      "push_duration_s": 0.6, "false_alarm_quantile": 0.999, "input": "PVA",
+                      "reliable_rate": 0.9},
+        "stream_overrides": [],
+    }
+
+
+def quick_config() -> dict:
+    return {
+        "n_samples": 2000,
+        "train_sizes": [10, 50, 200, 1000],
+        "lssvm": {"selection_size": 200, "max_train_size": 1000},
+        "network": {"hidden_sizes": [5, 20], "max_epochs": 30, "max_train_size": 300},
+        "subsampling": {"inputs": ["P", "PVA"], "sizes": [20, 100]},
+        "detection": {"duration_s": 40.0, "n_pushes": 12},
+    }
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--arm", choices=list(ARM_PRESETS), default=None,
+                        help="arm preset: realistic (default) or rigid (the rigid-body model is exact)")
+
+
+def config_from_args(config: dict, args) -> dict:
+    if getattr(args, "arm", None):
+        config["arm"] = args.arm
+    return config
+
+
+class _Regressors:
+    """Base-parameter regressor matrices of a data set, per input space (computed once each)."""
+
+    def __init__(self, dyn: ArmDynamics, base, data):
+        self.dyn, self.base, self.data = dyn, base, data
+        self._full: dict[str, np.ndarray] = {}
+
+    def full(self, kind: str) -> np.ndarray:
+        if kind not in self._full:
+            self._full[kind] = self.dyn.sensor_regressor_batch(*self.data.state(kind))
+        return self._full[kind]
+
+    def base_regressor(self, kind: str) -> np.ndarray:
+        return self.base.regressor(self.full(kind))
+
+
+def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed, theta_cad):
+    """Train ``method`` on the training samples ``idx`` and predict the test set; returns (pred, times)."""
+    y = train.wrench[idx]
+    t0 = time.perf_counter()
+    if method == "model_cad":
+        fit_s = 0.0
+        t1 = time.perf_counter()
+        pred = reg_test.full(kind) @ theta_cad
+    elif method == "model_wls":
+        fit = weighted_least_squares(reg_train.base_regressor(kind)[idx], y)
+        fit_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        pred = fit.predict(reg_test.base_regressor(kind))
+    elif method == "model_rls":
+        D = reg_train.base_regressor(kind)[idx]
+        rls = RecursiveLeastSquares(n_regressors=D.shape[2], initial_cov=1e6)
+        for Di, yi in zip(D, y):
+            rls.learn_one(Di.ravel(), yi)
+        fit_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        pred = rls.predict(reg_test.base_regressor(kind))
+    elif method in ("lssvm", "network"):
+        X = train.inputs(kind)[idx]
+        if method == "lssvm":
+            model = LSSVMRegressor(selection_size=cfg["lssvm"]["selection_size"],
+                                   max_train_size=cfg["lssvm"]["max_train_size"], seed=seed)
+        else:
+            cap = cfg["network"]["max_train_size"]
+            if len(X) > cap:
+                keep = np.random.default_rng(seed).choice(len(X), size=cap, replace=False)
+                X, y = X[keep], y[keep]
+            model = LMNetwork(hidden_sizes=tuple(cfg["network"]["hidden_sizes"]),
+                              max_epochs=cfg["network"]["max_epochs"],
+                              validation_fraction=0.2 if len(X) >= 10 else 0.0, seed=seed)
+        model.fit(X, y)
+        fit_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        pred = model.predict(test.inputs(kind))
+    else:
+        raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    predict_s = time.perf_counter() - t1
+    return pred, {"fit_s": fit_s, "predict_s_per_sample": predict_s / len(test.t_s)}
+
+
+def run(config: dict, ctx: RunContext) -> dict:
+    rng_data, rng_split, rng_base, rng_push, rng_learn = ctx.rng.spawn(5)
+    rec = ctx.recorder
+    methods = [m for m in config["methods"] if m in METHODS]
+    unknown = sorted(set(config["methods"]) - set(METHODS)) + sorted(set(config["inputs"]) - set(INPUTS))
+    if unknown:
+        raise ValueError(f"identify: unknown methods/inputs {unknown}; methods: {', '.join(METHODS)}; "
+                         f"inputs: {', '.join(INPUTS)}")
+    ctx.log.info("collecting %d samples on the %s arm", config["n_samples"], config["arm"])
+    data, scene, specs = collect_identification_data(config["arm"], config["n_samples"], rng_data,
+                                                 rate_hz=config["rate_hz"], move_duration_s=config["move_duration_s"],
+                                                 window=config["window"], progress=ctx.progress,
+                                                 stream_overrides=config["stream_overrides"])
+    order = rng_split.permutation(len(data.t_s))
+    half = len(order) // 2
+    train, test = data.subset(order[:half]), data.subset(order[half:])
+    sizes = [s for s in config["train_sizes"] if s <= half]
+    dyn = ArmDynamics()  # the nominal (CAD) model of arm4.xml: what the analytic approach knows
+    base = dyn.base_parameters(rng_base)
+    theta_cad = dyn.true_parameters()
+    reg_train, reg_test = _Regressors(dyn, base, train), _Regressors(dyn, base, test)
+    variance = test.wrench.var(axis=0)
+
+    nmse_table: dict = {m: {k: {} for k in config["inputs"]} for m in methods}
+    timing: dict = {m: {} for m in methods}
+    jobs = [(m, k, n) for m in methods for k in config["inputs"] for n in sizes]
+    best_models: dict = {}
+    for method, kind, n in ctx.progress(jobs, desc="training"):
+        idx = np.arange(n)  # the first half is shuffled, so its first n samples are a random subset
+        pred, times = _fit_predict(method, kind, config, train, test, reg_train, reg_test, idx,
+                                          int(rng_learn.integers(2**31)), theta_cad)
+        nmse_table[method][kind][n] = nmse(test.wrench, pred, variance)
+        if n == sizes[-1]:
+            timing[method][kind] = times
+            best_models[(method, kind)] = pred
+
+    # Euclidean vs random subsampling for LS-SVM (section 1.4.3)
+    subsampling: dict = {}
+    if "lssvm" in methods:
+        for kind in config["subsampling"]["inputs"]:
+            subsampling[kind] = {"random": {}, "euclidean": {}, "threshold": {}}
+            for n in [s for s in config["subsampling"]["sizes"] if s <= half]:
+                idx, thr = euclidean_subset_of_size(train.inputs(kind), n, seed=int(rng_learn.integers(2**31)))
+                pred, _ = _fit_predict("lssvm", kind, config, train, test, reg_train, reg_test, idx,
+                                          int(rng_learn.integers(2**31)), theta_cad)
+                subsampling[kind]["euclidean"][n] = nmse(test.wrench, pred, variance)
+                subsampling[kind]["threshold"][n] = float(thr)
+                pred, _ = _fit_predict("lssvm", kind, config, train, test, reg_train, reg_test, np.arange(n),
+                                          int(rng_learn.integers(2**31)), theta_cad)
+                subsampling[kind]["random"][n] = nmse(test.wrench, pred, variance)
+
+    detection = _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta_cad, sizes[-1],
+                           rng_push, rng_learn, variance)
+    _record_curves(rec, nmse_table, sizes, subsampling)
+
+    rows = [[m, k] + [nmse_table[m][k].get(n) for n in sizes] for m in methods for k in config["inputs"]]
+    table = {"title": f"NMSE on the test half ({config['arm']} arm, {len(test.t_s)} test samples) vs training size",
+             "columns": ["method", "input"] + [str(n) for n in sizes], "rows": rows}
+    timing_rows = [[m, k, timing[m][k]["fit_s"], 1e6 * timing[m][k]["predict_s_per_sample"]]
+                   for m in methods for k in config["inputs"] if k in timing[m]]
+    extra = [{"title": f"run time at {sizes[-1]} training samples", "columns":
+              ["method", "input", "train_s", "predict_us_per_sample"], "rows": timing_rows}]
+    if subsampling:
+        extra.append({"title": "LS-SVM: Euclidean vs random subsampling (NMSE)",
+                      "columns": ["input", "size", "random", "euclidean", "threshold_t"],
+                      "rows": [[k, n, v["random"][n], v["euclidean"][n], v["threshold"][n]]
+                               for k, v in subsampling.items() for n in v["random"]]})
+    if detection:
+        extra.append(detection["table"])
+    notes = _compare_with_paper(nmse_table, sizes, subsampling, config, detection)
+    per_axis = {m: nmse_per_axis(test.wrench, best_models[(m, config["inputs"][-1])], variance).tolist()
+                for m in methods if (m, config["inputs"][-1]) in best_models}
+    return {"nmse": nmse_table, "nmse_per_axis_largest": per_axis, "train_sizes": sizes, "timing": timing,
+            "subsampling": subsampling, "detection": {k: v for k, v in (detection or {}).items() if k != "table"},
+            "data": {"n_samples": len(data.t_s), "info": data.info, "n_base_parameters": int(base.rank)},
+            "table": table, "extra_tables": extra, "notes": notes}
+
+
+def _scores(residual: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(residual) / sigma, axis=1)
+
+
+def _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta_cad, n_train, rng_push, rng_learn,
+               variance) -> dict | None:
+    cfg = config["detection"]
+    if cfg["duration_s"] <= 0 or cfg["n_pushes"] <= 0:
+        return None
+    kind = cfg["input"]
+    pushes, wrench_fn = push_schedule(scene, rng_push, cfg["duration_s"], n_pushes=cfg["n_pushes"],
+                                      magnitudes_n=cfg["magnitudes_n"], push_duration_s=cfg["push_duration_s"])
+    n_samples = int(cfg["duration_s"] * config["rate_hz"])
+    run_data, _, _ = collect_identification_data(config["arm"], n_samples, rng_push, rate_hz=config["rate_hz"],
+                                                 move_duration_s=config["move_duration_s"], window=config["window"],
+                                                 scene=scene, specs=specs, applied_wrench=wrench_fn, settle_s=0.0)
+    reg_run = _Regressors(dyn, base, run_data)
+    reg_train = _Regressors(dyn, base, train)
+    reg_test = _Regressors(dyn, base, test)
+    t = run_data.t_s
+    in_push = np.zeros(len(t), dtype=bool)
+    near_push = np.zeros(len(t), dtype=bool)
+    for p in pushes:
+        in_push |= (t >= p.t_start_s) & (t < p.t_start_s + p.duration_s)
+        # the arm rings for a while after a push ends: not counted as false alarms
+        near_push |= (t >= p.t_start_s) & (t < p.t_start_s + p.duration_s + 0.5)
+    results: dict = {"input": kind, "pushes": [{"body": p.body, "t_start_s": p.t_start_s,
+                                                "force_n": p.force_n.tolist()} for p in pushes], "methods": {}}
+    rows = []
+    rec = ctx.recorder
+    for method in methods:
+        idx = np.arange(n_train)
+        pred_test, _ = _fit_predict(method, kind, config, train, test, reg_train, reg_test, idx,
+                                       int(rng_learn.integers(2**31)), theta_cad)
+        pred_run, _ = _fit_predict(method, kind, config, train, run_data, reg_train, reg_run, idx,
+                                      int(rng_learn.integers(2**31)), theta_cad)
+        sigma = np.maximum((test.wrench - pred_test).std(axis=0), 1e-9)
+        threshold = float(np.quantile(_scores(test.wrench - pred_test, sigma), cfg["false_alarm_quantile"]))
+        residual = run_data.wrench - pred_run  # x_E = x - x_I
+        score = _scores(residual, sigma)
+        alarm = score > threshold
+        detected = [bool(alarm[(t >= p.t_start_s) & (t < p.t_start_s + p.duration_s)].any()) for p in pushes]
+        free_minutes = (~near_push).sum() / config["rate_hz"] / 60.0
+        false_alarms = int((alarm & ~near_push).sum())
+        by_mag = {}
+        for mag in cfg["magnitudes_n"]:
+            hits = [d for d, p in zip(detected, pushes) if np.isclose(np.linalg.norm(p.force_n), mag)]
+            by_mag[mag] = float(np.mean(hits)) if hits else None
+        reliable = [m for m in sorted(by_mag) if by_mag[m] is not None and
+                    all(by_mag[k] is None or by_mag[k] >= cfg["reliable_rate"] for k in by_mag if k >= m)]
+        smallest = reliable[0] if reliable else None
+        fresh_nmse = nmse(run_data.wrench[~near_push], pred_run[~near_push], variance)
+        results["methods"][method] = {"threshold_sigma": threshold, "detection_rate": float(np.mean(detected)),
+                                      "nmse_fresh_trajectory": fresh_nmse,
+                                      "false_alarms_per_min": false_alarms / free_minutes if free_minutes else None,
+                                      "detection_rate_by_force_n": by_mag, "smallest_reliable_force_n": smallest,
+                                      "residual_sigma": sigma.tolist()}
+        rows.append([method, fresh_nmse, threshold, float(np.mean(detected)),
+                     results["methods"][method]["false_alarms_per_min"], smallest])
+        if rec.enabled:
+            for i in range(0, len(t)):
+                rec.set_time(float(t[i]))
+                rec.log_scalars(f"metrics/detection/{method}/score", [score[i], threshold], names=["score", "threshold"])
+                rec.log_scalars(f"metrics/detection/{method}/x_E_force", residual[i, :3], names=list(AXES[:3]))
+            for i in np.nonzero(np.diff(alarm.astype(int)) == 1)[0]:
+                rec.set_time(float(t[i + 1]))
+                rec.log_text(f"metrics/detection/{method}/events", f"contact detected at {t[i + 1]:.2f} s")
+    if rec.enabled:
+        for i in range(len(t)):
+            rec.set_time(float(t[i]))
+            rec.log_scalars("sensors/wrench/force", run_data.wrench[i, :3], names=list(AXES[:3]))
+            rec.log_scalars("sensors/push/force_n", [np.linalg.norm(wrench_fn(np.array([t[i]]))[0, :, :3], axis=1).max()],
+                            names=["push"])
+        rec.send_blueprint(blueprint_for(
+            plots=[{"name": "F/T force", "paths": ["sensors/wrench/force", "sensors/push"]}]
+            + [{"name": f"{m} x_E score", "paths": [f"metrics/detection/{m}/score"]} for m in methods],
+            images=(), world=None, text_logs=[f"metrics/detection/{m}/events" for m in methods]))
+    results["table"] = {"title": f"external-contact detection on {kind} ({len(pushes)} pushes, threshold at the "
+                                 f"{cfg['false_alarm_quantile']} quantile of test residuals)",
+                        "columns": ["method", "nmse_fresh_run", "threshold_sigma", "detection_rate",
+                                    "false_alarms_per_min", "smallest_reliable_force_n"], "rows": rows}
+    return results
+
+
+def _record_curves(rec, nmse_table, sizes, subsampling) -> None:
+    if not rec.enabled:
+        return
+    x = np.log10(np.asarray(sizes, dtype=float))
+    for method, by_input in nmse_table.items():
+        for kind, values in by_input.items():
+            y = np.log10(np.maximum([values.get(n, np.nan) for n in sizes], 1e-12))
+            rec.log_curve(f"metrics/nmse/{kind}/{method}", x, y, label=f"{method} {kind}")
+    for kind, v in subsampling.items():
+        for how in ("random", "euclidean"):
+            ns = sorted(v[how])
+            rec.log_curve(f"metrics/subsampling/{kind}/{how}", np.log10(ns), np.log10([v[how][n] for n in ns]),
+                          label=f"{how} {kind}")
+    rec.log_static_text("metrics/nmse/README", "log10 NMSE (y) against log10 training-set size (x), per input space "
+                        "and method; open in a 2D view")
+
+
+def _compare_with_paper(nmse_table, sizes, subsampling, config, detection) -> list[str]:
+    notes = []
+    largest = sizes[-1]
+
+    def val(method, kind, n):
+        return nmse_table.get(method, {}).get(kind, {}).get(n)
+
+    small = next((n for n in sizes if n >= 10), sizes[0])
+    if val("model_wls", "P", small) is not None:
+        flat = val("model_wls", "P", largest)
+        notes.append(f"model (WLS) on P: NMSE {val('model_wls', 'P', small):.3g} at {small} samples and "
+                     f"{flat:.3g} at {largest} (paper: acceptable from about 10 samples and flat in size)")
+    for learner in ("lssvm", "network"):
+        a, b = val(learner, "PVA", largest) or val(learner, "P", largest), val("model_wls", "PVA", largest)
+        if a is not None and b is not None:
+            ratio = b / a if a > 0 else np.inf
+            verdict = "beats" if ratio > 1 else "does not beat"
+            notes.append(f"{learner} {verdict} the identified model at {largest} samples by a factor {ratio:.2g} "
+                         f"in NMSE (paper, real arm: about an order of magnitude)")
+    for learner in ("lssvm", "network"):
+        p, pv = val(learner, "P", largest), val(learner, "PV", largest)
+        ps, pvs = val(learner, "P", small), val(learner, "PV", small)
+        if None not in (p, pv, ps, pvs):
+            notes.append(f"{learner}: velocity (PV vs P) changes NMSE by x{pv / p:.2g} at {largest} samples and "
+                         f"x{pvs / ps:.2g} at {small} (paper: velocity helps only with enough data)")
+        pva = val(learner, "PVA", largest)
+        if pva is not None and pv is not None:
+            notes.append(f"{learner}: adding numerically differentiated acceleration (PVA vs PV) changes NMSE by "
+                         f"x{pva / pv:.2g} at {largest} samples (paper: no help)")
+    if "P" in subsampling:
+        v = subsampling["P"]
+        ns = sorted(v["random"])
+        better = [n for n in ns if v["euclidean"][n] < v["random"][n]]
+        notes.append(f"Euclidean subsampling on P beats random at sizes {better or 'none'} of {ns} "
+                     f"(paper: better for small sets only)")
+    if config["arm"] == "rigid":
+        notes.append("rigid arm: the regressor is exact here, so the analytic model wins at every size; "
+                     "use --arm realistic for the paper's setting")
+    if detection:
+        fresh = {m: r["nmse_fresh_trajectory"] for m, r in detection["methods"].items()}
+        test_nmse = {m: val(m, detection["input"], largest) for m in fresh}
+        worse = [f"{m} x{fresh[m] / test_nmse[m]:.2g}" for m in fresh if test_nmse[m]]
+        notes.append("the test half interleaves in time with the training half (the paper's shuffled split), so its "
+                     "NMSE measures interpolation along the same moves; on a fresh trajectory (the detection run, "
+                     "pushes excluded) NMSE grows by " + ", ".join(worse))
+        for method, r in detection["methods"].items():
+            if r["smallest_reliable_force_n"] is None:
+                notes.append(f"{method}: no push magnitude was detected reliably "
+                             f"(>= {config['detection']['reliable_rate']:.0%})")
+    return notes
