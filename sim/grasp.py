@@ -75,10 +75,18 @@ CONTACT_FORCE_N = 0.05         # pad force that counts as a touch
 STALL_TORQUE_NM = 0.35         # servo effort that counts as a finger blocked by the object ...
 STALL_SPEED_RAD_S = 0.2        # ... when the finger has (nearly) stopped
 SQUEEZE_SETTLE_S = 0.8
+GRASP_Z_MAX_M = 0.09          # grasp at 45 % of the object's height, at most this high
 LIFT_S = 3.0                   # a slow, careful lift by the arm
 GRASP_Z_MIN_M = 0.04          # palm half height 35 mm + 5 mm above the table
 LIFT_HEIGHT_M = 0.10
 RELEASE_S = 0.6
+OPEN_SPEED_RAD_S = 3.0         # fingers open faster than they close (BH8-280 opens in about 0.5 s)
+FLEX_MAX_RAD = 2.44            # 140 deg, the flexion limit (bhand.xml)
+IN_HAND_M = 0.2                # object origin within this distance of the palm: still in the hand
+PARK_POS_M = (-0.5, 0.0, 0.3)  # hand out of the way while the object settles
+POSE_JITTER_M = 0.008
+YAW_JITTER_RAD = np.radians(10.0)
+CAMERA_DISTANCE_M = 0.6
 GRIP_LEVER_M = 0.10            # flexion axis to the pad centre, about (70 mm + 56 mm / 2)
 BASE_GRIP_FORCE_N = 4.0        # nominal squeeze per finger
 GRIP_SPREAD_REL = 0.10         # log-normal spread of the squeeze from grasp to grasp (estimate)
@@ -218,13 +226,16 @@ def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, j
 
     # object
     obj_spec = mujoco.MjSpec.from_file(str(object_file(object_name)))
-    pos_jit = rng.uniform(-0.008, 0.008, size=2) if jitter else np.zeros(2)   # m
-    yaw = float(rng.uniform(-np.radians(10), np.radians(10))) if jitter else 0.0
+    # placement jitter (paper 000: "different ... object placement"): +/-8 mm, +/-10 deg; the
+    # hand is sent to the perceived position, so the jitter shows in the images, not as failed grasps
+    pos_jit = rng.uniform(-POSE_JITTER_M, POSE_JITTER_M, size=2) if jitter else np.zeros(2)
+    yaw = float(rng.uniform(-YAW_JITTER_RAD, YAW_JITTER_RAD)) if jitter else 0.0
     frame = spec.worldbody.add_frame(pos=[pos_jit[0], pos_jit[1], 0.0],
                                      quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
     body = frame.attach_body(obj_spec.body(object_name), OBJECT_PREFIX, "")
     body.pos = [0.0, 0.0, 0.0]
     body.add_freejoint(name=OBJECT_PREFIX + "free")
+    # instance-to-instance spread of a real object set: mass +/-5 %, friction +/-10 % (estimates)
     mass_scale = float(rng.uniform(0.95, 1.05)) if jitter else 1.0
     fric_scale = float(rng.uniform(0.9, 1.1)) if jitter else 1.0
     for geom in body.geoms:
@@ -235,13 +246,16 @@ def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, j
 
     # Kinect-like camera 0.6 m from the object, in front and above it, looking at its middle
     target = np.array([pos_jit[0], pos_jit[1], 0.08])
-    cam_pos = target + 0.6 * np.array([0.55, -0.55, 0.63]) / np.linalg.norm([0.55, -0.55, 0.63])
+    # 0.6 m (above the Kinect's 0.4 m near limit), 40 deg down, from the front right of the hand
+    view_dir = np.array([0.55, -0.55, 0.63])
+    cam_pos = target + CAMERA_DISTANCE_M * view_dir / np.linalg.norm(view_dir)
     spec.worldbody.add_camera(name=CAMERA_NAME, pos=cam_pos, quat=_look_at_quat(cam_pos, target),
                               fovy=CAMERA_FOVY_DEG)
     info["camera_pos_m"] = cam_pos.tolist()
 
     # light: seeded direction and intensity (paper 000: "different illumination conditions")
     azim = float(rng.uniform(0, 2 * np.pi)) if jitter else 0.8
+    # elevation 35-80 deg, diffuse intensity 0.4-1.0 (of MuJoCo's unit light): dim to bright room
     elev = float(rng.uniform(np.radians(35), np.radians(80))) if jitter else np.radians(60)
     intensity = float(rng.uniform(0.4, 1.0)) if jitter else 0.7
     light_dir = -np.array([np.cos(elev) * np.cos(azim), np.cos(elev) * np.sin(azim), np.sin(elev)])
@@ -373,13 +387,13 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     hand_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in hand_joints])
 
     # settle the object, then place the hand in front of it at the measured object position
-    data.mocap_pos[mocap_id] = [-0.5, 0.0, 0.3]
+    data.mocap_pos[mocap_id] = PARK_POS_M
     data.qpos[carrier_qadr:carrier_qadr + 3] = data.mocap_pos[mocap_id]
     for _ in range(int(round(SETTLE_S / dt))):
         mujoco.mj_step(model, data)
     lo, hi = _object_extent(model, data, obj_id)
     seen_centre = 0.5 * (lo + hi) + ctrl_rng.normal(0.0, PERCEPTION_STD_M, size=3)
-    grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, 0.09))
+    grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, GRASP_Z_MAX_M))
     # fingertip grasp: the object's middle sits beyond the proximal links (70 mm) so the distal pads
     # close on it; the palm meets objects deeper than that
     near_face = lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0]))
@@ -450,7 +464,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
                     if pad_force[k] > CONTACT_FORCE_N or stalled:
                         contact_q[k] = data.qpos[flex_q[k]]
                     else:
-                        data.ctrl[flex_act[k]] = min(data.ctrl[flex_act[k]] + CLOSE_SPEED_RAD_S * dt, 2.44)
+                        data.ctrl[flex_act[k]] = min(data.ctrl[flex_act[k]] + CLOSE_SPEED_RAD_S * dt, FLEX_MAX_RAD)
             squeezing = ~np.isnan(contact_q)
             torque = np.clip(grip_force * GRIP_LEVER_M * OPPOSITION, 0.0, MAX_GRIP_TORQUE_NM)
             data.ctrl[flex_act[squeezing]] = data.qpos[flex_q[squeezing]] + torque[squeezing] / kp[squeezing]
@@ -481,7 +495,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
             sq = ~np.isnan(contact_q)
             data.ctrl[flex_act[sq]] = data.qpos[flex_q[sq]] + torque[sq] / kp[sq]
         elif name == "release":
-            data.ctrl[flex_act] = np.maximum(data.ctrl[flex_act] - 3.0 * dt, 0.0)
+            data.ctrl[flex_act] = np.maximum(data.ctrl[flex_act] - OPEN_SPEED_RAD_S * dt, 0.0)
             if data.time - t_phase >= RELEASE_S:
                 break
 
@@ -524,7 +538,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     lifted = False
     if hold_end is not None:
         obj_z_end, obj_pos_end, palm_pos_end = hold_end
-        in_hand = float(np.linalg.norm(obj_pos_end - palm_pos_end)) < 0.2
+        in_hand = float(np.linalg.norm(obj_pos_end - palm_pos_end)) < IN_HAND_M
         lifted = bool(obj_z_end - obj_z0 > LIFT_SUCCESS_M and in_hand)
 
     # tactile sample instants of the window, on the physics clock
