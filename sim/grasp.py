@@ -1,8 +1,8 @@
 """Grasp scene and grasp primitive of the Barrett-style hand: episodes of tactile, depth and RGB data.
 
 The scene (``build_grasp_scene``) is composed in code with MjSpec: a table, the hand of
-``models/bhand/bhand.xml`` on a position-controlled mount (a mocap body: the arm that carries the hand
-in paper 000 is a stiff position-controlled 7-DoF manipulator), one object from ``models/objects/``
+``models/bhand/bhand.xml`` on a position-controlled mount (a free body welded to a mocap body: the arm
+that carries the hand in paper 000 is a stiff position-controlled 7-DoF manipulator), one object from ``models/objects/``
 placed with seeded pose jitter, a Kinect-like camera and a seeded light.
 
 The grasp primitive (``run_grasp_episode``) is a side grasp: approach the object with the palm facing
@@ -54,8 +54,9 @@ CAMERA_RATE_HZ = 15.0
 DEPTH_SIZE_PX = (50, 50)
 #: RGB frame (height, width): 640 x 480 Kinect colour binned by 8, enough for hue histograms
 RGB_SIZE_PX = (60, 80)
-# Field of view of the 50 x 50 crop around the object, deg: a Kinect v1 has 43 deg vertical over
-# 480 rows; 50 x 50 object-centred pixels at 0.6 m cover about 22 deg.
+# Vertical field of view, deg. Paper 000 does not say how its 50 x 50 depth frames were cut from the
+# Kinect's 43 deg view; the testbed renders an object-centred crop: 22 deg at 0.6 m frames a 0.23 m
+# square around the object.
 CAMERA_FOVY_DEG = 22.0
 # Kinect v1 depth range, m (public specification: 0.8-4 m default mode, 0.4 m in near mode)
 DEPTH_MIN_M = 0.4
