@@ -35,6 +35,7 @@ from sim.datasets import ensure
 from sim.recorder import blueprint_for
 
 from .base import RunContext
+from .collect import dataset_dir
 
 ONLINE = ("OEW", "EW")
 OFFLINE = ("L-SVM", "P-SVM", "G-SVM", "LR")
@@ -214,7 +215,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     if unknown_methods:
         raise ValueError(f"unknown methods {unknown_methods}; valid: {', '.join(ONLINE + OFFLINE)}")
     quick = bool(config["dataset_quick"])
-    directory = ctx.data_dir / (config["dataset"] + ("-quick" if quick else ""))
+    directory = dataset_dir(ctx.data_dir, config["dataset"], quick)
     dataset = ensure(config["dataset"], directory, quick=quick, seed=ctx.seed, progress=ctx.progress)
     arrays = dictionary_arrays(dataset, channels=config["channels"])
     names = arrays["object_names"]

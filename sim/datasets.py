@@ -508,6 +508,11 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
         iterator = progress(pending, total=len(pending), desc=f"collect {name}")
     for entry in iterator:
         ep_seed = seeds[entry["index"]]
+        if recorder is not None and getattr(recorder, "enabled", False):
+            # episodes each start at t = 0: lay them one after the other on the recording's timeline
+            recorder.set_time(0.0)
+            recorder.log_text("dataset/episodes", f"episode {entry['index']}: {entry['object']}, "
+                                                  f"individual {entry['individual']}")
         episode = grasp.run_grasp_episode(
             entry["object"], seed=ep_seed, individual=entry["individual"],
             tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
@@ -517,6 +522,8 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
                                f"the episode reports {episode.object_name!r}")
         label = entry["label"]
         cls = class_names[label]
+        if recorder is not None and getattr(recorder, "enabled", False):
+            recorder.time_offset_s = recorder.time_s + 1.0  # the next episode starts 1 s after this one ended
         arrays = _episode_arrays(episode, entry, label, cls, ep_seed, config)
         file_name = _file_name(entry)
         path = directory / file_name

@@ -465,6 +465,8 @@ class Recorder:
         self._time_ns = 0
         self._rr_time_ns: int | None = None  # the time rerun was last told
         self._batch_rows = int(batch_rows)
+        #: seconds added to every ``set_time`` (see there)
+        self.time_offset_s = 0.0
         self._layouts: dict[str, _BodyLayout] = {}
         self._buffers: dict[str, _BodyBuffer] = {}
         self._scalar_buffers: dict[str, _ScalarBuffer] = {}
@@ -524,11 +526,15 @@ class Recorder:
         return rec
 
     def set_time(self, sim_time_s: float) -> None:
-        """Set the ``sim_time`` of everything logged next (seconds of simulated time)."""
+        """Set the ``sim_time`` of everything logged next (seconds of simulated time).
+
+        ``time_offset_s`` is added: runs that each start at 0 (grasp episodes of a dataset) are laid
+        one after the other on one timeline by raising it between runs.
+        """
         rec = self._stream()
         if rec is None:
             return
-        t = float(sim_time_s)
+        t = float(sim_time_s) + self.time_offset_s
         if not np.isfinite(t):
             raise ValueError(f"sim_time_s must be finite, got {sim_time_s}")
         self._time_s = t

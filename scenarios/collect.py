@@ -1,0 +1,71 @@
+"""``testbed collect DATASET``: grasp datasets with the Barrett-style hand, written to disk.
+
+``objects10`` (ten classes, tactile + depth + RGB, like BDH-KDC-10), ``bottles5`` (five bottles, empty
+or full, tactile, like BDH-5) and ``dictionary15`` (paper 001: 15 objects x individuals, 4 s holds at
+250 Hz). Episodes are compressed numpy files with a JSON manifest in ``--dir`` (default
+``data/DATASET``, or ``data/DATASET-quick`` with ``--quick``); an interrupted collection resumes where
+it stopped. The summary reports grasp success per class and the collection time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from pathlib import Path
+
+from sim.datasets import DATASETS, collect
+
+from .base import RunContext
+
+
+def default_config() -> dict:
+    return {"dataset": "objects10", "quick": False, "dir": None, "repair": False}
+
+
+def quick_config() -> dict:
+    return {"quick": True}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("dataset", choices=list(DATASETS), help="which dataset to collect")
+    parser.add_argument("--dir", type=Path, default=None,
+                        help="dataset directory (default data/DATASET, data/DATASET-quick with --quick)")
+    parser.add_argument("--repair", action="store_true", help="re-collect episodes whose files are corrupt")
+
+
+def config_from_args(config: dict, args) -> dict:
+    config["dataset"] = args.dataset
+    if args.dir is not None:
+        config["dir"] = str(args.dir)
+    if args.repair:
+        config["repair"] = True
+    return config
+
+
+def dataset_dir(data_dir: Path, name: str, quick: bool) -> Path:
+    """Where a dataset lives by default: ``data_dir/name`` (``name-quick`` for the quick size)."""
+    return Path(data_dir) / (name + ("-quick" if quick else ""))
+
+
+def run(config: dict, ctx: RunContext) -> dict:
+    name = config["dataset"]
+    directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"])
+    started = time.perf_counter()
+    manifest = collect(name, directory, quick=config["quick"], seed=ctx.seed, progress=ctx.progress,
+                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"])
+    elapsed_s = time.perf_counter() - started
+    per_class: dict = defaultdict(lambda: [0, 0])
+    for episode in manifest.episodes:
+        per_class[episode["class"]][0] += int(bool(episode["lifted"]))
+        per_class[episode["class"]][1] += 1
+    rows = [[c, ok, n, ok / n if n else None] for c, (ok, n) in sorted(per_class.items())]
+    notes = []
+    failed = [c for c, (ok, n) in per_class.items() if ok < n]
+    if failed:
+        notes.append(f"grasps that did not lift the object are kept on disk and flagged: {', '.join(sorted(failed))}")
+    return {"dataset": name, "directory": str(directory), "n_episodes": len(manifest.episodes),
+            "n_failed": manifest.n_failed, "complete": manifest.complete, "collect_time_s": elapsed_s,
+            "success_by_class": {c: {"lifted": ok, "episodes": n} for c, (ok, n) in per_class.items()},
+            "table": {"title": f"{name}: {len(manifest.episodes)} episodes in {directory} ({elapsed_s:.1f} s)",
+                      "columns": ["class", "lifted", "episodes", "success"], "rows": rows},
+            "notes": notes}
