@@ -1,0 +1,229 @@
+"""``testbed recognize DATASET``: online multi-kernel fusion of tactile and depth cues (paper 000).
+
+Every learner sees the same chronological stream of grasp frames (``objects10``: raw taxels + two
+depth gradient-orientation histograms + two RGB hue histograms, whole frame and 3 x 1 decomposition,
+five kernels; ``bottles5``: one tactile cue per finger, three kernels). Whole grasp sequences are
+split per class, about 65 % for training and the rest for test, as the paper does. For each learner:
+
+- the average online error rate (AER) against the number of samples, by progressive validation on
+  the first pass (predict, score, then learn);
+- test accuracy after each of 20 epochs (passes over the training stream in chronological order);
+- total training time for the 20 epochs and mean update / prediction time per sample;
+- the learned kernel weights where the learner has them.
+
+Learners: ``OM-ELM`` (section 3.4), ``OM-2``, ``OMCL``, ``OMKC(S,D)`` and an ``OS-ELM`` ensemble
+(eq. 17). The dataset is collected first when it is not on disk and reused when it is.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from learners.evaluation import accuracy, epoch_accuracy, progressive_validation, stratified_split
+from learners.features import recognition_cues
+from learners.kernels import ExpChi2Kernel, RBFKernel, median_gamma
+from sim.datasets import ensure
+
+from .base import RunContext
+from .collect import dataset_dir
+
+LEARNERS = ("OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM")
+HISTOGRAM_CUES = ("depth_grad", "rgb_hue")  # exponential chi-square kernels; everything else RBF
+
+
+def default_config() -> dict:
+    return {
+        "dataset": "objects10",
+        "dataset_quick": False,
+        "learners": list(LEARNERS),
+        "epochs": 20,
+        "train_fraction": 0.65,
+        "frame_stride": 1,        # keep every k-th tactile frame of a grasp (1: all, as the paper)
+        "p": None,                # OM-ELM sparsity parameter; None: 2 ln F / (2 ln F - 1)
+        "p_sweep": [1.2, 1.5, 1.8, 2.0],   # extra OM-ELM runs (AER and accuracy) over p
+        "tactile_only": True,     # also run OM-ELM on the tactile cue alone (does fusion help?)
+        "om_elm_hidden": 300,
+        "oselm_hidden": 2000,     # L = 2000 in the paper (section 4.2)
+        "curve_points": 400,      # AER curve points kept in the JSON
+    }
+
+
+def quick_config() -> dict:
+    return {"dataset_quick": True, "epochs": 3, "frame_stride": 4, "p_sweep": [], "om_elm_hidden": 100,
+            "oselm_hidden": 200}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("dataset", nargs="?", choices=["objects10", "bottles5"], default=None,
+                        help="dataset (default objects10); collected first when not on disk")
+    parser.add_argument("--learners", default=None, help="comma-separated subset of " + ",".join(LEARNERS))
+    parser.add_argument("--p", type=float, default=None, help="OM-ELM sparsity parameter p")
+
+
+def config_from_args(config: dict, args) -> dict:
+    if getattr(args, "dataset", None):
+        config["dataset"] = args.dataset
+    if getattr(args, "learners", None):
+        config["learners"] = [m.strip() for m in args.learners.split(",") if m.strip()]
+    if getattr(args, "p", None) is not None:
+        config["p"] = args.p
+    return config
+
+
+def make_kernels(X: np.ndarray, cue_dims: list[int], cue_names: list[str], seed: int, n_calibration: int = 200):
+    """One kernel per cue: exponential chi-square for histograms, RBF otherwise; width 1 / median distance
+    over the first ``n_calibration`` training samples (what an online learner has seen early on)."""
+    bounds = np.cumsum([0, *cue_dims])
+    head = X[:n_calibration]
+    kernels = []
+    for j, name in enumerate(cue_names):
+        cue = head[:, bounds[j]:bounds[j + 1]]
+        if name.startswith(HISTOGRAM_CUES):
+            kernels.append(ExpChi2Kernel(median_gamma(cue, "chi2", rng=seed)))
+        else:
+            kernels.append(RBFKernel(median_gamma(cue, "sqeuclidean", rng=seed)))
+    return kernels
+
+
+def make_learner(name: str, cue_dims, kernels, config: dict, seed: int, p: float | None = None):
+    from learners.om2 import OM2
+    from learners.om_elm import OMELM
+    from learners.omcl import OMCL
+    from learners.omkc import OMKC
+    from learners.oselm import OSELMEnsemble
+
+    if name == "OM-ELM":
+        return OMELM(cue_dims, kernels, C=10.0, n_hidden=config["om_elm_hidden"], p=p, seed=seed)
+    if name == "OM-2":
+        return OM2(cue_dims, kernels, seed=seed)
+    if name == "OMCL":
+        return OMCL(cue_dims, kernels, eta=0.1, C=1.0, seed=seed)
+    if name == "OMKC(S,D)":
+        return OMKC(cue_dims, kernels, beta=0.8, delta=0.01, seed=seed)
+    if name == "OS-ELM":
+        return OSELMEnsemble(cue_dims, n_hidden=config["oselm_hidden"], C=100.0, n_initial=50, seed=seed)
+    raise ValueError(f"unknown learner {name!r}; valid: {', '.join(LEARNERS)}")
+
+
+def _thin(curve: list, points: int) -> tuple[list, list]:
+    n = len(curve)
+    idx = np.unique(np.linspace(0, n - 1, min(points, n)).astype(int)) if n else np.zeros(0, int)
+    return (idx + 1).tolist(), [float(curve[i]) for i in idx]
+
+
+def _evaluate(learner, Xtr, ytr, Xte, yte, epochs: int, rng, progress, desc: str) -> dict:
+    t0 = time.perf_counter()
+    pv = progressive_validation(learner, Xtr, ytr, progress=progress, desc=desc)
+    acc = [accuracy(learner, Xte, yte)]
+    train_s = pv["train_time_s"]
+    if epochs > 1:
+        rest = epoch_accuracy(learner, Xtr, ytr, Xte, yte, epochs=epochs - 1, rng=rng)
+        acc += list(rest["test_accuracy"])
+        train_s += rest["train_time_s"]
+    return {"pv": pv, "test_accuracy": acc, "train_time_s": train_s, "wall_s": time.perf_counter() - t0}
+
+
+def run(config: dict, ctx: RunContext) -> dict:
+    unknown = sorted(set(config["learners"]) - set(LEARNERS))
+    if unknown:
+        raise ValueError(f"unknown learners {unknown}; valid: {', '.join(LEARNERS)}")
+    name = config["dataset"]
+    dataset = ensure(name, dataset_dir(ctx.data_dir, name, config["dataset_quick"]), quick=config["dataset_quick"],
+                     seed=ctx.seed, progress=ctx.progress)
+    X, y, cue_dims, cue_names, seq = recognition_cues(dataset, name)
+    if config["frame_stride"] > 1:
+        keep = np.concatenate([np.nonzero(seq == s)[0][::config["frame_stride"]] for s in np.unique(seq)])
+        keep.sort()
+        X, y, seq = X[keep], y[keep], seq[keep]
+    rng_split, rng_learn = ctx.rng.spawn(2)
+    train_idx, test_idx = stratified_split(y, config["train_fraction"], rng=rng_split, groups=seq)
+    Xtr, ytr, Xte, yte = X[train_idx], y[train_idx], X[test_idx], y[test_idx]
+    seed = int(rng_learn.integers(2**31))
+    kernels = make_kernels(Xtr, cue_dims, cue_names, seed)
+    rec = ctx.recorder
+    results: dict = {}
+    for learner_name in ctx.progress(config["learners"], desc="learners"):
+        learner = make_learner(learner_name, cue_dims, kernels, config, seed, p=config["p"])
+        out = _evaluate(learner, Xtr, ytr, Xte, yte, config["epochs"], rng_learn, None, learner_name)
+        weights = getattr(learner, "kernel_weights_", None)
+        x, aer = _thin(out["pv"]["aer"], config["curve_points"])
+        results[learner_name] = {
+            "final_aer": out["pv"]["final_aer"], "aer_curve": {"n_samples": x, "aer": aer},
+            "test_accuracy": out["test_accuracy"], "final_test_accuracy": out["test_accuracy"][-1],
+            "train_time_s": out["train_time_s"], "update_ms": 1e3 * out["pv"]["mean_update_time_s"],
+            "predict_ms": 1e3 * out["pv"]["mean_predict_time_s"],
+            "kernel_weights": None if weights is None else np.asarray(weights).tolist()}
+        if rec.enabled:
+            _record_learner(rec, learner_name, out, ytr)
+    extra_runs: dict = {}
+    if config["tactile_only"] and "OM-ELM" in config["learners"] and len(cue_dims) > 1 and name == "objects10":
+        d0 = cue_dims[0]
+        tk = make_kernels(Xtr[:, :d0], [d0], cue_names[:1], seed)
+        out = _evaluate(make_learner("OM-ELM", [d0], tk, config, seed, p=config["p"]), Xtr[:, :d0], ytr,
+                        Xte[:, :d0], yte, config["epochs"], rng_learn, None, "OM-ELM tactile")
+        extra_runs["OM-ELM tactile only"] = {"final_aer": out["pv"]["final_aer"],
+                                             "final_test_accuracy": out["test_accuracy"][-1]}
+    p_sweep = {}
+    for p in config["p_sweep"] if "OM-ELM" in config["learners"] else []:
+        out = _evaluate(make_learner("OM-ELM", cue_dims, kernels, config, seed, p=p), Xtr, ytr, Xte, yte,
+                        config["epochs"], rng_learn, None, f"OM-ELM p={p}")
+        p_sweep[str(p)] = {"final_aer": out["pv"]["final_aer"], "final_test_accuracy": out["test_accuracy"][-1]}
+    rows = [[n, r["final_aer"], r["final_test_accuracy"], r["train_time_s"], r["update_ms"], r["predict_ms"],
+             "-" if r["kernel_weights"] is None else " ".join(f"{w:.2f}" for w in r["kernel_weights"])]
+            for n, r in results.items()]
+    table = {"title": f"{name}: {len(Xtr)} training / {len(Xte)} test frames, {len(cue_dims)} cues "
+                      f"({', '.join(cue_names)}), {config['epochs']} epochs",
+             "columns": ["learner", "final_AER", "test_acc", f"train_s_{config['epochs']}ep", "update_ms",
+                         "predict_ms", "kernel_weights"], "rows": rows}
+    extra = []
+    if extra_runs or p_sweep:
+        extra.append({"title": "OM-ELM variants", "columns": ["run", "final_AER", "test_acc"],
+                      "rows": [[k, v["final_aer"], v["final_test_accuracy"]] for k, v in extra_runs.items()]
+                      + [[f"p = {k}", v["final_aer"], v["final_test_accuracy"]] for k, v in p_sweep.items()]})
+    return {"dataset": name, "cues": {"names": cue_names, "dims": cue_dims},
+            "n_train": int(len(Xtr)), "n_test": int(len(Xte)), "learners": results,
+            "tactile_only": extra_runs, "p_sweep": p_sweep, "table": table, "extra_tables": extra,
+            "notes": _notes(results, extra_runs, p_sweep, name)}
+
+
+def _record_learner(rec, name: str, out: dict, y_train) -> None:
+    base = f"learners/{name.lower().replace('(', '').replace(')', '').replace(',', '_')}"
+    preds = out["pv"]["predictions"]
+    aer = out["pv"]["aer"]
+    for i in range(len(aer)):
+        rec.set_time(i / 25.0)  # one tactile frame every 1/25 s (paper 000's sampling)
+        rec.log_scalars(f"{base}/aer", [aer[i]], names=["AER"])
+        rec.log_scalars(f"{base}/prediction", [float(preds[i]) if preds[i] is not None else -1.0,
+                                               float(y_train[i])], names=["fused prediction", "true class"])
+    ep = np.arange(1, len(out["test_accuracy"]) + 1)
+    rec.log_curve(f"metrics/test_accuracy/{base.rsplit('/', 1)[-1]}", ep, out["test_accuracy"],
+                  label=f"{name} test accuracy per epoch")
+
+
+def _notes(results: dict, extra: dict, p_sweep: dict, dataset: str) -> list[str]:
+    notes = []
+    acc = {n: r["final_test_accuracy"] for n, r in results.items()}
+    if "OM-ELM" in acc and "OM-2" in acc:
+        notes.append(f"OM-ELM test accuracy {acc['OM-ELM']:.3f} vs OM-2 {acc['OM-2']:.3f} "
+                     "(paper: about as accurate as OM-2)")
+    for other in ("OMKC(S,D)", "OS-ELM"):
+        if "OM-ELM" in acc and other in acc:
+            verdict = "better than" if acc["OM-ELM"] > acc[other] else "not better than"
+            notes.append(f"OM-ELM {verdict} {other} ({acc['OM-ELM']:.3f} vs {acc[other]:.3f}; paper: better)")
+    if "OM-ELM tactile only" in extra and "OM-ELM" in acc:
+        t = extra["OM-ELM tactile only"]["final_test_accuracy"]
+        notes.append(f"fusion of tactile and depth/RGB: OM-ELM {acc['OM-ELM']:.3f} vs tactile alone {t:.3f} "
+                     "(paper: fusion better)")
+    times = {n: r["train_time_s"] for n, r in results.items()}
+    if len(times) > 1:
+        cheapest = min(times, key=times.get)
+        notes.append(f"cheapest training: {cheapest} ({times[cheapest]:.2f} s; paper: OM-ELM)")
+    if p_sweep:
+        best = max(p_sweep, key=lambda k: p_sweep[k]["final_test_accuracy"])
+        notes.append(f"OM-ELM best p on test accuracy: {best} (paper: larger p, 1.8-2, preferred)")
+    if dataset == "bottles5":
+        notes.append("bottles5 in simulation: full bottles load the grip through grip-load coupling, so the "
+                     "tactile sums separate empty from full more clearly than the paper's real bottles (73 %)")
+    return notes
