@@ -6,8 +6,9 @@ per-dimension variances of the whole set. Walking a random permutation of the se
 subset ``E_t`` only when its distance to every sample already in ``E_t`` is at least ``t``. To compare
 with random subsets of the same size, :func:`euclidean_subset_of_size` searches ``t`` by bisection.
 
-The greedy walk is exact and uses a k-d tree: each accepted sample removes all later samples within
-distance ``t`` (a radius query), so the Python loop runs over accepted samples only.
+The greedy walk is exact and vectorised: each accepted sample removes every undecided sample closer
+than ``t``, by brute-force distances while that removes a large share of them (large ``t``) and by
+k-d tree radius queries once the balls are small, so the Python loop runs over accepted samples only.
 
 >>> import numpy as np
 >>> x = np.array([[0.0], [0.1], [1.0], [1.05], [2.0]])
@@ -36,19 +37,41 @@ def standardise_inputs(x: np.ndarray) -> np.ndarray:
     return arr / np.where(std > 0.0, std, 1.0)
 
 
+#: the walk switches from brute-force distances to k-d tree radius queries once an accepted sample
+#: removes fewer than 1/SWITCH_RATIO of the samples still undecided (balls small compared with the rest)
+SWITCH_RATIO = 16
+
+
 def _greedy(points: np.ndarray, tree: cKDTree, threshold: float, order: np.ndarray) -> np.ndarray:
-    removed = np.zeros(len(points), dtype=bool)
+    if threshold <= 0.0:
+        return order.copy()
+    t2 = threshold * threshold
     accepted: list[int] = []
-    for i in order:
+    # phase 1: while each acceptance removes a large share of the undecided samples (large t, high
+    # dimension), distances to the undecided samples only are cheapest; the array shrinks fast
+    alive = order.copy()
+    pts = points[alive]
+    while len(alive):
+        accepted.append(int(alive[0]))
+        # the paper keeps a sample when min D >= t, so only strictly closer ones are removed
+        keep = np.sum((pts[1:] - pts[0]) ** 2, axis=1) >= t2
+        n_removed = len(keep) - int(np.count_nonzero(keep))
+        alive, pts = alive[1:][keep], pts[1:][keep]
+        if n_removed * SWITCH_RATIO < len(alive):
+            break
+    if not len(alive):
+        return np.asarray(accepted, dtype=np.intp)
+    # phase 2: small balls: radius queries touch only the neighbours of each accepted sample
+    removed = np.ones(len(points), dtype=bool)
+    removed[alive] = False
+    for i in alive:
         if removed[i]:
             continue
         accepted.append(int(i))
-        if threshold > 0.0:
-            near = np.asarray(tree.query_ball_point(points[i], threshold), dtype=np.intp)
-            if near.size:
-                # the paper keeps a sample when min D >= t, so only strictly closer ones are removed
-                dist = np.sqrt(np.sum((points[near] - points[i]) ** 2, axis=1))
-                removed[near[dist < threshold]] = True
+        near = np.asarray(tree.query_ball_point(points[i], threshold), dtype=np.intp)
+        if near.size:
+            close = np.sum((points[near] - points[i]) ** 2, axis=1) < t2
+            removed[near[close]] = True
     return np.asarray(accepted, dtype=np.intp)
 
 
@@ -83,15 +106,23 @@ def euclidean_subset(x: np.ndarray, threshold: float, *, standardise: bool = Tru
 def euclidean_subset_of_size(x: np.ndarray, size: int, *, standardise: bool = True,
                              order: np.ndarray | None = None,
                              seed: int | np.random.Generator | None = None,
-                             max_iter: int = 60) -> tuple[np.ndarray, float]:
-    """A Euclidean subset of exactly ``size`` samples and its threshold ``t``, found by bisection on ``t``.
+                             rel_tol: float = 0.01, max_iter: int = 60) -> tuple[np.ndarray, float]:
+    """A Euclidean subset of exactly ``size`` samples and its threshold ``t``, found by a bracketed search.
 
-    The subset size falls (not always strictly) as ``t`` grows. Bisection keeps a bracket
-    ``t_lo < t_hi`` with ``|E_t_lo| >= size > |E_t_hi|`` and stops when ``|E_t| == size`` or the bracket
-    is as narrow as floating point allows. When no threshold gives ``size`` exactly (the size jumps
-    past it), the first ``size`` samples accepted at ``t_lo`` are returned: they are still pairwise at
-    least ``t_lo`` apart, so the returned ``t`` is a true lower bound on every pairwise distance.
+    The subset size falls (not always strictly) as ``t`` grows, roughly as ``t^-d`` in ``d``
+    dimensions. The search keeps a bracket ``t_lo < t_hi`` with ``|E_t_lo| >= size > |E_t_hi|`` and
+    proposes the next ``t`` by interpolating ``log t`` against ``log |E_t|`` (a handful of greedy passes
+    instead of the few dozen of plain bisection), falling back to bisection when the interpolation
+    lands near the bracket ends. It stops when ``size <= |E_t| <= (1 + rel_tol) size`` or the bracket
+    is as narrow as floating point allows, and returns the first ``size`` samples accepted at that
+    ``t``: the Euclidean subset of the walk cut short just after its ``size``-th acceptance. Its
+    samples are pairwise at least ``t`` apart, so the returned ``t`` is a true lower bound on every
+    pairwise distance. ``rel_tol = 0`` searches for a threshold that gives ``size`` exactly (the size
+    curve is a staircase near the target, so this can take several times as many greedy passes;
+    the default 1 % leaves at most 1 % of the walk's tail unvisited).
     """
+    if not rel_tol >= 0.0:
+        raise ValueError(f"euclidean_subset_of_size: rel_tol must be >= 0, got {rel_tol!r}")
     points, order = _prepare(x, standardise, order, seed)
     n = len(points)
     size = int(size)
@@ -102,19 +133,29 @@ def euclidean_subset_of_size(x: np.ndarray, size: int, *, standardise: bool = Tr
         return _greedy(points, tree, 0.0, order), 0.0
     # a threshold above the bounding-box diagonal admits only the first sample
     t_hi = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) * (1.0 + 1e-9) + 1e-12
-    t_lo = 0.0
-    best_lo = _greedy(points, tree, t_lo, order)
+    n_hi = 1
+    t_lo, n_lo = 0.0, n
+    best_lo = None
     for _ in range(max_iter):
         t_mid = 0.5 * (t_lo + t_hi)
+        if t_lo > 0.0 and n_lo > n_hi:
+            # log-log interpolation of the size curve between the bracket ends
+            frac = (np.log(n_lo) - np.log(size)) / (np.log(n_lo) - np.log(n_hi))
+            t_int = float(np.exp(np.log(t_lo) + frac * (np.log(t_hi) - np.log(t_lo))))
+            width = t_hi - t_lo
+            if t_lo + 0.05 * width < t_int < t_hi - 0.05 * width:
+                t_mid = t_int
         if not t_lo < t_mid < t_hi:
             break
         subset = _greedy(points, tree, t_mid, order)
-        if len(subset) == size:
-            return subset, t_mid
+        if size <= len(subset) <= size * (1.0 + rel_tol):
+            return subset[:size], t_mid
         if len(subset) > size:
-            t_lo, best_lo = t_mid, subset
+            t_lo, n_lo, best_lo = t_mid, len(subset), subset
         else:
-            t_hi = t_mid
+            t_hi, n_hi = t_mid, len(subset)
+    if best_lo is None:
+        best_lo = _greedy(points, tree, t_lo, order)
     return best_lo[:size], t_lo
 
 

@@ -62,10 +62,12 @@ def test_threshold_search_hits_the_requested_size(data, size):
         assert t > 0.0 or size == len(data)
 
 
-def test_threshold_search_matches_the_direct_subset_when_exact(data):
-    idx, t = euclidean_subset_of_size(data, 60, seed=2)
+@pytest.mark.parametrize("rel_tol", [0.0, 0.05])
+def test_threshold_search_returns_a_prefix_of_the_subset_at_its_threshold(data, rel_tol):
+    idx, t = euclidean_subset_of_size(data, 60, seed=2, rel_tol=rel_tol)
     direct = euclidean_subset(data, t, seed=2)
     assert direct[:60].tolist() == idx.tolist()
+    assert len(direct) <= 60 * (1 + rel_tol) or rel_tol == 0.0
 
 
 def test_bad_arguments():
@@ -78,3 +80,15 @@ def test_bad_arguments():
         euclidean_subset_of_size(x, 6, seed=0)
     with pytest.raises(ValueError, match="seed"):
         euclidean_subset(x, 1.0)
+
+
+@pytest.mark.parametrize("t", [0.5, 2.0, 3.5, 5.0])
+def test_both_phases_of_the_walk_agree_with_the_definition_in_high_dimension(t):
+    # 12 inputs (positions, velocities, accelerations): large t makes the brute-force phase last long
+    x = np.random.default_rng(4).normal(size=(300, 12))
+    z = standardise_inputs(x)
+    order = np.random.default_rng(6).permutation(len(x))
+    idx = euclidean_subset(x, t, order=order)
+    assert idx.tolist() == _reference_greedy(z, t, order)
+    if len(idx) > 1:
+        assert pdist(z[idx]).min() >= t
