@@ -224,9 +224,8 @@ class KernelELM:
         self.P = np.ascontiguousarray(P)
         self.T = T
         self.h_sum = H.sum(axis=0)
-        X_all = np.vstack([self.store.X, x[None, :]])
+        self.store.add(x)
         self.store.keep(centres)  # only the centres stay: they are the hidden neurons
-        self.store._data[:L] = X_all[centres]
         self.mode = "primal"
         self._K = self._Ainv = self._Y = self._alpha = None
 

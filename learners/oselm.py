@@ -77,6 +77,7 @@ class OSELM(OnlineClassifier):
         self.P: np.ndarray | None = None
         self.beta: np.ndarray | None = None
         self.h_sum: np.ndarray | None = None
+        self._h_memo: tuple | None = None
         self.n_samples = 0
 
     # -- hidden layer ----------------------------------------------------------------------------
@@ -87,6 +88,15 @@ class OSELM(OnlineClassifier):
         np.maximum(d2, 0.0, out=d2)
         H = np.exp(-d2 * self.impact[None, :])
         return H[0] if np.ndim(X) == 1 else H
+
+    def _hidden_one(self, x: np.ndarray) -> np.ndarray:
+        """h(x) for one sample, memoised for the latest x (predicting, then learning it, costs one layer)."""
+        key = x.tobytes()
+        if self._h_memo is not None and self._h_memo[0] == key:
+            return self._h_memo[1]
+        h = self.hidden(x)
+        self._h_memo = (key, h)
+        return h
 
     def _build(self) -> None:
         Xb = np.array(self._block_X)
@@ -130,7 +140,7 @@ class OSELM(OnlineClassifier):
         if not self.ready:
             total = max(1, sum(self._counts.values()))
             return np.array([self._counts.get(c, 0) / total for c in self.classes_])
-        return self.hidden(x) @ self.beta
+        return self._hidden_one(x) @ self.beta
 
     def predict_one(self, x: Any) -> Any:
         f = self.decision_function(x)
@@ -161,7 +171,7 @@ class OSELM(OnlineClassifier):
             if len(self._block_X) >= self.n_initial:
                 self._build()
             return
-        h = self.hidden(x)
+        h = self._hidden_one(x)
         t = -np.ones(len(self.classes_))
         t[self._index[y]] = 1.0
         # one sample: (I + h P h^T)^-1 is the scalar 1 / (1 + h.Ph)

@@ -241,14 +241,17 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
             pred = 1e3 * out["mean_predict_time_s"]
             paper = PAPER_MS_PER_SAMPLE[name]
             kern = 1e3 * kernel_s / n
+            stores = _stores(learner)
             per[name] = {"update_ms": upd, "predict_ms": pred, "kernel_ms": kern,
                          "total_excl_kernel_ms": upd + pred - kern,
                          "final_aer": out["final_aer"], "wall_s": wall, "paper_ms": paper,
+                         "stored_samples": int(sum(st.n for st in stores)),
+                         "updates": int(getattr(learner, "n_updates", -1)),
                          "paper_over_ours": paper / upd if upd > 0 else float("inf"),
                          "aer_curve": out["aer"][max(0, n // 50 - 1)::max(1, n // 50)]}
     rows = [[k, round(v["update_ms"], 3), round(v["predict_ms"], 3), round(v["kernel_ms"], 3),
-             round(v["total_excl_kernel_ms"], 3), round(v["final_aer"], 4), round(v["paper_ms"], 2),
-             round(v["paper_over_ours"], 1)] for k, v in per.items()]
+             round(v["total_excl_kernel_ms"], 3), round(v["final_aer"], 4), v["stored_samples"],
+             round(v["paper_ms"], 2), round(v["paper_over_ours"], 1)] for k, v in per.items()]
     notes = [
         f"Synthetic stream with BDH-KDC-10's dimensions: {n} frames, 10 classes, cues {dict(zip(CUE_NAMES, CUE_DIMS))}.",
         "paper ms = Table 2 (BDH-KDC-10) seconds for 20 epochs / (20 x 4856 frames), Matlab 2014a on a 2.3 GHz "
@@ -256,21 +259,28 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
         "Our times are one progressive-validation pass; the paper's include 20 passes, where OM-2, OMCL and "
         "OMKC keep adding supports, so their later passes cost more than the first.",
         "update ms includes the kernel rows the learner computes; the paper excluded kernel pre-computation.",
+        "stored = samples kept over all cues (supports; OM-ELM's hidden-neuron centres after its switch), "
+        "which sets each learner's cost per sample: OM-ELM's stops growing at L per cue, the others' keep growing.",
     ]
     if n_blas == 0:
         notes.append("BLAS threads could not be limited: timings include thread oversubscription.")
     if "OM-ELM" in per:
         others = [k for k in ("OM-2", "OMCL") if k in per]
         faster = [k for k in others if per["OM-ELM"]["update_ms"] < per[k]["update_ms"]]
-        notes.append(f"OM-ELM update {per['OM-ELM']['update_ms']:.3g} ms per sample "
-                     f"({'at or below' if per['OM-ELM']['update_ms'] <= 1.0 else 'above'} the 1 ms aim); "
+        total = per["OM-ELM"]["update_ms"] + per["OM-ELM"]["predict_ms"]
+        notes.append(f"OM-ELM: {per['OM-ELM']['update_ms']:.3g} ms per update, {total:.3g} ms per sample with its "
+                     f"prediction ({'at or below' if total <= 1.0 else 'above'} the 1 ms aim); its update is "
                      f"faster than {', '.join(faster) if faster else 'none'} of {', '.join(others)}.")
+        best = min(per, key=lambda k: per[k]["final_aer"])
+        if best != "OM-ELM":
+            notes.append(f"Lowest AER here: {best} ({per[best]['final_aer']:.3f}) against OM-ELM's "
+                         f"{per['OM-ELM']['final_aer']:.3f}; the paper finds OM-ELM and OM-2 close on BDH-KDC-10.")
     return {
         "benchmark": "recognize",
         "per_learner": per,
         "table": {"title": f"Online multi-kernel classifiers, objects10 scale ({n} frames, ms per sample)",
                   "columns": ["learner", "update ms", "predict ms", "kernel ms", "excl. kernel ms", "AER",
-                              "paper ms", "paper/ours"],
+                              "stored", "paper ms", "paper/ours"],
                   "rows": rows},
         "notes": notes,
         "config": {"n_samples": n, "seed": seed, "quick": quick, "cue_dims": list(cue_dims),
