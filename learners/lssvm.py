@@ -84,8 +84,14 @@ class MinMaxScaler:
 
 
 def rbf_kernel(a: np.ndarray, b: np.ndarray, gamma: float) -> np.ndarray:
-    """``exp(-gamma |a_i - b_j|^2)`` for all row pairs (squared distances clipped at 0 against round-off)."""
-    sq = (np.sum(a * a, axis=1)[:, None] + np.sum(b * b, axis=1)[None, :]) - 2.0 * (a @ b.T)
+    """``exp(-gamma |a_i - b_j|^2)`` for all row pairs (squared distances clipped at 0 against round-off).
+
+    Computed in place in one (len(a) x len(b)) array: at 20000 x 20000 that is 3.2 GB, so no temporaries.
+    """
+    sq = a @ b.T
+    sq *= -2.0
+    sq += np.sum(a * a, axis=1)[:, None]
+    sq += np.sum(b * b, axis=1)[None, :]
     np.maximum(sq, 0.0, out=sq)
     sq *= -gamma
     return np.exp(sq, out=sq)
@@ -113,7 +119,9 @@ def lssvm_solve(K: np.ndarray, Y: np.ndarray, C: float, overwrite_k: bool = Fals
     n = len(K)
     H = K if overwrite_k else K.copy()
     H[np.arange(n), np.arange(n)] += 1.0 / C
-    factor = scipy.linalg.cho_factor(H, lower=True, overwrite_a=True, check_finite=False)
+    # H is symmetric, so its transpose is the same matrix in Fortran order: LAPACK factors it in place
+    # (passing the C-ordered H would make a full copy, 3.2 GB at n = 20000)
+    factor = scipy.linalg.cho_factor(H.T, lower=True, overwrite_a=True, check_finite=False)
     rhs = np.concatenate([np.ones((n, 1)), Y2], axis=1)
     sol = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
     h1, hy = sol[:, 0], sol[:, 1:]
