@@ -210,17 +210,56 @@ def single_threaded_blas():
             put(n)
 
 
+def _time_learners(X: np.ndarray, y: np.ndarray, names: list[str], factories: dict,
+                   progress: Callable | None) -> dict:
+    n = X.shape[0]
+    per: dict = {}
+    for name in names:
+        learner = factories[name]()
+        t0 = time.perf_counter()
+        out = progressive_validation(learner, X, y, progress=progress, desc=name)
+        wall = time.perf_counter() - t0
+        stores = _stores(learner)
+        kern = 1e3 * sum(s.kernel_time_s for s in stores) / n
+        upd = 1e3 * out["mean_update_time_s"]
+        pred = 1e3 * out["mean_predict_time_s"]
+        paper = PAPER_MS_PER_SAMPLE[name]
+        per[name] = {"update_ms": upd, "predict_ms": pred, "total_ms": upd + pred, "kernel_ms": kern,
+                     "total_excl_kernel_ms": upd + pred - kern, "final_aer": out["final_aer"], "wall_s": wall,
+                     "stored_samples": int(sum(st.n for st in stores)),
+                     "updates": int(getattr(learner, "n_updates", -1)), "paper_ms": paper,
+                     "paper_over_ours": paper / (upd + pred) if upd + pred > 0 else float("inf"),
+                     "aer_curve": out["aer"][max(0, n // 50 - 1)::max(1, n // 50)]}
+    return per
+
+
+def _table(per: dict, title: str) -> dict:
+    rows = [[k, round(v["update_ms"], 3), round(v["predict_ms"], 3), round(v["kernel_ms"], 3),
+             round(v["total_excl_kernel_ms"], 3), round(v["final_aer"], 4), v["stored_samples"],
+             round(v["paper_ms"], 2), round(v["paper_over_ours"], 1)] for k, v in per.items()]
+    return {"title": title,
+            "columns": ["learner", "update ms", "predict ms", "kernel ms", "total excl. kernel ms", "AER",
+                        "stored", "paper ms", "paper/ours"],
+            "rows": rows}
+
+
 def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
-              learners: list[str] | None = None, progress: Callable | None = None) -> dict:
+              learners: list[str] | None = None, progress: Callable | None = None,
+              label_noise: float | None = None) -> dict:
     """Time every learner's per-sample update and prediction on the synthetic objects10-scale stream.
 
-    ``n_samples`` defaults to 4856 (BDH-KDC-10's training set), 400 with ``quick``. Returns a
-    JSON-serialisable dict with ``per_learner`` (ms per sample: ``update_ms``, ``predict_ms``,
-    ``kernel_ms`` (kernel rows, inside both), ``total_excl_kernel_ms`` (update + predict - kernel),
-    ``final_aer``, ``paper_ms``,
-    ``paper_over_ours``), ``table``, ``notes`` and the configuration.
+    ``n_samples`` defaults to 4856 (BDH-KDC-10's training set), 400 with ``quick``. A second run on the
+    same stream with a share ``label_noise`` of frames relabelled at random (default 0.2; 0 skips it)
+    shows the costs when every learner keeps storing samples. Returns a JSON-serialisable dict with
+    ``per_learner`` and ``per_learner_noisy`` (ms per sample: ``update_ms`` (``learn_one``),
+    ``predict_ms`` (``predict_one``), ``total_ms``, ``kernel_ms`` (kernel rows, inside both),
+    ``total_excl_kernel_ms``, ``final_aer``, ``stored_samples``, ``paper_ms``, ``paper_over_ours`` =
+    paper ms / our total ms), ``table``, ``extra_tables``, ``notes`` and the configuration.
     """
     n = int(n_samples if n_samples is not None else (400 if quick else 4856))
+    noise = 0.2 if label_noise is None else float(label_noise)
+    if not 0.0 <= noise < 1.0:
+        raise ValueError(f"run_bench: label_noise must lie in [0, 1), got {label_noise!r}")
     data = synthetic_objects10(n, seed=seed, frames_per_grasp=60 if quick else 150)
     X, y, cue_dims = data["X"], data["y"], data["cue_dims"]
     kernels = kernels_for(X, seed=seed)
@@ -229,67 +268,62 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
     unknown = [k for k in names if k not in factories]
     if unknown:
         raise ValueError(f"run_bench: unknown learner(s) {unknown}; valid: {', '.join(factories)}")
-    per: dict = {}
+    noisy_names = [k for k in names if k != "OS-ELM"]  # OS-ELM's cost does not depend on the labels
     with single_threaded_blas() as n_blas:
-        for name in names:
-            learner = factories[name]()
-            t0 = time.perf_counter()
-            out = progressive_validation(learner, X, y, progress=progress, desc=name)
-            wall = time.perf_counter() - t0
-            kernel_s = sum(s.kernel_time_s for s in _stores(learner))
-            upd = 1e3 * out["mean_update_time_s"]
-            pred = 1e3 * out["mean_predict_time_s"]
-            paper = PAPER_MS_PER_SAMPLE[name]
-            kern = 1e3 * kernel_s / n
-            stores = _stores(learner)
-            per[name] = {"update_ms": upd, "predict_ms": pred, "kernel_ms": kern,
-                         "total_excl_kernel_ms": upd + pred - kern,
-                         "final_aer": out["final_aer"], "wall_s": wall, "paper_ms": paper,
-                         "stored_samples": int(sum(st.n for st in stores)),
-                         "updates": int(getattr(learner, "n_updates", -1)),
-                         "paper_over_ours": paper / upd if upd > 0 else float("inf"),
-                         "aer_curve": out["aer"][max(0, n // 50 - 1)::max(1, n // 50)]}
-    rows = [[k, round(v["update_ms"], 3), round(v["predict_ms"], 3), round(v["kernel_ms"], 3),
-             round(v["total_excl_kernel_ms"], 3), round(v["final_aer"], 4), v["stored_samples"],
-             round(v["paper_ms"], 2), round(v["paper_over_ours"], 1)] for k, v in per.items()]
+        per = _time_learners(X, y, names, factories, progress)
+        per_noisy: dict = {}
+        if noise > 0 and noisy_names:
+            rng = np.random.default_rng(seed + 1)
+            flip = rng.random(n) < noise
+            y_noisy = y.copy()
+            y_noisy[flip] = rng.integers(0, 10, int(flip.sum()))
+            per_noisy = _time_learners(X, y_noisy, noisy_names, factories, progress)
     notes = [
-        f"Synthetic stream with BDH-KDC-10's dimensions: {n} frames, 10 classes, cues {dict(zip(CUE_NAMES, CUE_DIMS))}.",
+        f"Synthetic stream with BDH-KDC-10's dimensions: {n} frames, 10 classes, cues "
+        f"{dict(zip(CUE_NAMES, CUE_DIMS))}.",
         "paper ms = Table 2 (BDH-KDC-10) seconds for 20 epochs / (20 x 4856 frames), Matlab 2014a on a 2.3 GHz "
-        f"Core i7; the paper's OM-ELM range over four data sets is {PAPER_RANGE_MS[0]}-{PAPER_RANGE_MS[1]} ms.",
+        f"Core i7; the paper's OM-ELM range over four data sets is {PAPER_RANGE_MS[0]}-{PAPER_RANGE_MS[1]} ms; "
+        "paper/ours divides it by our update + predict time.",
         "Our times are one progressive-validation pass; the paper's include 20 passes, where OM-2, OMCL and "
         "OMKC keep adding supports, so their later passes cost more than the first.",
-        "update ms includes the kernel rows the learner computes; the paper excluded kernel pre-computation.",
+        "Kernel rows are inside our times (mostly in predict: learning reuses the row); the paper excluded "
+        "kernel pre-computation.",
         "stored = samples kept over all cues (supports; OM-ELM's hidden-neuron centres after its switch), "
-        "which sets each learner's cost per sample: OM-ELM's stops growing at L per cue, the others' keep growing.",
+        "which sets the cost per sample: OM-ELM's stops growing at L per cue, the others' keep growing.",
     ]
     if n_blas == 0:
         notes.append("BLAS threads could not be limited: timings include thread oversubscription.")
-    if "OM-ELM" in per:
-        others = [k for k in ("OM-2", "OMCL") if k in per]
-        faster = [k for k in others if per["OM-ELM"]["update_ms"] < per[k]["update_ms"]]
-        total = per["OM-ELM"]["update_ms"] + per["OM-ELM"]["predict_ms"]
-        notes.append(f"OM-ELM: {per['OM-ELM']['update_ms']:.3g} ms per update, {total:.3g} ms per sample with its "
-                     f"prediction ({'at or below' if total <= 1.0 else 'above'} the 1 ms aim); its update is "
-                     f"faster than {', '.join(faster) if faster else 'none'} of {', '.join(others)}.")
-        best = min(per, key=lambda k: per[k]["final_aer"])
+    for label, table in (("", per), (f" with {noise:.0%} label noise", per_noisy)):
+        if "OM-ELM" not in table:
+            continue
+        others = [k for k in ("OM-2", "OMCL") if k in table]
+        total = table["OM-ELM"]["total_ms"]
+        faster = [k for k in others if total < table[k]["total_ms"]]
+        notes.append(f"OM-ELM{label}: {table['OM-ELM']['update_ms']:.3g} ms per update, {total:.3g} ms per "
+                     f"sample with its prediction ({'at or below' if total <= 1.0 else 'above'} the 1 ms aim); "
+                     f"faster per sample than {', '.join(faster) if faster else 'none'} of {', '.join(others)}.")
+        best = min(table, key=lambda k: table[k]["final_aer"])
         if best != "OM-ELM":
-            notes.append(f"Lowest AER here: {best} ({per[best]['final_aer']:.3f}) against OM-ELM's "
-                         f"{per['OM-ELM']['final_aer']:.3f}; the paper finds OM-ELM and OM-2 close on BDH-KDC-10.")
+            notes.append(f"Lowest AER{label}: {best} ({table[best]['final_aer']:.3f}) against OM-ELM's "
+                         f"{table['OM-ELM']['final_aer']:.3f}; the paper finds OM-ELM and OM-2 close on "
+                         "BDH-KDC-10 (Fig 5a).")
+    extra = []
+    if per_noisy:
+        extra.append(_table(per_noisy, f"Same stream, {noise:.0%} of labels random ({n} frames, ms per sample)"))
     return {
         "benchmark": "recognize",
         "per_learner": per,
-        "table": {"title": f"Online multi-kernel classifiers, objects10 scale ({n} frames, ms per sample)",
-                  "columns": ["learner", "update ms", "predict ms", "kernel ms", "excl. kernel ms", "AER",
-                              "stored", "paper ms", "paper/ours"],
-                  "rows": rows},
+        "per_learner_noisy": per_noisy,
+        "table": _table(per, f"Online multi-kernel classifiers, objects10 scale ({n} frames, ms per sample)"),
+        "extra_tables": extra,
         "notes": notes,
-        "config": {"n_samples": n, "seed": seed, "quick": quick, "cue_dims": list(cue_dims),
+        "config": {"n_samples": n, "seed": seed, "quick": quick, "label_noise": noise, "cue_dims": list(cue_dims),
                    "kernels": [repr(k) for k in kernels], "blas_libraries_limited": n_blas},
     }
 
 
 def default_config() -> dict:
-    return {"n_samples": 4856, "learners": ["OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"]}
+    return {"n_samples": 4856, "label_noise": 0.2, "learners": ["OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"]}
 
 
 def quick_config() -> dict:
@@ -298,5 +332,5 @@ def quick_config() -> dict:
 
 def run(config: dict, ctx: Any) -> dict:
     quick = int(config.get("n_samples", 4856)) < 1000
-    return run_bench(n_samples=config["n_samples"], seed=ctx.seed, quick=quick,
-                     learners=config.get("learners"), progress=ctx.progress)
+    return run_bench(n_samples=config["n_samples"], seed=ctx.seed, quick=quick, learners=config.get("learners"),
+                     progress=ctx.progress, label_noise=config.get("label_noise"))
