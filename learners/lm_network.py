@@ -35,7 +35,10 @@ weights of axis ``j`` only touch the residuals of axis ``j`` (block-diagonal out
 hidden-hidden block is a sum of Kronecker products (see ``_normal_equations``), so one epoch costs
 about ``l (nu (n+1))^2 / 2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
 tried damping value. Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's
-``trainlm`` allows 1000); with early stopping most runs end well before.
+``trainlm`` allows 1000); with early stopping most runs end well before. Measured at n = 5000
+(4000 fitted, 1000 validation, 12 inputs, 6 outputs, one BLAS thread on a shared 2-core x86
+machine): nu = 5: 1.4 s (49 epochs), 20: 13 s (200), 50: 33 s (200), 100: 24 s (33), 150: 111 s (66,
+1.7 s per epoch); the full size sweep is the sum.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)

@@ -23,7 +23,12 @@ most ``selection_size`` samples (default 2000; all samples when the set is small
 machines are solved on *all* training samples with one Cholesky factorisation per distinct
 (C, gamma) pair among the axes. The selected ``C`` is used unchanged on the full set: since the
 objective (eq 1.13) sums squared errors over samples, a fixed ``C`` regularises relatively less as the
-set grows, which errs on the side of fitting more closely with more data.
+set grows, which errs on the side of fitting more closely with more data. ``max_train_size`` caps
+the final solve too, for when even that is too slow.
+
+Measured fit times (12 inputs, 6 outputs, default grid, one BLAS thread on a shared 2-core x86
+machine): n = 1000: 3.2 s; n = 5000: 29 s (selection 22 s, six final solves 7 s); n = 20000: 378 s
+(selection 21 s, four distinct (C, gamma) final solves of about 90 s each, 3.2 GB for the kernel).
 
 Inputs are rescaled to [-1, 1] from the per-dimension minimum and maximum of the training set
 (section 1.4); outputs are used as they are (the bias ``b`` absorbs the mean).
