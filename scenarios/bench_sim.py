@@ -80,22 +80,47 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
     return rows
 
 
+def _bench_grasp(repeats: int, seed: int) -> list[dict]:
+    """The grasp scene: raw mj_step under random commands vs a closed-loop grasp episode (tactile at
+    25 Hz, no camera), per physics step; the episode's controller and tactile reads run in Python."""
+    from sim.grasp import build_grasp_scene, run_grasp_episode
+
+    scene = build_grasp_scene(np.random.default_rng(seed), "can_1")
+    model = scene.model
+    episode = run_grasp_episode("can_1", seed=seed, camera=False)
+    n = int(round(episode.info["episode_s"] / model.opt.timestep))
+    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+    ctrl = np.random.default_rng(seed).uniform(lo, hi, size=(n // 100 + 1, model.nu))
+
+    def raw_step():
+        d = scene.make_data()
+        for k in range(n):
+            d.ctrl[:] = ctrl[k // 100]
+            mujoco.mj_step(model, d)
+
+    raw_s = _best_of(raw_step, repeats)
+    episode_s = _best_of(lambda: run_grasp_episode("can_1", seed=seed, camera=False), repeats)
+    camera_s = _best_of(lambda: run_grasp_episode("can_1", seed=seed, camera=True), max(1, repeats - 1))
+    rows = [{"scene": "grasp", "run": "raw mj_step (baseline)", "seconds": raw_s},
+            {"scene": "grasp", "run": "grasp episode, tactile 25 Hz", "seconds": episode_s},
+            {"scene": "grasp", "run": "grasp episode + depth/RGB 15 Hz", "seconds": camera_s}]
+    for row in rows:
+        row["steps"] = n
+        row["steps_per_s"] = n / row["seconds"]
+        row["ratio_to_raw"] = raw_s / row["seconds"]
+    return rows
+
+
 def run_bench(seed: int = 0, quick: bool = False) -> dict:
     duration_s = 2.0 if quick else 10.0
     repeats = 2 if quick else 3
     rows = _bench_arm(duration_s, repeats, seed)
-    try:
-        from sim import grasp  # noqa: F401  (the grasp scene is benchmarked when it is installed)
-        has_grasp = hasattr(grasp, "bench_grasp_steps")
-    except ImportError:
-        has_grasp = False
-    if has_grasp:
-        rows.extend(grasp.bench_grasp_steps(duration_s=duration_s / 2, repeats=repeats, seed=seed))
+    rows.extend(_bench_grasp(repeats, seed))
     target = 0.8
     streamed = next(r for r in rows if r["run"] == "streamed, no images")
     notes = [f"streamed run without images at {streamed['ratio_to_raw']:.2f} of raw mj_step "
              f"({'meets' if streamed['ratio_to_raw'] >= target else 'misses'} the {target} target)"]
-    table = {"title": f"bench sim ({duration_s:.0f} s of simulated time, best of {repeats})",
+    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time; grasp: one episode; best of {repeats})",
              "columns": ["scene", "run", "steps/s", "ratio to raw"],
              "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_raw"]] for r in rows]}
     return {"benchmark": "sim", "rows": rows, "table": table, "notes": notes}

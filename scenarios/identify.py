@@ -53,7 +53,7 @@ def default_config() -> dict:
         # max_train_size samples (O(n^3) solve; see learners.lssvm)
         "lssvm": {"selection_size": 1500, "max_train_size": 5000},
         # network: hidden sizes searched on a validation split; trained on at most max_train_size
-        "network": {"hidden_sizes": [5, 20, 50, 100, 150], "max_epochs": 100, "max_train_size": 3000},
+        "network": {"hidden_sizes": [5, 20, 50, 100, 150], "max_epochs": 100, "max_train_size": 2000},
         "subsampling": {"inputs": ["P", "PVA"], "sizes": [20, 50, 100, 200, 500, 1000, 2000]},
         "detection": {"duration_s": 240.0, "n_pushes": 60, "magnitudes_n": [0.5, 1.0, 2.0, 4.0, 8.0],
                       "push_duration_s": 0.6, "false_alarm_quantile": 0.999, "input": "PVA",
@@ -115,7 +115,10 @@ def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed,
         pred = fit.predict(reg_test.base_regressor(kind))
     elif method == "model_rls":
         D = reg_train.base_regressor(kind)[idx]
-        rls = RecursiveLeastSquares(n_regressors=D.shape[2], initial_cov=1e6)
+        # the per-axis weights of the batch fit (eq. 1.9), scaled to at most 1 so the prior
+        # covariance means the same whatever the force and torque units
+        weights = weighted_least_squares(D, y).weights
+        rls = RecursiveLeastSquares(n_regressors=D.shape[2], weights=weights / weights.max(), initial_cov=1e6)
         for Di, yi in zip(D, y):
             rls.learn_one(Di.ravel(), yi)
         fit_s = time.perf_counter() - t0
