@@ -192,7 +192,7 @@ def run_tables(seed: int = 0, quick: bool = False) -> dict:
         rows["OEW" if table == "I" else "U-OEW"] = _oew_probabilities(refs, ids, unknown, M)
         if table == "I":
             ew = ExponentialWeights(refs, ids, M=M)
-            rows["EW"] = _timed(lambda: (ew.run(unknown), ew.belief)[1])
+            rows["EW"] = _timed(lambda: (ew.run(unknown), ew.belief)[1])  # noqa: B023 (called at once)
         else:
             prior = np.ones(n_objects)
             prior[0] = 3.0
@@ -203,9 +203,10 @@ def run_tables(seed: int = 0, quick: bool = False) -> dict:
             searches.insert(0, ("P-SVM", "poly", "degree", degrees))
         search_s: dict = {}
         for name, kernel, param, values in searches:
-            make = (lambda v, kernel=kernel, param=param:
-                    KernelSVM(kernel, **{param: v}, max_train=max_train, seed=seed))
-            (best, scores), search_s[name] = _timed(lambda: select_kernel_parameter(make, values, X, y, groups, seed))
+            def make(v, kernel=kernel, param=param):
+                return KernelSVM(kernel, **{param: v}, max_train=max_train, seed=seed)
+            (best, scores), search_s[name] = _timed(
+                lambda: select_kernel_parameter(make, values, X, y, groups, seed))  # noqa: B023 (called at once)
             rows[name] = _offline(make(best), X, y, unknown, n_objects)
             search_s[name + " " + param] = best
         if table == "I":

@@ -527,7 +527,7 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
         arrays = _episode_arrays(episode, entry, label, cls, ep_seed, config)
         file_name = _file_name(entry)
         path = directory / file_name
-        _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+        _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))  # noqa: B023 (called at once)
         manifest.episodes.append({
             "index": entry["index"], "file": file_name, "object": entry["object"],
             "object_id": entry["object_id"], "object_class": str(episode.object_class),

@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-import scipy.linalg
 
 from learners.lm_network import (LMNetwork, _normal_equations, levenberg_marquardt, n_network_params,
                                  network_forward, nguyen_widrow_init)

@@ -27,7 +27,7 @@ def test_separable_problem_is_classified_perfectly(make):
     model = make().fit(X, y)
     assert model.accuracy(X_test, y_test) == 1.0
     assert np.all(np.sign(model.decision_function(X_test)) == np.where(y_test[:, None] == model.classes_, 1, -1))
-    for k, label in enumerate([10, 20, 30]):
+    for _k, label in enumerate([10, 20, 30]):
         p = model.object_probabilities(X_test[y_test == label])
         assert sum(p.values()) == pytest.approx(1.0, abs=1e-15)
         assert p == {c: float(c == label) for c in (10, 20, 30)}

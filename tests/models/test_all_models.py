@@ -45,10 +45,7 @@ def test_model_file_steps_cleanly(path):
 
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_registered_scene_steps_cleanly(name):
-    try:
-        scene = build_scene(name, np.random.default_rng(0))
-    except ModuleNotFoundError as exc:
-        pytest.skip(f"scene {name!r} needs {exc.name}")
+    scene = build_scene(name, np.random.default_rng(0))
     data = _step_randomly(scene.model)
     assert mujoco_warnings(data) == {}
     assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.sensordata))

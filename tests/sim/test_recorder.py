@@ -137,7 +137,7 @@ def test_bodies_read_back_at_every_step_with_world_poses(model, tmp_path):
     assert geoms == expected_geoms  # the group-3 collision capsule is not drawn
 
     world_pose = {}
-    for name, path in BODY_PATHS.items():
+    for _name, path in BODY_PATHS.items():
         log = logs[path]
         assert log.n_rows == n_steps
         np.testing.assert_allclose(log.times_s, times, rtol=0, atol=1e-9)
@@ -211,7 +211,7 @@ def test_skipped_bodies_leave_their_subtree_out(model, tmp_path):
     data = mujoco.MjData(model)
     with Recorder(out, app_id="test") as rec:
         rec.log_model(model, skip_bodies="lower")  # one name, as a plain string
-        for step in range(3):
+        for _step in range(3):
             mujoco.mj_step(model, data)
             rec.set_time(data.time)
             rec.log_bodies(model, data)
@@ -410,7 +410,7 @@ def test_log_bodies_without_log_model_records_every_body(model, tmp_path):
     out = tmp_path / "bodies.rrd"
     data = mujoco.MjData(model)
     with Recorder(out, app_id="test", batch_rows=1) as rec:
-        for step in range(4):
+        for _step in range(4):
             mujoco.mj_step(model, data)
             rec.set_time(data.time)
             rec.log_bodies(model, data)
