@@ -8,16 +8,30 @@ and K = 1000, against the paper's 0.128 s for 50 rounds).
 
 from __future__ import annotations
 
-import importlib
+from types import SimpleNamespace
 
-PARTS = ("scenarios.bench_recognize", "scenarios.bench_oew")
+
+def _recognize(seed: int, quick: bool) -> dict:
+    from . import bench_recognize
+
+    return bench_recognize.run_bench(seed=seed, quick=quick)
+
+
+def _oew(seed: int, quick: bool) -> dict:
+    from . import bench_oew
+
+    # its scenario entry builds the timing table and the notes around run_bench
+    return bench_oew.run({"quick": quick, "tables": False}, SimpleNamespace(seed=seed))
+
+
+PARTS = {"bench_recognize": _recognize, "bench_oew": _oew}
 
 
 def run_bench(seed: int = 0, quick: bool = False) -> dict:
     results: dict = {"benchmark": "learners", "parts": {}, "extra_tables": [], "notes": []}
-    for name in PARTS:
-        part = importlib.import_module(name).run_bench(seed=seed, quick=quick)
-        results["parts"][name.rsplit(".", 1)[-1]] = part
+    for name, fn in PARTS.items():
+        part = fn(seed, quick)
+        results["parts"][name] = part
         tables = [part.get("table")] + list(part.get("extra_tables", []))
         results["extra_tables"].extend(t for t in tables if t)
         results["notes"].extend(part.get("notes", []))

@@ -1,0 +1,29 @@
+"""testbed bench: both benchmarks run and report ratios against baselines measured in the same run."""
+
+import json
+
+from scenarios.cli import main
+
+
+def test_bench_sim_reports_ratios_for_every_scene(tmp_path):
+    out = tmp_path / "s.json"
+    assert main(["bench", "sim", "--quick", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert {r["scene"] for r in rows} == {"identify", "grasp"}
+    for scene in ("identify", "grasp"):
+        baseline = [r for r in rows if r["scene"] == scene and r["run"].startswith("raw mj_step")]
+        assert len(baseline) == 1 and baseline[0]["ratio_to_raw"] == 1.0
+    for r in rows:
+        # a ratio is the baseline's time over this run's time, for the same number of steps
+        base = next(b for b in rows if b["scene"] == r["scene"] and b["run"].startswith("raw mj_step"))
+        assert abs(r["ratio_to_raw"] - base["seconds"] / r["seconds"]) < 1e-9
+
+
+def test_bench_learners_covers_every_learner(tmp_path):
+    out = tmp_path / "l.json"
+    assert main(["bench", "learners", "--quick", "--json", str(out)]) == 0
+    parts = json.loads(out.read_text())["parts"]
+    assert set(parts["bench_recognize"]["per_learner"]) == {"OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"}
+    timing = parts["bench_oew"]["timing"]
+    assert [t["n_objects"] for t in timing][0] == 15
+    assert all(t["oew_round_s"] > 0 for t in timing)
