@@ -201,6 +201,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     detection = _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta_cad, sizes[-1],
                            rng_push, rng_learn, variance)
     _record_curves(rec, nmse_table, sizes, subsampling)
+    if rec.enabled:
+        # learning curves are 2-D line strips (log10 size, log10 NMSE): one 2-D view per input space
+        plots = ([{"name": "F/T force and pushes", "paths": ["sensors/wrench/force", "sensors/push"]}]
+                 + [{"name": f"{m}: x_E score", "paths": [f"metrics/detection/{m}/score"]} for m in methods]
+                 if detection else [])
+        rec.send_blueprint(blueprint_for(plots=plots, images=[f"metrics/nmse/{k}" for k in config["inputs"]],
+                                         world=None, text_logs=[f"metrics/detection/{m}/events" for m in methods]
+                                         if detection else ()))
 
     rows = [[m, k] + [nmse_table[m][k].get(n) for n in sizes] for m in methods for k in config["inputs"]]
     table = {"title": f"NMSE on the test half ({config['arm']} arm, {len(test.t_s)} test samples) vs training size",
@@ -298,10 +306,6 @@ def _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta
             rec.log_scalars("sensors/wrench/force", run_data.wrench[i, :3], names=list(AXES[:3]))
             rec.log_scalars("sensors/push/force_n", [np.linalg.norm(wrench_fn(np.array([t[i]]))[0, :, :3], axis=1).max()],
                             names=["push"])
-        rec.send_blueprint(blueprint_for(
-            plots=[{"name": "F/T force", "paths": ["sensors/wrench/force", "sensors/push"]}]
-            + [{"name": f"{m} x_E score", "paths": [f"metrics/detection/{m}/score"]} for m in methods],
-            images=(), world=None, text_logs=[f"metrics/detection/{m}/events" for m in methods]))
     results["table"] = {"title": f"external-contact detection on {kind} ({len(pushes)} pushes, threshold at the "
                                  f"{cfg['false_alarm_quantile']} quantile of test residuals)",
                         "columns": ["method", "nmse_fresh_run", "threshold_sigma", "detection_rate",
