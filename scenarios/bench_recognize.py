@@ -13,7 +13,7 @@ Frames come in grasp sequences (about 150 frames per grasp: 7470 frames in 50 gr
 in chronological order: taxel readings ramp up from first contact to a plateau (the firm grasp and
 lift), the depth descriptors of one grasp stay close to a per-grasp perturbation of the class's
 prototype (placement and illumination change between grasps, not within one). Kernel widths are
-1 / median distance over the first 200 frames.
+1 / median distance over 500 frames drawn at random from the stream.
 
 Each learner runs progressive validation (predict, then learn, each frame once) and the benchmark
 reports the mean ``learn_one`` and ``predict_one`` times per frame, the share of that spent computing
@@ -54,8 +54,8 @@ N_BINS = 36  # histogram bins of 10 degrees (a choice of this benchmark; the pap
 # changes from frame to frame (the rest is fixed per grasp), and the shape of the per-frame
 # multiplicative histogram noise
 TAXEL_NOISE = 0.3
-OBJECT_SHARE = 0.15
-VIEW_MIX = 0.95
+OBJECT_SHARE = 0.3
+VIEW_MIX = 0.7
 FRAME_SHARE = 0.8
 FRAME_SHAPE = 5.0
 
@@ -93,7 +93,7 @@ def synthetic_objects10(n_samples: int = 4856, seed: int = 0, frames_per_grasp: 
         rise = rng.uniform(0.2, 0.4)  # share of the grasp spent closing the hand
         force = grip[c] * np.minimum(1.0, t / rise) * rng.uniform(0.8, 1.2)
         # the object sits differently in every grasp: pads press harder or softer, taxels shift in weight
-        pattern = contact[c] * rng.uniform(0.5, 1.5, (n_pads, 1)) * rng.uniform(0.6, 1.4, (n_pads, N_TAXELS_PAD))
+        pattern = contact[c] * rng.uniform(0.8, 1.2, (n_pads, 1)) * rng.uniform(0.8, 1.2, (n_pads, N_TAXELS_PAD))
         tactile = force[:, None] * pattern.reshape(-1)[None, :] + TAXEL_NOISE * rng.normal(size=(n, CUE_DIMS[0]))
         tactile = np.clip(tactile, 0.0, 1.0)  # a taxel saturates at full scale and reads no negative force
         cues = [tactile]
@@ -117,10 +117,16 @@ def synthetic_objects10(n_samples: int = 4856, seed: int = 0, frames_per_grasp: 
             "cue_names": list(CUE_NAMES)}
 
 
-def kernels_for(X: np.ndarray, seed: int = 0, n_calibration: int = 200) -> list:
-    """RBF for the tactile cue, exponential chi-square for the histograms; widths by median distance."""
+def kernels_for(X: np.ndarray, seed: int = 0, n_calibration: int = 500) -> list:
+    """RBF for the tactile cue, exponential chi-square for the histograms; widths by median distance.
+
+    The widths are hyperparameters, set once from ``n_calibration`` frames drawn at random from the
+    whole set (the paper pre-selects its parameters on a validation set, Section 4.2); frames taken
+    from the start of the stream alone would come from a few grasps and give far too narrow kernels.
+    """
     bounds = np.cumsum([0, *CUE_DIMS])
-    head = X[:n_calibration]
+    rng = np.random.default_rng(seed)
+    head = X[np.sort(rng.choice(X.shape[0], size=min(n_calibration, X.shape[0]), replace=False))]
     out = []
     for j in range(len(CUE_DIMS)):
         cue = head[:, bounds[j]:bounds[j + 1]]
