@@ -114,3 +114,16 @@ def test_zero_error_in_the_tail_of_a_separable_stream():
     out = progressive_validation(_model(n_hidden=60), X, y)
     assert sum(out["mistakes"][-200:]) == 0
     assert out["n_mistakes"] < 40
+
+
+def test_predict_then_learn_evaluates_each_kernel_pair_once():
+    X, y = two_cue_stream(80, 7)
+    m = _model(n_hidden=None)  # dual throughout: every update set member stays a support
+    expected = 0
+    for x, label in zip(X, y):
+        expected += m.n_updates  # one row against the supports stored so far
+        m.predict_one(x)
+        m.learn_one(x, label)
+    for elm in m.elms:
+        assert elm.store.n == m.n_updates
+        assert elm.store.n_kernel_evaluations == expected
