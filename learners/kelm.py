@@ -95,6 +95,7 @@ class KernelELM:
         self.beta: np.ndarray | None = None
         self.h_sum: np.ndarray | None = None  # sum of h(x_i) over learned samples, for new classes
         self._memo: tuple | None = None  # (key, scores) of the latest query
+        self._h_memo: tuple | None = None  # (key, h(x)) of the latest query, primal mode
 
     # -- outputs ---------------------------------------------------------------------------
     def add_output(self) -> None:
@@ -118,7 +119,12 @@ class KernelELM:
         """Primal hidden-layer output h(x) (eq 6 column); only after the switch."""
         if self.mode != "primal":
             raise RuntimeError("KernelELM.hidden: the hidden layer exists only after the switch to primal")
-        return self.store.row(x) @ self.T
+        key = x.tobytes()  # the hidden layer is fixed after the switch: h(x) can be kept for the latest x
+        if self._h_memo is not None and self._h_memo[0] == key:
+            return self._h_memo[1]
+        h = self.store.row(x) @ self.T
+        self._h_memo = (key, h)
+        return h
 
     def scores(self, x: np.ndarray) -> np.ndarray:
         """ELM outputs f(x) for every class column: eq 9 (dual) or ``h(x) B`` (primal, eq 7)."""
