@@ -67,8 +67,15 @@ class Kernel:
         A = _as_2d(A)
         return np.array([self(a[None, :], a[None, :])[0, 0] for a in A])
 
-    def row(self, x: np.ndarray, S: np.ndarray) -> np.ndarray:
-        """k(x, s_i) for one sample ``x`` against the rows of ``S`` (already validated supports), shape (n,)."""
+    def prepare(self, S: np.ndarray) -> np.ndarray | None:
+        """Per-row quantities of stored supports that :meth:`row` can reuse (None: nothing to keep)."""
+        return None
+
+    def row(self, x: np.ndarray, S: np.ndarray, aux: np.ndarray | None = None) -> np.ndarray:
+        """k(x, s_i) for one sample ``x`` against the rows of ``S`` (already validated supports), shape (n,).
+
+        ``aux`` is ``prepare(S)`` when the caller keeps it.
+        """
         return self(x[None, :], S)[0]
 
     def __repr__(self) -> str:
@@ -92,6 +99,17 @@ class RBFKernel(Kernel):
         d2 = np.einsum("ij,ij->i", A, A)[:, None] + np.einsum("ij,ij->i", B, B)[None, :] - 2.0 * (A @ B.T)
         np.maximum(d2, 0.0, out=d2)
         return np.exp(-self.gamma * d2)
+
+    def prepare(self, S: np.ndarray) -> np.ndarray:
+        S = _as_2d(S)
+        return np.einsum("ij,ij->i", S, S)
+
+    def row(self, x: np.ndarray, S: np.ndarray, aux: np.ndarray | None = None) -> np.ndarray:
+        sq = self.prepare(S) if aux is None else aux
+        d2 = sq + float(x @ x) - 2.0 * (S @ x)
+        np.maximum(d2, 0.0, out=d2)
+        d2 *= -self.gamma
+        return np.exp(d2, out=d2)
 
     def diag(self, A: np.ndarray) -> np.ndarray:
         return np.ones(_as_2d(A).shape[0])
@@ -125,7 +143,10 @@ class ExpChi2Kernel(Kernel):
     def __call__(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         return np.exp(-self.gamma * chi2_distance(A, B))
 
-    def row(self, x: np.ndarray, S: np.ndarray) -> np.ndarray:
+    def prepare(self, S: np.ndarray) -> np.ndarray:
+        return _as_2d(S).sum(axis=1)
+
+    def row(self, x: np.ndarray, S: np.ndarray, aux: np.ndarray | None = None) -> np.ndarray:
         # the query is checked; stored supports were checked when they were queries
         if np.any(x < 0):
             raise ValueError("ExpChi2Kernel: histogram values must be non-negative")
@@ -133,9 +154,11 @@ class ExpChi2Kernel(Kernel):
         den = S + x
         np.maximum(den, _CHI2_EMPTY, out=den)
         num /= den
-        chi2 = S.sum(axis=1) + x.sum() - 4.0 * num.sum(axis=1)
+        sums = self.prepare(S) if aux is None else aux
+        chi2 = sums + x.sum() - 4.0 * num.sum(axis=1)
         np.maximum(chi2, 0.0, out=chi2)
-        return np.exp(-self.gamma * chi2)
+        chi2 *= -self.gamma
+        return np.exp(chi2, out=chi2)
 
     def diag(self, A: np.ndarray) -> np.ndarray:
         return np.ones(_as_2d(A).shape[0])
@@ -197,6 +220,7 @@ class SupportStore:
         self.kernel = kernel
         self.dim = int(dim)
         self._data = np.empty((max(1, int(capacity)), self.dim))
+        self._aux: np.ndarray | None = None  # kernel.prepare of the stored rows, when the kernel has any
         self.n = 0
         self._memo_key: bytes | None = None
         self._memo_row = np.empty(0)
@@ -215,18 +239,21 @@ class SupportStore:
             have = self._memo_row.shape[0]
             if have < self.n:
                 t0 = time.perf_counter()
-                extra = self.kernel.row(x, self._data[have:self.n])
+                extra = self.kernel.row(x, self._data[have:self.n], self._aux_of(have, self.n))
                 self.kernel_time_s += time.perf_counter() - t0
                 self.n_kernel_evaluations += extra.shape[0]
                 self._memo_row = np.concatenate([self._memo_row, extra])
             return self._memo_row
         t0 = time.perf_counter()
-        row = self.kernel.row(x, self._data[:self.n]) if self.n else np.empty(0)
+        row = self.kernel.row(x, self._data[:self.n], self._aux_of(0, self.n)) if self.n else np.empty(0)
         self.kernel_time_s += time.perf_counter() - t0
         self.n_kernel_evaluations += self.n
         self._memo_key = key
         self._memo_row = row
         return row
+
+    def _aux_of(self, start: int, stop: int) -> np.ndarray | None:
+        return None if self._aux is None else self._aux[start:stop]
 
     def add(self, x: np.ndarray) -> int:
         """Store ``x`` as a support; returns its index."""
@@ -234,7 +261,16 @@ class SupportStore:
             grown = np.empty((2 * self._data.shape[0], self.dim))
             grown[:self.n] = self._data[:self.n]
             self._data = grown
+            if self._aux is not None:
+                aux = np.empty(grown.shape[0])
+                aux[:self.n] = self._aux[:self.n]
+                self._aux = aux
         self._data[self.n] = x
+        a = self.kernel.prepare(x[None, :])
+        if a is not None:
+            if self._aux is None:
+                self._aux = np.empty(self._data.shape[0])
+            self._aux[self.n] = a[0]
         self.n += 1
         return self.n - 1
 
@@ -243,6 +279,8 @@ class SupportStore:
         kept = self._data[np.asarray(index, dtype=int)].copy()
         self._data = kept if kept.shape[0] else np.empty((1, self.dim))
         self.n = kept.shape[0]
+        aux = self.kernel.prepare(self._data[:self.n]) if self.n else None
+        self._aux = None if aux is None else np.array(aux, dtype=np.float64)
         self._memo_key = None
         self._memo_row = np.empty(0)
 
