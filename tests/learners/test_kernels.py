@@ -75,3 +75,17 @@ def test_median_gamma_on_known_distances():
     assert median_gamma(X, rng=0) == pytest.approx(1.0)
     H = np.array([[1.0, 0.0], [0.0, 1.0]])  # chi2 = 1 + 1 = 2
     assert median_gamma(H, distance="chi2", rng=0) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("kernel", [RBFKernel(0.3), ExpChi2Kernel(0.5), NormalizedKernel(LinearKernel())])
+def test_store_rows_with_kept_support_terms_equal_direct_evaluation(kernel):
+    rng = np.random.default_rng(2)
+    X = rng.random((20, 6))
+    store = SupportStore(kernel, dim=6, capacity=2)  # grows several times
+    for x in X:
+        store.add(x)
+    q = rng.random(6)
+    np.testing.assert_allclose(store.row(q), kernel(q[None], X)[0], rtol=1e-12, atol=1e-15)
+    store.keep(np.array([3, 5, 7]))
+    q2 = rng.random(6)
+    np.testing.assert_allclose(store.row(q2), kernel(q2[None], X[[3, 5, 7]])[0], rtol=1e-12, atol=1e-15)
