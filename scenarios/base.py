@@ -18,12 +18,13 @@ import logging
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
+
+from sim.atomic import atomic_write
 
 __all__ = ["RunContext", "merge_config", "apply_config_overrides", "format_table", "write_json_atomic",
            "to_jsonable"]
@@ -115,18 +116,8 @@ def to_jsonable(value: Any) -> Any:
 
 def write_json_atomic(path: str | os.PathLike, payload: Any) -> Path:
     """Write JSON to ``path`` through a temporary file and a rename (no half-written file on failure)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(to_jsonable(payload), fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    text = json.dumps(to_jsonable(payload), indent=2) + "\n"
+    return atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
 
 
 def _cell(value: Any) -> str:

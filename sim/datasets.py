@@ -58,7 +58,6 @@ import importlib
 import json
 import logging
 import os
-import tempfile
 import warnings
 import zlib
 from dataclasses import dataclass, field
@@ -66,6 +65,8 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import numpy as np
+
+from .atomic import atomic_write
 
 __all__ = [
     "DATASETS",
@@ -305,20 +306,6 @@ class Manifest:
 
 
 # -- files ----------------------------------------------------------------------------------------
-def _atomic_write(path: Path, write: Callable[[Any], None]) -> None:
-    """Write ``path`` through a temporary file in the same directory, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _sha256(path: Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as fh:
@@ -329,7 +316,7 @@ def _sha256(path: Path) -> str:
 
 def _write_manifest(directory: Path, manifest: Manifest) -> None:
     text = json.dumps(manifest.to_json(), indent=1, sort_keys=True) + "\n"
-    _atomic_write(directory / MANIFEST_NAME, lambda fh: fh.write(text.encode("utf-8")))
+    atomic_write(directory / MANIFEST_NAME, lambda fh: fh.write(text.encode("utf-8")))
 
 
 def read_manifest(directory: str | os.PathLike) -> Manifest | None:
@@ -527,7 +514,7 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
         arrays = _episode_arrays(episode, entry, label, cls, ep_seed, config)
         file_name = _file_name(entry)
         path = directory / file_name
-        _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))  # noqa: B023 (called at once)
+        atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))  # noqa: B023 (called at once)
         manifest.episodes.append({
             "index": entry["index"], "file": file_name, "object": entry["object"],
             "object_id": entry["object_id"], "object_class": str(episode.object_class),

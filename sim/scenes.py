@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import importlib
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -18,6 +17,8 @@ import mujoco
 import numpy as np
 
 from models import model_path
+
+from .atomic import atomic_write
 
 __all__ = ["Scene", "SCENES", "build_scene", "build_identify_scene", "ARM_JOINTS", "set_actuator_mode",
            "mujoco_warnings"]
@@ -55,17 +56,8 @@ class Scene:
 
     def write_xml(self, path: str | os.PathLike) -> Path:
         """Write the scene as one MJCF file (atomically)."""
-        path = Path(path)
         xml = self.spec.to_xml()
-        fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=path.name, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(xml)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return atomic_write(path, lambda fh: fh.write(xml.encode("utf-8")))
 
     def joint_qpos_indices(self, names=ARM_JOINTS) -> np.ndarray:
         return np.array([self.model.jnt_qposadr[self.model.joint(n).id] for n in names], dtype=int)
