@@ -9,6 +9,14 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-from .base import OnlineClassifier, OnlineLearner, OnlineRegressor, load_checkpoint, save_checkpoint
+from .base import (OnlineClassifier, OnlineLearner, OnlineRegressor, ScoreClassifier, load_checkpoint,
+                   save_checkpoint)
 
-__all__ = ["OnlineLearner", "OnlineClassifier", "OnlineRegressor", "save_checkpoint", "load_checkpoint"]
+# Learner modules are imported on demand (``from learners.om_elm import OMELM``), so that importing the
+# protocol stays cheap. What is where:
+#   kernels, kelm, om_elm, om2, omcl, omkc, oselm, evaluation   paper 000 (multi-kernel recognition)
+#   scale_invariant, oew, offline                               paper 001 (grasp dictionary)
+#   linear_id, lssvm, lm_network, subsample, metrics            paper 003 (internal forces)
+#   features                                                    tactile and image descriptors
+__all__ = ["OnlineLearner", "OnlineClassifier", "ScoreClassifier", "OnlineRegressor", "save_checkpoint",
+           "load_checkpoint"]

@@ -44,6 +44,7 @@ __all__ = [
     "OnlineLearner",
     "OnlineClassifier",
     "OnlineRegressor",
+    "ScoreClassifier",
     "as_generator",
     "check_array",
     "save_checkpoint",
@@ -189,6 +190,28 @@ class OnlineClassifier(OnlineLearner):
         if isinstance(y, np.generic):
             y = y.item()
         return arr, y
+
+
+class ScoreClassifier(OnlineClassifier):
+    """A classifier that predicts the class of the highest score in ``decision_function(x)``.
+
+    ``decision_function(x)`` returns one score per entry of ``classes_``; ``predict_proba_one`` is the
+    softmax of the scores: a ranking of the classes, not a calibrated probability.
+    """
+
+    def decision_function(self, x: Any) -> np.ndarray:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+    def predict_one(self, x: Any) -> Any:
+        scores = self.decision_function(x)
+        return self.classes_[int(np.argmax(scores))] if self.classes_ else None
+
+    def predict_proba_one(self, x: Any) -> dict:
+        scores = self.decision_function(x)
+        if not self.classes_:
+            return {}
+        e = np.exp(scores - scores.max())
+        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
 
 
 class OnlineRegressor(OnlineLearner):

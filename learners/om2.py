@@ -27,14 +27,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .base import OnlineClassifier, as_generator
+from .base import ScoreClassifier, as_generator
 from .kernels import Kernel, SupportStore, check_cue_dims, split_cues
 from .om_elm import default_p
 
 __all__ = ["OM2"]
 
 
-class OM2(OnlineClassifier):
+class OM2(ScoreClassifier):
     """OM-2 (p-norm online multi-kernel multi-class learning).
 
     Parameters
@@ -98,18 +98,6 @@ class OM2(OnlineClassifier):
             return np.zeros(0)
         g, _ = self._raw(x)
         return self.kernel_weights() @ g
-
-    def predict_one(self, x: Any) -> Any:
-        f = self.decision_function(x)
-        return self.classes_[int(np.argmax(f))] if self.classes_ else None
-
-    def predict_proba_one(self, x: Any) -> dict:
-        """Softmax of the scores (a ranking, not calibrated)."""
-        f = self.decision_function(x)
-        if not self.classes_:
-            return {}
-        e = np.exp(f - f.max())
-        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)

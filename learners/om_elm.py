@@ -58,7 +58,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .base import OnlineClassifier, as_generator
+from .base import ScoreClassifier, as_generator
 from .kelm import KernelELM
 from .kernels import Kernel, check_cue_dims, split_cues
 
@@ -95,7 +95,7 @@ def _group_norm_sq(G: np.ndarray, q: float) -> float:
     return float(np.sum(norms ** q)) ** (2.0 / q)
 
 
-class OMELM(OnlineClassifier):
+class OMELM(ScoreClassifier):
     """OM-ELM: F kernel ELMs combined by online p-norm multi-kernel weights (Section 3.4, eqs 4, 10, 14-16).
 
     Parameters
@@ -162,18 +162,6 @@ class OMELM(OnlineClassifier):
         """f(x, m) of eq 10 for every known class (order of ``classes_``)."""
         x = self._check_x(x)
         return self._combine(self._cue_scores(x)) if self.classes_ else np.zeros(0)
-
-    def predict_one(self, x: Any) -> Any:
-        f = self.decision_function(x)
-        return self.classes_[int(np.argmax(f))] if self.classes_ else None
-
-    def predict_proba_one(self, x: Any) -> dict:
-        """Softmax of the scores f(x, m): a ranking in margin units, not a calibrated probability."""
-        f = self.decision_function(x)
-        if not self.classes_:
-            return {}
-        e = np.exp(f - f.max())
-        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)

@@ -29,7 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .base import OnlineClassifier, as_generator
+from .base import ScoreClassifier, as_generator
 from .kernels import Kernel, SupportStore, check_cue_dims, split_cues
 
 __all__ = ["Projectron2", "OMCL"]
@@ -159,7 +159,7 @@ class Projectron2:
         return full_k @ self.beta[:n] if n else np.zeros_like(f)
 
 
-class OMCL(OnlineClassifier):
+class OMCL(ScoreClassifier):
     """Online multiple cue learning: Projectron++ per cue and a PA-I combiner over their scores.
 
     Parameters
@@ -196,18 +196,6 @@ class OMCL(OnlineClassifier):
             return np.zeros(0)
         H, _ = self._first_layer(x)
         return np.einsum("mjc,jc->m", self.V, H)
-
-    def predict_one(self, x: Any) -> Any:
-        f = self.decision_function(x)
-        return self.classes_[int(np.argmax(f))] if self.classes_ else None
-
-    def predict_proba_one(self, x: Any) -> dict:
-        """Softmax of the second-layer scores (a ranking, not calibrated)."""
-        f = self.decision_function(x)
-        if not self.classes_:
-            return {}
-        e = np.exp(f - f.max())
-        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)

@@ -31,14 +31,14 @@ from typing import Any, Sequence
 import numpy as np
 import scipy.linalg
 
-from .base import OnlineClassifier, as_generator
+from .base import ScoreClassifier, as_generator
 from .kelm import rank1_update_symmetric
 from .kernels import check_cue_dims, split_cues
 
 __all__ = ["OSELM", "OSELMEnsemble"]
 
 
-class OSELM(OnlineClassifier):
+class OSELM(ScoreClassifier):
     """One OS-ELM network with Gaussian hidden neurons.
 
     Parameters
@@ -142,10 +142,6 @@ class OSELM(OnlineClassifier):
             return np.array([self._counts.get(c, 0) / total for c in self.classes_])
         return self._hidden_one(x) @ self.beta
 
-    def predict_one(self, x: Any) -> Any:
-        f = self.decision_function(x)
-        return self.classes_[int(np.argmax(f))] if self.classes_ else None
-
     def predict_proba_one(self, x: Any) -> dict:
         """Softmax of the outputs (a ranking, not calibrated); class frequencies before the block is done."""
         f = self.decision_function(x)
@@ -183,7 +179,7 @@ class OSELM(OnlineClassifier):
         self.h_sum += h
 
 
-class OSELMEnsemble(OnlineClassifier):
+class OSELMEnsemble(ScoreClassifier):
     """F OS-ELM networks, one per cue, combined by inverse accumulated error (eq 17 of the OM-ELM paper).
 
     ``f(x) = sum_i (E_i^-1 / sum_k E_k^-1) f_i(x)`` where ``E_i`` is network i's average error rate so
@@ -230,18 +226,6 @@ class OSELMEnsemble(OnlineClassifier):
         if not self.classes_:
             return np.zeros(0)
         return self.network_weights() @ self._outputs(x)
-
-    def predict_one(self, x: Any) -> Any:
-        f = self.decision_function(x)
-        return self.classes_[int(np.argmax(f))] if self.classes_ else None
-
-    def predict_proba_one(self, x: Any) -> dict:
-        """Softmax of the combined outputs (a ranking, not calibrated)."""
-        f = self.decision_function(x)
-        if not self.classes_:
-            return {}
-        e = np.exp(f - f.max())
-        return {c: float(v) for c, v in zip(self.classes_, e / e.sum())}
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)
