@@ -40,6 +40,10 @@ from .collect import dataset_dir
 ONLINE = ("OEW", "EW")
 OFFLINE = ("L-SVM", "P-SVM", "G-SVM", "LR")
 IMAGE_CUES = ("depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1")
+#: the paper's OEW probability of the true object, by (object, uniform prior?) (Tables I and II)
+PAPER_OEW_P_TRUE = {("book", True): "0.98 from a uniform prior, Table I",
+                    ("water_bottle", True): "0.548 from a uniform prior, Table II",
+                    ("water_bottle", False): "0.784 with a prior favouring it, Table II"}
 
 
 def default_config() -> dict:
@@ -256,8 +260,9 @@ def _notes_one(result: dict, true_name: str) -> list[str]:
     notes = []
     m = result["methods"]
     if "OEW" in m:
-        notes.append(f"OEW final probability of the true object ({true_name}): {m['OEW']['p_true']:.3f} "
-                     f"(paper, the book from a uniform prior: 0.98)")
+        paper = PAPER_OEW_P_TRUE.get((true_name, result["prior"]["source"] == "uniform"))
+        notes.append(f"OEW final probability of the true object ({true_name}, {result['prior']['source']} prior): "
+                     f"{m['OEW']['p_true']:.3f}" + (f" (paper: {paper})" if paper else ""))
     if "OEW" in m and "EW" in m:
         b = result.get("belief_over_rounds", {})
         if b:
