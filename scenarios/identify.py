@@ -100,19 +100,22 @@ class _Regressors:
         return self.base.regressor(self.full(kind))
 
 
-def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed, theta_cad):
-    """Train ``method`` on the training samples ``idx`` and predict the test set; returns (pred, times)."""
+def _fit(method, kind, cfg, train, reg_train, idx, seed, theta_cad):
+    """Train ``method`` on the training samples ``idx``; returns ``(predict, fit_s)``.
+
+    ``predict(data, regressors)`` gives the estimated internal wrench for any data set (the test half,
+    a fresh trajectory) with its :class:`_Regressors`.
+    """
     y = train.wrench[idx]
     t0 = time.perf_counter()
     if method == "model_cad":
-        fit_s = 0.0
-        t1 = time.perf_counter()
-        pred = reg_test.full(kind) @ theta_cad
+        def predict(data, reg):
+            return reg.full(kind) @ theta_cad
     elif method == "model_wls":
         fit = weighted_least_squares(reg_train.base_regressor(kind)[idx], y)
-        fit_s = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        pred = fit.predict(reg_test.base_regressor(kind))
+
+        def predict(data, reg):
+            return fit.predict(reg.base_regressor(kind))
     elif method == "model_rls":
         D = reg_train.base_regressor(kind)[idx]
         # the per-axis weights of the batch fit (eq. 1.9), scaled to at most 1 so the prior
@@ -121,9 +124,9 @@ def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed,
         rls = RecursiveLeastSquares(n_regressors=D.shape[2], weights=weights / weights.max(), initial_cov=1e6)
         for Di, yi in zip(D, y):
             rls.learn_one(Di.ravel(), yi)
-        fit_s = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        pred = rls.predict(reg_test.base_regressor(kind))
+
+        def predict(data, reg):
+            return rls.predict(reg.base_regressor(kind))
     elif method in ("lssvm", "network"):
         X = train.inputs(kind)[idx]
         if method == "lssvm":
@@ -138,11 +141,19 @@ def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed,
                               max_epochs=cfg["network"]["max_epochs"],
                               validation_fraction=0.2 if len(X) >= 10 else 0.0, seed=seed)
         model.fit(X, y)
-        fit_s = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        pred = model.predict(test.inputs(kind))
+
+        def predict(data, reg):
+            return model.predict(data.inputs(kind))
     else:
         raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    return predict, time.perf_counter() - t0
+
+
+def _fit_predict(method, kind, cfg, train, test, reg_train, reg_test, idx, seed, theta_cad):
+    """Train ``method`` on the samples ``idx`` and predict ``test``; returns (pred, times)."""
+    predict, fit_s = _fit(method, kind, cfg, train, reg_train, idx, seed, theta_cad)
+    t1 = time.perf_counter()
+    pred = predict(test, reg_test)
     predict_s = time.perf_counter() - t1
     return pred, {"fit_s": fit_s, "predict_s_per_sample": predict_s / len(test.t_s)}
 
@@ -198,8 +209,8 @@ def run(config: dict, ctx: RunContext) -> dict:
                                           int(rng_learn.integers(2**31)), theta_cad)
                 subsampling[kind]["random"][n] = nmse(test.wrench, pred, variance)
 
-    detection = _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta_cad, sizes[-1],
-                           rng_push, rng_learn, variance)
+    detection = _detection(config, ctx, scene, specs, methods, train, test, reg_train, reg_test, dyn, base,
+                           theta_cad, sizes[-1], rng_push, rng_learn, variance)
     _record_curves(rec, nmse_table, sizes, subsampling)
     if rec.enabled:
         # learning curves are 2-D line strips (log10 size, log10 NMSE): one 2-D view per input space
@@ -237,8 +248,8 @@ def _scores(residual: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     return np.max(np.abs(residual) / sigma, axis=1)
 
 
-def _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta_cad, n_train, rng_push, rng_learn,
-               variance) -> dict | None:
+def _detection(config, ctx, scene, specs, methods, train, test, reg_train, reg_test, dyn, base, theta_cad, n_train,
+               rng_push, rng_learn, variance) -> dict | None:
     cfg = config["detection"]
     if cfg["duration_s"] <= 0 or cfg["n_pushes"] <= 0:
         return None
@@ -250,8 +261,6 @@ def _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta
                                                  move_duration_s=config["move_duration_s"], window=config["window"],
                                                  scene=scene, specs=specs, applied_wrench=wrench_fn, settle_s=0.0)
     reg_run = _Regressors(dyn, base, run_data)
-    reg_train = _Regressors(dyn, base, train)
-    reg_test = _Regressors(dyn, base, test)
     t = run_data.t_s
     in_push = np.zeros(len(t), dtype=bool)
     near_push = np.zeros(len(t), dtype=bool)
@@ -265,10 +274,8 @@ def _detection(config, ctx, scene, specs, methods, train, test, dyn, base, theta
     rec = ctx.recorder
     for method in methods:
         idx = np.arange(n_train)
-        pred_test, _ = _fit_predict(method, kind, config, train, test, reg_train, reg_test, idx,
-                                       int(rng_learn.integers(2**31)), theta_cad)
-        pred_run, _ = _fit_predict(method, kind, config, train, run_data, reg_train, reg_run, idx,
-                                      int(rng_learn.integers(2**31)), theta_cad)
+        predict, _ = _fit(method, kind, config, train, reg_train, idx, int(rng_learn.integers(2**31)), theta_cad)
+        pred_test, pred_run = predict(test, reg_test), predict(run_data, reg_run)
         sigma = np.maximum((test.wrench - pred_test).std(axis=0), 1e-9)
         threshold = float(np.quantile(_scores(test.wrench - pred_test, sigma), cfg["false_alarm_quantile"]))
         residual = run_data.wrench - pred_run  # x_E = x - x_I
