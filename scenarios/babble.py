@@ -76,7 +76,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     for name, stream in result.streams.items():
         spec = specs[name]
         expected = int(round(config["duration_s"] * spec.rate_hz))
-        rms = float(np.sqrt(np.nanmean((stream.value - stream.truth) ** 2))) if len(stream) else float("nan")
+        err = stream.value - stream.truth
+        if spec.modality == "proprio" and len(stream):
+            nj = len(ARM_JOINTS)
+            # positions, velocities and accelerations have different units and error sizes
+            rms = " / ".join(f"{part} {np.sqrt(np.mean(err[:, i * nj:(i + 1) * nj] ** 2)):.2g}"
+                             for i, part in enumerate(("q", "qd", "qdd")))
+        else:
+            rms = float(np.sqrt(np.nanmean(err**2))) if len(stream) else float("nan")
         rows.append([name, spec.modality, spec.rate_hz, spec.delay_s, len(stream), expected,
                      float(np.mean(stream.valid)), rms])
     summary: dict = {"samples": counts, "primitives": n_prim,
