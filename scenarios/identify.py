@@ -349,13 +349,18 @@ def _compare_with_paper(nmse_table, sizes, subsampling, config, detection) -> li
         flat = val("model_wls", "P", largest)
         notes.append(f"model (WLS) on P: NMSE {val('model_wls', 'P', small):.3g} at {small} samples and "
                      f"{flat:.3g} at {largest} (paper: acceptable from about 10 samples and flat in size)")
+    def best(method):
+        values = {k: v.get(largest) for k, v in nmse_table.get(method, {}).items() if v.get(largest) is not None}
+        return min(values.items(), key=lambda kv: kv[1]) if values else (None, None)
+
+    model_kind, model_best = best("model_wls")
     for learner in ("lssvm", "network"):
-        a, b = val(learner, "PVA", largest) or val(learner, "P", largest), val("model_wls", "PVA", largest)
-        if a is not None and b is not None:
-            ratio = b / a if a > 0 else np.inf
+        kind, value = best(learner)
+        if value is not None and model_best is not None:
+            ratio = model_best / value if value > 0 else np.inf
             verdict = "beats" if ratio > 1 else "does not beat"
-            notes.append(f"{learner} {verdict} the identified model at {largest} samples by a factor {ratio:.2g} "
-                         f"in NMSE (paper, real arm: about an order of magnitude)")
+            notes.append(f"{learner} on {kind} {verdict} the identified model (best input {model_kind}) at {largest} "
+                         f"samples by a factor {ratio:.2g} in NMSE (paper, real arm: about an order of magnitude)")
     for learner in ("lssvm", "network"):
         p, pv = val(learner, "P", largest), val(learner, "PV", largest)
         ps, pvs = val(learner, "P", small), val(learner, "PV", small)
