@@ -193,7 +193,8 @@ class LSSVMRegressor:
                  seed: int | np.random.Generator = 0):
         self.c_grid = np.asarray(c_grid, dtype=np.float64).ravel()
         self.gamma_grid = np.asarray(gamma_grid, dtype=np.float64).ravel()
-        if self.c_grid.size == 0 or self.gamma_grid.size == 0 or np.any(self.c_grid <= 0) or np.any(self.gamma_grid <= 0):
+        if (self.c_grid.size == 0 or self.gamma_grid.size == 0 or np.any(self.c_grid <= 0)
+                or np.any(self.gamma_grid <= 0)):
             raise ValueError("LSSVMRegressor: c_grid and gamma_grid must be non-empty and positive")
         if int(selection_size) < 2:
             raise ValueError("LSSVMRegressor: selection_size must be >= 2")

@@ -179,7 +179,8 @@ class _DictionaryExperts(OnlineLearner):
             prior = [prior.get(obj, 0.0) for obj in self.objects]
         p = check_array(prior, "prior", ndim=1, shape=(k,), owner=owner)
         if np.any(p < 0.0):
-            raise ValueError(f"{owner}: prior has negative weight(s) at object index(es) {np.flatnonzero(p < 0).tolist()}")
+            bad = np.flatnonzero(p < 0).tolist()
+            raise ValueError(f"{owner}: prior has negative weight(s) at object index(es) {bad}")
         total = float(p.sum())
         if total <= 0.0:
             raise ValueError(f"{owner}: prior has no positive weight")
@@ -190,7 +191,8 @@ class _DictionaryExperts(OnlineLearner):
         arr = check_array(batch, "batch", ndim=2, shape=(self.M, self.n_features), owner=owner)
         start = self.rounds_done * self.M
         if start + self.M > self.dictionary.shape[1]:
-            raise ValueError(f"{owner}: round {self.rounds_done + 1} needs dictionary samples {start}..{start + self.M - 1}"
+            raise ValueError(f"{owner}: round {self.rounds_done + 1} needs dictionary samples "
+                             f"{start}..{start + self.M - 1}"
                              f" but the entries have only {self.dictionary.shape[1]} samples")
         return arr
 
@@ -271,7 +273,8 @@ class _DictionaryExperts(OnlineLearner):
         return self.update(batch)
 
     def predict_one(self, x: np.ndarray | None = None) -> np.ndarray:
-        """The current belief ``(K,)``; ``x`` (optional, validated) plays no role: the belief is of the stream so far."""
+        """The current belief ``(K,)``; ``x`` (optional, validated) plays no role: the belief is of the stream
+        so far."""
         if x is not None:
             self._check_x(x)
         return self.belief
@@ -349,7 +352,8 @@ class ExponentialWeights(_DictionaryExperts):
                  eta: str | float = "adaptive"):
         if isinstance(eta, str):
             if eta not in ("adaptive", "anytime"):
-                raise ValueError(f"ExponentialWeights: eta must be 'adaptive', 'anytime' or a positive float, got {eta!r}")
+                raise ValueError("ExponentialWeights: eta must be 'adaptive', 'anytime' or a positive float, "
+                                 f"got {eta!r}")
         elif isinstance(eta, bool) or not isinstance(eta, (int, float)) or not (math.isfinite(eta) and eta > 0):
             raise ValueError(f"ExponentialWeights: eta must be 'adaptive', 'anytime' or a positive float, got {eta!r}")
         self.eta_rule = eta if isinstance(eta, str) else float(eta)

@@ -83,7 +83,8 @@ def vote_probabilities(decision: np.ndarray, rule: str = "ovr") -> np.ndarray:
     return np.bincount(np.argmax(decision, axis=1), minlength=decision.shape[1]) / decision.shape[0]
 
 
-def dictionary_samples(dictionary: np.ndarray, object_ids: Sequence[Hashable]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dictionary_samples(dictionary: np.ndarray,
+                       object_ids: Sequence[Hashable]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training set of the offline baselines from a grasp dictionary ``(N, T, C)``.
 
     Returns ``X (N*T, C)`` (every sample of every entry), ``y (N*T,)`` (its object) and ``groups

@@ -120,7 +120,8 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
     streamed = next(r for r in rows if r["run"] == "streamed, no images")
     notes = [f"streamed run without images at {streamed['ratio_to_raw']:.2f} of raw mj_step "
              f"({'meets' if streamed['ratio_to_raw'] >= target else 'misses'} the {target} target)"]
-    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time; grasp: one episode; best of {repeats})",
+    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time; grasp: one episode; "
+                      f"best of {repeats})",
              "columns": ["scene", "run", "steps/s", "ratio to raw"],
              "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_raw"]] for r in rows]}
     return {"benchmark": "sim", "rows": rows, "table": table, "notes": notes}

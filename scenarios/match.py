@@ -175,7 +175,8 @@ def _match_one(arrays: dict, k_true: int, held: int, config: dict, seed: int, re
 
                 def make(v, kernel=kernel, param=param):
                     return KernelSVM(kernel, **{param: v}, max_train=cfg["max_train"], seed=seed)
-                best, _ = select_kernel_parameter(make, values, X, y, groups, seed) if len(keep) > 1 else (values[0], None)
+                best = (select_kernel_parameter(make, values, X, y, groups, seed)[0] if len(keep) > 1
+                        else values[0])
                 model = make(best)
             model.fit(X, y)
             proba = model.object_probabilities(unknown)

@@ -2,7 +2,8 @@
 
 The scene (``build_grasp_scene``) is composed in code with MjSpec: a table, the hand of
 ``models/bhand/bhand.xml`` on a position-controlled mount (a free body welded to a mocap body: the arm
-that carries the hand in paper 000 is a stiff position-controlled 7-DoF manipulator), one object from ``models/objects/``
+that carries the hand in paper 000 is a stiff position-controlled 7-DoF manipulator), one object from
+``models/objects/``
 placed with seeded pose jitter, a Kinect-like camera and a seeded light.
 
 The grasp primitive (``run_grasp_episode``) is a side grasp: approach the object with the palm facing
@@ -575,7 +576,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     info.update(
         individual_profile=profile, grip_force_base_n=base_force, grasp_height_m=grasp_z,
         first_contact_s=float(first_contact_t), lift_end_s=float(lift_end_t), hold_start_s=float(hold_start_t),
-        contact_flex_rad=[float(v) for v in contact_q], palm_grasp=palm_grasp, window=window, tactile_rate_hz=float(tactile_rate_hz),
+        contact_flex_rad=[float(v) for v in contact_q], palm_grasp=palm_grasp, window=window,
+        tactile_rate_hz=float(tactile_rate_hz),
         reading_valid=valid, max_load_n=float(max(load_log, default=0.0)), episode_s=float(log_t[-1]), mujoco_warnings={
             mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number > 0},
     )

@@ -303,7 +303,8 @@ def _grasp_builder(rng: np.random.Generator, **options: Any) -> Scene:
 #: scene name -> (builder, description)
 SCENES: dict[str, tuple[Callable[..., Scene], str]] = {
     "identify": (build_identify_scene, "4-DoF arm with shoulder F/T sensor on a fixed torso, head camera, payload"),
-    "grasp": (_grasp_builder, "Barrett-style hand on a position-controlled mount above a table, one object, depth camera"),
+    "grasp": (_grasp_builder,
+              "Barrett-style hand on a position-controlled mount above a table, one object, depth camera"),
 }
 
 

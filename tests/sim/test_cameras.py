@@ -72,6 +72,7 @@ def test_hand_pixel_follows_the_hand():
     uvs = np.array([s[0] for s in seen])
     proj = np.array([s[1] for s in seen])
     motion, expected_motion = np.diff(uvs, axis=0), np.diff(proj, axis=0)
-    cos = np.sum(motion * expected_motion, axis=1) / (np.linalg.norm(motion, axis=1) * np.linalg.norm(expected_motion, axis=1))
+    norms = np.linalg.norm(motion, axis=1) * np.linalg.norm(expected_motion, axis=1)
+    cos = np.sum(motion * expected_motion, axis=1) / norms
     assert np.all(cos > 0.9), cos
     assert np.all(np.linalg.norm(uvs - proj, axis=1) < 8.0)

@@ -79,7 +79,8 @@ def test_each_corruption_does_what_it_says():
     last_valid = np.maximum.accumulate(np.where(valid, np.arange(len(t)), 0))
     np.testing.assert_array_equal(out[:, 0], ramp[last_valid, 0])  # a dropped sample holds the last valid one
     # a random walk: the variance of the drift after T seconds is drift_std^2 * T
-    finals = [Corruption(drift_std_per_sqrt_s=0.5).apply(np.zeros((1001, 1)), t[:1001], np.random.default_rng(s))[0][-1, 0]
+    walk = Corruption(drift_std_per_sqrt_s=0.5)
+    finals = [walk.apply(np.zeros((1001, 1)), t[:1001], np.random.default_rng(s))[0][-1, 0]
               for s in range(400)]
     assert abs(np.var(finals) - 0.25 * 1.0) < 0.05
 
