@@ -24,7 +24,9 @@ from .base import RunContext
 def default_config() -> dict:
     return {
         "duration_s": 60.0,
-        "primitive_duration_s": 1.0,   # D of eq. 10
+        # D of eq. 10 and the range of v (the paper gives no values): +-0.6 rad/s for 0.5 s moves a
+        # joint by up to 0.3 rad, inside every joint's range from the start pose
+        "primitive_duration_s": 1.0,
         "v_min_rad_s": -0.6,
         "v_max_rad_s": 0.6,
         # the paper commands joint velocities; the iCub's velocity interface integrates them into
