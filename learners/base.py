@@ -47,6 +47,7 @@ __all__ = [
     "ScoreClassifier",
     "as_generator",
     "check_array",
+    "check_batch_xy",
     "save_checkpoint",
     "load_checkpoint",
 ]
@@ -81,6 +82,17 @@ def check_array(value: Any, name: str, ndim: int | None = None, shape: tuple[int
         bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
         raise ValueError(f"{owner}: {name} contains {bad} non-finite value(s) (NaN or inf)")
     return arr
+
+
+def check_batch_xy(X: Any, Y: Any, owner: str) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a batch training set: ``X`` (n, d) and ``Y`` (n,) or (n, m), returned as (n, d), (n, m)."""
+    X = check_array(X, "X", ndim=2, owner=owner)
+    Y = check_array(Y, "Y", owner=owner)
+    if Y.ndim == 1:
+        Y = Y[:, None]
+    if Y.ndim != 2 or len(Y) != len(X):
+        raise ValueError(f"{owner}: Y must be (n,) or (n, m) with n = {len(X)}, got shape {Y.shape}")
+    return X, Y
 
 
 def _copy_state(value: Any) -> Any:

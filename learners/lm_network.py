@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .base import as_generator, check_array
+from .base import as_generator, check_array, check_batch_xy
 from .lssvm import MinMaxScaler
 
 __all__ = ["LMNetwork", "LMResult", "levenberg_marquardt", "nguyen_widrow_init", "network_forward",
@@ -314,12 +314,7 @@ class LMNetwork:
 
     def fit(self, X: np.ndarray, Y: np.ndarray) -> "LMNetwork":
         t_start = time.perf_counter()
-        X = check_array(X, "X", ndim=2, owner="LMNetwork")
-        Y = check_array(Y, "Y", owner="LMNetwork")
-        if Y.ndim == 1:
-            Y = Y[:, None]
-        if Y.ndim != 2 or len(Y) != len(X):
-            raise ValueError(f"LMNetwork: Y must be (n,) or (n, m) with n = {len(X)}, got shape {Y.shape}")
+        X, Y = check_batch_xy(X, Y, "LMNetwork")
         n, m = Y.shape
         if n < 1:
             raise ValueError("LMNetwork: no training samples")

@@ -49,7 +49,7 @@ import time
 import numpy as np
 import scipy.linalg
 
-from .base import as_generator, check_array
+from .base import as_generator, check_array, check_batch_xy
 
 __all__ = ["LSSVMRegressor", "rbf_kernel", "lssvm_solve", "lssvm_loo_residuals", "loo_grid",
            "DEFAULT_C_GRID", "DEFAULT_GAMMA_GRID", "MinMaxScaler"]
@@ -207,12 +207,7 @@ class LSSVMRegressor:
     # -- fitting ---------------------------------------------------------------------------
     def fit(self, X: np.ndarray, Y: np.ndarray) -> "LSSVMRegressor":
         t_start = time.perf_counter()
-        X = check_array(X, "X", ndim=2, owner="LSSVMRegressor")
-        Y = check_array(Y, "Y", owner="LSSVMRegressor")
-        if Y.ndim == 1:
-            Y = Y[:, None]
-        if Y.ndim != 2 or len(Y) != len(X):
-            raise ValueError(f"LSSVMRegressor: Y must be (n,) or (n, m) with n = {len(X)}, got shape {Y.shape}")
+        X, Y = check_batch_xy(X, Y, "LSSVMRegressor")
         n, m = Y.shape
         if n < 3:
             raise ValueError(f"LSSVMRegressor: needs at least 3 samples for leave-one-out selection, got {n}")

@@ -166,6 +166,15 @@ class _OneVsRest:
         s[np.arange(len(y_idx)), y_idx] = 1.0
         return s
 
+    def _minimise(self, objective, shape: tuple[int, ...]):
+        """Minimise a smooth primal ``objective(w) -> (value, grad)`` from zero weights by L-BFGS; sets
+        ``W_`` and ``converged_``."""
+        res = minimize(objective, np.zeros(shape).ravel(), jac=True, method="L-BFGS-B",
+                       options={"maxiter": self.max_iter, "ftol": self.tol, "gtol": 1e-7})
+        self.W_ = res.x.reshape(shape)
+        self.converged_ = bool(res.success)
+        return self
+
     def decision_function(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - protocol
         raise NotImplementedError
 
@@ -206,11 +215,7 @@ class LinearSVM(_OneVsRest):
             grad = W - 2.0 * self.C * (Xa.T @ (S * h))
             return value, grad.ravel()
 
-        res = minimize(objective, np.zeros(shape).ravel(), jac=True, method="L-BFGS-B",
-                       options={"maxiter": self.max_iter, "ftol": self.tol, "gtol": 1e-7})
-        self.W_ = res.x.reshape(shape)
-        self.converged_ = bool(res.success)
-        return self
+        return self._minimise(objective, shape)
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         Xs = self._check_predict(X)
@@ -306,11 +311,7 @@ class LogisticRegression(_OneVsRest):
             grad = self.C * (Xa.T @ (P - Y)) + penalised * W
             return value, grad.ravel()
 
-        res = minimize(objective, np.zeros(shape).ravel(), jac=True, method="L-BFGS-B",
-                       options={"maxiter": self.max_iter, "ftol": self.tol, "gtol": 1e-7})
-        self.W_ = res.x.reshape(shape)
-        self.converged_ = bool(res.success)
-        return self
+        return self._minimise(objective, shape)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities ``(n, K)`` in the order of ``classes_``; rows sum to one."""
