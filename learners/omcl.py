@@ -35,6 +35,16 @@ from .kernels import Kernel, SupportStore, check_cue_dims, split_cues
 __all__ = ["Projectron2", "OMCL"]
 
 
+def _strongest_rival(scores: np.ndarray, true_index: int) -> tuple[int, float]:
+    """Index and score of the best-scoring wrong class; (-1, 0.0) when there is no other class."""
+    if len(scores) < 2:
+        return -1, 0.0
+    others = scores.copy()
+    others[true_index] = -np.inf
+    m_hat = int(np.argmax(others))
+    return m_hat, float(scores[m_hat])
+
+
 class Projectron2:
     """Multi-class Projectron++ for one cue (a component of :class:`OMCL`, not a classifier on its own).
 
@@ -94,14 +104,7 @@ class Projectron2:
 
     def update(self, x: np.ndarray, yi: int, f: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Learn (x, class yi) given its scores ``f`` and kernel row ``k``; returns the updated scores."""
-        M = f.shape[0]
-        if M >= 2:
-            others = f.copy()
-            others[yi] = -np.inf
-            m_hat = int(np.argmax(others))
-            rival = float(f[m_hat])
-        else:
-            m_hat, rival = -1, 0.0
+        m_hat, rival = _strongest_rival(f, yi)
         if f[yi] >= rival + 1.0:
             return f
         kxx = float(self.kernel.diag(x[None, :])[0])
@@ -214,13 +217,7 @@ class OMCL(ScoreClassifier):
                           for j, (c, xc) in enumerate(zip(self.cues, split_cues(x, self.cue_dims)))])
         # PA-I on the updated cue scores
         s = np.einsum("mjc,jc->m", self.V, H_new)
-        if len(self.classes_) >= 2:
-            others = s.copy()
-            others[yi] = -np.inf
-            m_hat = int(np.argmax(others))
-            rival = float(s[m_hat])
-        else:
-            m_hat, rival = -1, 0.0
+        m_hat, rival = _strongest_rival(s, yi)
         loss = 1.0 - float(s[yi]) + rival
         h_sq = float(np.sum(H_new * H_new))
         if loss > 0.0 and h_sq > 0.0:

@@ -96,21 +96,20 @@ class VelocityPrimitiveBabbling:
         self._ensure(n)
         return np.array(self._velocities[:n])
 
-    def velocity(self, t_s: np.ndarray) -> np.ndarray:
+    def _at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Primitive index, its velocities (N, n_joints) and the time since it started, for each time."""
         t_s = np.asarray(t_s, dtype=float)
         index = np.floor(t_s / self.duration_s).astype(int)
         self._ensure(int(index.max()) + 1 if index.size else 0)
-        v = np.array(self._velocities)[index]
-        phase = t_s - index * self.duration_s
+        return index, np.array(self._velocities)[index], t_s - index * self.duration_s
+
+    def velocity(self, t_s: np.ndarray) -> np.ndarray:
+        _, v, phase = self._at(t_s)
         sign = np.where(phase < self.duration_s / 2, 1.0, -1.0)
         return v * sign[:, None]
 
     def position(self, t_s: np.ndarray) -> np.ndarray:
-        t_s = np.asarray(t_s, dtype=float)
-        index = np.floor(t_s / self.duration_s).astype(int)
-        self._ensure(int(index.max()) + 1 if index.size else 0)
-        v = np.array(self._velocities)[index]
-        phase = t_s - index * self.duration_s
+        index, v, phase = self._at(t_s)
         half = self.duration_s / 2
         travelled = np.where(phase < half, phase, 2 * half - phase)  # triangle: up for D/2, back for D/2
         return np.array(self._starts)[index] + v * travelled[:, None]
