@@ -17,6 +17,8 @@ SCENARIOS: dict[str, tuple[str, str]] = {
                  "internal-force estimation from the shoulder F/T sensor: regressor, LS-SVM, LM network (paper 003)"),
     "collect": ("scenarios.collect",
                 "collect a grasp dataset with the Barrett-style hand (objects10, bottles5, dictionary15)"),
+    "audit": ("scenarios.audit",
+              "checks a grasp dataset: taxel sums against contact forces, loaded fingertips, single-cue baselines"),
     "recognize": ("scenarios.recognize",
                   "online multi-kernel fusion of tactile and depth features: OM-ELM vs baselines (paper 000)"),
     "match": ("scenarios.match",

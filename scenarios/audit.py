@@ -1,0 +1,201 @@
+"""``testbed audit DATASET``: is a grasp dataset as hard and as honest as real data?
+
+Three checks, each computed from the files on disk (the dataset is collected first when missing):
+
+- **Taxel sums.** In every loaded pad frame, the sum of the pad's uncorrupted taxel forces against the
+  normal contact force on the pad's link computed independently with ``mj_contactForce`` (stored per
+  frame as ``link_force_n``). Agreement within ``rel_tol`` (5 %) is asked of at least 99 % of frames.
+- **Loaded fingertips.** Of the grasps that lifted their object, the share in which every fingertip pad
+  carried force through the last ``tail_fraction`` of the recorded window (a grasp held by untaxelled
+  links would teach a tactile learner nothing).
+- **Single cues.** A nearest-neighbour classifier on one cue alone, scored across instances: every grasp
+  is classified from the grasps of the *other* instances of all classes (leave one instance out), so a
+  cue that only recognises a particular object, not its class, scores low. Colour alone (``rgb_hue``)
+  should stay near chance; if one cue gives the class, a learner's score means little.
+
+The last table row reports chance (1 / classes).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from learners.features import image_cues, raw_taxels
+from learners.kernels import chi2_distance
+from sim.datasets import ensure
+
+from .collect import dataset_dir
+
+FINGERTIP_PADS = (0, 1, 2)  # pads in sim.tactile.PADS order: finger1..3 distal, then the palm
+
+
+def default_config() -> dict:
+    return {
+        "dataset": "objects10",
+        "quick": False,
+        "loaded_n": 0.5,       # a pad frame counts as loaded above this link force, N
+        "rel_tol": 0.05,       # taxel sum within 5 % of the link force
+        "fingertip_n": 0.2,    # a fingertip pad counts as carrying force above this sum, N
+        "tail_fraction": 0.25,  # the part of each grasp's window (its end) where fingertips must carry force
+    }
+
+
+def quick_config() -> dict:
+    return {"quick": True}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("dataset", nargs="?", choices=["objects10", "bottles5", "dictionary15"], default=None,
+                        help="dataset to audit (default objects10); collected first when not on disk")
+
+
+def config_from_args(config: dict, args) -> dict:
+    if getattr(args, "dataset", None):
+        config["dataset"] = args.dataset
+    return config
+
+
+def taxel_sum_agreement(tactile_true_n: np.ndarray, link_force_n: np.ndarray, *, loaded_n: float,
+                        rel_tol: float) -> dict:
+    """Share of loaded pad frames whose summed true taxel force is within ``rel_tol`` of the link force.
+
+    ``tactile_true_n`` (N, pads, rows, cols) N; ``link_force_n`` (N, pads) N. Also the share that read
+    about double (a contact counted twice) and about zero (a contact no taxel saw)."""
+    sums = tactile_true_n.reshape(*tactile_true_n.shape[:2], -1).sum(axis=2)
+    loaded = link_force_n > loaded_n
+    n = int(loaded.sum())
+    if n == 0:
+        return {"loaded_frames": 0, "within_tol": None, "double": None, "zero": None, "median_rel_error": None}
+    ratio = sums[loaded] / link_force_n[loaded]
+    return {"loaded_frames": n,
+            "within_tol": float(np.mean(np.abs(ratio - 1.0) <= rel_tol)),
+            "double": float(np.mean(ratio > 1.5)),
+            "zero": float(np.mean(ratio < 0.05)),
+            "median_rel_error": float(np.median(np.abs(ratio - 1.0)))}
+
+
+def fingertips_loaded(tactile_true_n: np.ndarray, offsets: np.ndarray, lifted: np.ndarray, *,
+                      fingertip_n: float, tail_fraction: float) -> dict:
+    """Of the lifted grasps, the share whose every fingertip pad carries more than ``fingertip_n`` in
+    every frame of the last ``tail_fraction`` of the grasp's window."""
+    pad_sum = tactile_true_n.reshape(*tactile_true_n.shape[:2], -1).sum(axis=2)[:, list(FINGERTIP_PADS)]
+    good, empty = 0, []
+    lifted_ids = np.flatnonzero(lifted)
+    for e in lifted_ids:
+        start, stop = int(offsets[e]), int(offsets[e + 1])
+        tail = pad_sum[stop - max(1, int(round((stop - start) * tail_fraction))):stop]
+        if tail.size and np.all(tail > fingertip_n):
+            good += 1
+        else:
+            empty.append(int(e))
+    return {"lifted": int(lifted_ids.size), "all_fingertips_loaded": good,
+            "share": good / lifted_ids.size if lifted_ids.size else None, "episodes_with_empty_pad": empty}
+
+
+def leave_instance_out_nn(features: np.ndarray, labels: np.ndarray, instances: np.ndarray,
+                          metric: str = "euclidean") -> float:
+    """Accuracy of 1-nearest-neighbour on ``features`` (E, d) where each sample may only take its
+    neighbour among samples of another ``instances`` value (another physical object)."""
+    X = np.asarray(features, dtype=np.float64)
+    if metric == "chi2":
+        dist = chi2_distance(X, X)
+    else:
+        sq = np.sum(X * X, axis=1)
+        dist = np.maximum(sq[:, None] + sq[None, :] - 2.0 * X @ X.T, 0.0)
+    dist = np.where(instances[:, None] == instances[None, :], np.inf, dist)
+    usable = np.isfinite(dist).any(axis=1)
+    if not usable.any():
+        return float("nan")
+    nearest = np.argmin(dist[usable], axis=1)
+    return float(np.mean(labels[usable][nearest] == labels[usable]))
+
+
+def single_cue_baselines(ds) -> dict[str, float]:
+    """Leave-instance-out nearest-neighbour accuracy of each single cue, per grasp.
+
+    Cues: the image cues of paper 000 (when the dataset has a camera), the grasp's mean raw taxel frame,
+    its peak total grip force and the finger joint angles at the end of the window (the hand's aperture,
+    a size cue)."""
+    labels = np.asarray(ds.labels)
+    instances = np.asarray(ds.objects)
+    offsets = ds.episode_offsets
+    per_episode_taxels = np.stack([raw_taxels(ds.episode_tactile(e)).mean(axis=0) for e in range(ds.n_episodes)])
+    total = ds.tactile.reshape(ds.n_frames, -1).sum(axis=1)
+    peak_force = np.array([[total[offsets[e]:offsets[e + 1]].max()] for e in range(ds.n_episodes)])
+    aperture = np.stack([q[-1] for q in ds.joint_pos_rad])
+    cues: dict[str, tuple[np.ndarray, str]] = {
+        "tactile (mean frame)": (per_episode_taxels, "euclidean"),
+        "peak grip force": (peak_force, "euclidean"),
+        "hand aperture (joint angles)": (aperture, "euclidean"),
+    }
+    if ds.depth_m is not None and ds.rgb is not None:
+        images = image_cues(ds.depth_m, ds.rgb)
+        for name in ("rgb_hue", "rgb_hue_3x1", "depth_grad", "depth_grad_3x1"):
+            cues[name] = (images[name], "chi2")
+    return {name: leave_instance_out_nn(X, labels, instances, metric) for name, (X, metric) in cues.items()}
+
+
+def run(config: dict, ctx) -> dict:
+    name = config["dataset"]
+    directory = dataset_dir(ctx.data_dir, name, config["quick"])
+    ensure(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress)
+    from sim.datasets import load
+
+    ds = load(name, Path(directory), include_failed=True)
+    notes: list[str] = []
+    if ds.link_force_n is None:
+        taxels = {"loaded_frames": 0, "within_tol": None}
+        notes.append(f"{directory} stores no link contact force (an older dataset): collect it again")
+    else:
+        taxels = taxel_sum_agreement(ds.tactile_true_n, ds.link_force_n, loaded_n=config["loaded_n"],
+                                     rel_tol=config["rel_tol"])
+    tips = fingertips_loaded(ds.tactile_true_n, ds.episode_offsets, ds.lifted, fingertip_n=config["fingertip_n"],
+                             tail_fraction=config["tail_fraction"])
+    lifted = ds.lifted.astype(bool)
+    kept = np.flatnonzero(lifted)
+    baselines = single_cue_baselines(_subset(ds, kept)) if kept.size else {}
+    chance = 1.0 / len(ds.class_names)
+    rows = [["taxel sum within {:.0%} of link force".format(config["rel_tol"]), taxels.get("within_tol"),
+             ">= 0.99", f"{taxels['loaded_frames']} loaded pad frames"],
+            ["lifted grasps with every fingertip loaded", tips["share"], ">= 0.95",
+             f"{tips['all_fingertips_loaded']} of {tips['lifted']}"]]
+    for cue, acc in baselines.items():
+        rows.append([f"1-NN across instances: {cue}", acc, "<= 0.5" if cue.startswith("rgb_hue") else "",
+                     f"{kept.size} lifted grasps"])
+    rows.append(["chance", chance, "", f"{len(ds.class_names)} classes"])
+    if taxels.get("within_tol") is not None and taxels["within_tol"] < 0.99:
+        notes.append(f"taxel sums agree with the contact force in only {taxels['within_tol']:.1%} of loaded frames")
+    if tips["share"] is not None and tips["share"] < 0.95:
+        notes.append(f"{len(tips['episodes_with_empty_pad'])} lifted grasps have a fingertip pad without force "
+                     f"at the end of their window: episodes {tips['episodes_with_empty_pad']}")
+    strong = {cue: acc for cue, acc in baselines.items() if acc > 0.5}
+    if strong:
+        notes.append("single cues that name the class in more than half the grasps of unseen instances: "
+                     + ", ".join(f"{cue} {acc:.2f}" for cue, acc in strong.items())
+                     + "; a learner's score is worth what it adds to these")
+    return {"dataset": name, "directory": str(directory), "n_episodes": ds.n_episodes,
+            "n_lifted": int(lifted.sum()), "taxel_sums": taxels, "fingertips": tips,
+            "single_cue_accuracy": baselines, "chance": chance,
+            "table": {"title": f"audit of {name} ({ds.n_episodes} grasps, {int(lifted.sum())} lifted)",
+                      "columns": ["check", "value", "asked", "over"], "rows": rows},
+            "notes": notes}
+
+
+def _subset(ds, episodes: np.ndarray):
+    """A view of ``ds`` restricted to ``episodes`` with what ``single_cue_baselines`` reads."""
+    from types import SimpleNamespace
+
+    offsets = ds.episode_offsets
+    frames = np.concatenate([np.arange(offsets[e], offsets[e + 1]) for e in episodes])
+    lengths = np.array([offsets[e + 1] - offsets[e] for e in episodes])
+    sub_offsets = np.concatenate([[0], np.cumsum(lengths)])
+    tactile = ds.tactile[frames]
+    return SimpleNamespace(
+        labels=ds.labels[episodes], objects=ds.objects[episodes], episode_offsets=sub_offsets,
+        n_episodes=len(episodes), n_frames=len(frames), tactile=tactile,
+        episode_tactile=lambda e: tactile[sub_offsets[e]:sub_offsets[e + 1]],
+        joint_pos_rad=[ds.joint_pos_rad[e] for e in episodes],
+        depth_m=None if ds.depth_m is None else ds.depth_m[episodes],
+        rgb=None if ds.rgb is None else ds.rgb[episodes])

@@ -1,0 +1,83 @@
+"""testbed audit: the dataset checks catch what they are meant to catch."""
+
+import json
+
+import numpy as np
+import pytest
+
+from scenarios.audit import fingertips_loaded, leave_instance_out_nn, taxel_sum_agreement
+from scenarios.cli import main
+
+
+def _frames(n: int, force_n: float) -> tuple[np.ndarray, np.ndarray]:
+    """n frames of 4 pads whose true taxels each sum to ``force_n`` on every pad."""
+    taxels = np.zeros((n, 4, 3, 8))
+    taxels[:, :, 1, 3] = 0.6 * force_n
+    taxels[:, :, 2, 5] = 0.4 * force_n
+    return taxels, np.full((n, 4), force_n)
+
+
+def test_taxel_sums_that_match_the_contact_force_all_agree():
+    taxels, link = _frames(10, 3.0)
+    out = taxel_sum_agreement(taxels, link, loaded_n=0.5, rel_tol=0.05)
+    assert out["loaded_frames"] == 40 and out["within_tol"] == 1.0 and out["double"] == 0.0
+
+
+def test_a_contact_counted_twice_or_missed_is_reported():
+    taxels, link = _frames(10, 3.0)
+    taxels[0, 0] *= 2.0            # counted by two taxels
+    taxels[1, 2] = 0.0             # seen by none
+    taxels[2, 1] *= 1.04           # within 5 %
+    out = taxel_sum_agreement(taxels, link, loaded_n=0.5, rel_tol=0.05)
+    assert out["within_tol"] == pytest.approx(38 / 40)
+    assert out["double"] == pytest.approx(1 / 40) and out["zero"] == pytest.approx(1 / 40)
+
+
+def test_unloaded_frames_are_not_scored():
+    taxels, link = _frames(4, 0.2)  # below the 0.5 N threshold
+    taxels[:] = 5.0
+    assert taxel_sum_agreement(taxels, link, loaded_n=0.5, rel_tol=0.05)["loaded_frames"] == 0
+
+
+def test_a_lifted_grasp_with_an_empty_fingertip_is_flagged():
+    taxels, _ = _frames(30, 2.0)
+    offsets = np.array([0, 10, 20, 30])
+    taxels[18:20, 2] = 0.0         # episode 1: finger 3 empty at the end of its window
+    taxels[20:30, 0] = 0.0         # episode 2: empty, but it did not lift, so it is not scored
+    out = fingertips_loaded(taxels, offsets, np.array([True, True, False]), fingertip_n=0.2, tail_fraction=0.25)
+    assert out["lifted"] == 2 and out["all_fingertips_loaded"] == 1 and out["episodes_with_empty_pad"] == [1]
+    # a palm-only empty pad does not count against the fingertips
+    taxels, _ = _frames(10, 2.0)
+    taxels[:, 3] = 0.0
+    assert fingertips_loaded(taxels, np.array([0, 10]), np.array([True]), fingertip_n=0.2,
+                             tail_fraction=0.25)["share"] == 1.0
+
+
+def test_nearest_neighbour_never_takes_a_grasp_of_the_same_instance():
+    # each instance has its own signature; instances of a class are far apart, and every instance sits
+    # next to an instance of the other class: within-instance matching would score 1, across 0
+    labels = np.array([0, 0, 0, 0, 1, 1, 1, 1])
+    instances = np.array([0, 0, 1, 1, 2, 2, 3, 3])
+    features = np.array([[0.0], [0.0], [10.0], [10.0], [0.5], [0.5], [10.5], [10.5]])
+    assert leave_instance_out_nn(features, labels, instances) == 0.0
+    # a cue that carries the class across instances scores 1
+    features = np.array([[0.0], [0.1], [0.2], [0.3], [5.0], [5.1], [5.2], [5.3]])
+    assert leave_instance_out_nn(features, labels, instances) == 1.0
+
+
+def test_chi2_metric_for_histograms():
+    labels = np.array([0, 0, 1, 1])
+    instances = np.array([0, 1, 2, 3])
+    hist = np.array([[1.0, 0.0, 0.0], [0.9, 0.1, 0.0], [0.0, 0.0, 1.0], [0.0, 0.2, 0.8]])
+    assert leave_instance_out_nn(hist, labels, instances, metric="chi2") == 1.0
+
+
+@pytest.mark.slow
+def test_audit_quick_objects10_from_the_cli(tmp_path):
+    out = tmp_path / "a.json"
+    assert main(["audit", "objects10", "--quick", "--data-dir", str(tmp_path), "--json", str(out), "--no-record",
+                 "--no-progress"]) == 0
+    results = json.loads(out.read_text())
+    assert results["taxel_sums"]["within_tol"] >= 0.99
+    assert results["fingertips"]["share"] >= 0.95
+    assert results["single_cue_accuracy"]["rgb_hue"] <= 0.5
