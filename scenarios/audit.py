@@ -175,12 +175,40 @@ def run(config: dict, ctx) -> dict:
         notes.append("single cues that name the class in more than half the grasps of unseen instances: "
                      + ", ".join(f"{cue} {acc:.2f}" for cue, acc in strong.items())
                      + "; a learner's score is worth what it adds to these")
+    _record(ctx.recorder, ds, baselines)
     return {"dataset": name, "directory": str(directory), "n_episodes": ds.n_episodes,
             "n_lifted": int(lifted.sum()), "taxel_sums": taxels, "fingertips": tips,
             "single_cue_accuracy": baselines, "chance": chance,
             "table": {"title": f"audit of {name} ({ds.n_episodes} grasps, {int(lifted.sum())} lifted)",
                       "columns": ["check", "value", "asked", "over"], "rows": rows},
             "notes": notes}
+
+
+def _record(rec, ds, baselines: dict[str, float]) -> None:
+    """Per pad, the summed true taxel force and the link's contact force over the dataset's frames
+    (``samples`` timeline), and the single-cue accuracies as a bar chart."""
+    if not rec.enabled:
+        return
+    from sim.recorder import blueprint_for
+    from sim.tactile import PADS
+
+    frames = np.arange(ds.n_frames)
+    sums = ds.tactile_true_n.reshape(ds.n_frames, len(PADS), -1).sum(axis=2)
+    plots = []
+    for p, pad in enumerate(PADS):
+        columns = [sums[:, p]] + ([ds.link_force_n[:, p]] if ds.link_force_n is not None else [])
+        rec.log_series(f"audit/pads/{pad}", frames, np.stack(columns, axis=1),
+                       names=["taxel sum (N)", "link contact force (N)"][:len(columns)], timeline="samples")
+        plots.append({"name": f"{pad}: taxel sum vs contact force (N)", "paths": [f"audit/pads/{pad}"]})
+    if baselines:
+        rec.set_time(0.0)
+        for i, (cue, acc) in enumerate(baselines.items()):
+            rec.log_text("audit/single_cues", f"bar {i}: {cue}: {acc:.3f}")
+        rec.log_bar_chart("audit/single_cue_accuracy", list(baselines.values()))
+    rec.send_blueprint(blueprint_for(
+        plots=plots, images=(), world=None, text_logs=["audit/single_cues"] if baselines else [],
+        bar_charts=[{"name": "1-NN accuracy across instances, one cue each", "path": "audit/single_cue_accuracy"}]
+        if baselines else [], timeline="samples"))
 
 
 def _subset(ds, episodes: np.ndarray):

@@ -228,6 +228,13 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "dataset": Limit(choices="sim.datasets:DATASETS"),
         "dir": Limit(types=(str, _NONE)),
     },
+    "audit": {
+        "dataset": Limit(choices="sim.datasets:DATASETS"),
+        "loaded_n": _POSITIVE,
+        "rel_tol": _PROBABILITY_OPEN,
+        "fingertip_n": _POSITIVE,
+        "tail_fraction": Limit(gt=0, le=1),
+    },
     "recognize": {
         "dataset": Limit(choices=("objects10", "bottles5")),
         "learners": Limit(choices="scenarios.recognize:LEARNERS", min_length=1),

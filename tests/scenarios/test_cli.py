@@ -77,7 +77,7 @@ def test_scene_command_writes_a_loadable_scene(tmp_path):
 
 # -- typed configuration -------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["babble", "identify", "collect", "recognize", "match"])
+@pytest.mark.parametrize("name", ["babble", "identify", "collect", "audit", "recognize", "match"])
 def test_every_scenario_default_and_quick_config_pass_their_limits(name):
     from scenarios.base import _leaves, check_config, merge_config
     from scenarios.limits import LIMITS
