@@ -34,11 +34,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.sparse
 
 from .base import OnlineRegressor, as_generator, check_array
 from .linear_id import rls_update
 
-__all__ = ["Reservoir", "ESN", "StatefulRegressor", "check_leak_rate"]
+__all__ = ["Reservoir", "ESN", "StatefulRegressor", "ReservoirModel", "check_leak_rate"]
 
 
 def check_leak_rate(leak_rate: float, owner: str) -> float:
@@ -93,10 +94,24 @@ class Reservoir:
     def n_units(self) -> int:
         return self.W.shape[0]
 
+    @property
+    def step_matrix(self) -> scipy.sparse.csr_matrix:
+        """``[W  W_in]`` as a sparse matrix: ``W s + W_in u`` is one product with ``[s; u]``.
+
+        Kept sparse because ``W`` is (connectivity 0.1), and shared with ``learners.forward_pool``, which
+        stacks the members' matrices: a sparse row sums its non-zero terms in column order, the same in
+        either, so a pool of reservoirs steps exactly as each one alone. Built on first use; ``W`` and
+        ``W_in`` are fixed after construction.
+        """
+        A = getattr(self, "_step_matrix", None)
+        if A is None:
+            A = self._step_matrix = scipy.sparse.hstack([scipy.sparse.csr_matrix(self.W),
+                                                         scipy.sparse.csr_matrix(self.W_in)], format="csr")
+        return A
+
     def next_state(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The leaky update ``(1 - lr) s + lr tanh(W s + W_in u + b)`` (no validation: callers check ``u``)."""
-        pre = self.W @ s
-        pre += self.W_in @ u
+        pre = self.step_matrix @ np.concatenate([s, u])
         pre += self.b
         if self.leak_rate == 1.0:
             return np.tanh(pre)
@@ -196,7 +211,28 @@ class StatefulRegressor(OnlineRegressor):
         return obj
 
 
-class ESN(StatefulRegressor):
+class ReservoirModel(StatefulRegressor):
+    """A stateful model whose internal state is a :class:`Reservoir` driven by the input (ESN, OESGP).
+
+    ``_init_reservoir`` sets the reservoir, the sizes, a zero state, no samples seen and no cached next
+    state; the next state is the reservoir's leaky update of the committed one. Subclasses add the
+    readout (``_readout``) and its learning step (``_fit``).
+    """
+
+    def _init_reservoir(self, reservoir: Reservoir, n_in: int, n_out: int) -> None:
+        self.reservoir = reservoir
+        self.n_features = int(n_in)
+        self.n_outputs = int(n_out)
+        self.state = np.zeros(reservoir.n_units)
+        self.n_seen = 0
+        self._pending_u: np.ndarray | None = None
+        self._pending_state: np.ndarray | None = None
+
+    def _next(self, u: np.ndarray) -> np.ndarray:
+        return self.reservoir.next_state(self.state, u)
+
+
+class ESN(ReservoirModel):
     """Leaky echo state network with a recursive least-squares readout on ``[s; 1]`` (module docstring).
 
     ``n_in``: input size (``u = [x, m]``), ``n_out``: target size, ``n_units``: reservoir size (paper 002
@@ -222,21 +258,12 @@ class ESN(StatefulRegressor):
                                   seed=seed, owner="ESN")
         elif reservoir.W_in.shape[1] != int(n_in):
             raise ValueError(f"ESN: the reservoir takes {reservoir.W_in.shape[1]} inputs, n_in is {n_in}")
-        self.reservoir = reservoir
-        self.n_features = int(n_in)
-        self.n_outputs = int(n_out)
+        self._init_reservoir(reservoir, n_in, n_out)
         self.forgetting = float(forgetting)
         self.initial_cov = float(initial_cov)
         n = reservoir.n_units
-        self.state = np.zeros(n)
         self.W_out = np.zeros((n + 1, self.n_outputs))  # [s; 1] -> y, as columns per output
         self.cov = np.eye(n + 1) * self.initial_cov
-        self.n_seen = 0
-        self._pending_u: np.ndarray | None = None
-        self._pending_state: np.ndarray | None = None
-
-    def _next(self, u: np.ndarray) -> np.ndarray:
-        return self.reservoir.next_state(self.state, u)
 
     def _readout(self, s: np.ndarray) -> np.ndarray:
         return s @ self.W_out[:-1] + self.W_out[-1]

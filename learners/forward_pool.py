@@ -32,7 +32,7 @@ import numpy as np
 import scipy.sparse
 
 from .base import OnlineRegressor, check_array
-from .esn import ESN, StatefulRegressor
+from .esn import ESN
 from .oesgp import OESGP
 from .rarx import RARX
 
@@ -125,6 +125,145 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[st
     return out
 
 
+def _rls_in_place(W: np.ndarray, P: np.ndarray, D: np.ndarray, y: np.ndarray, lam: float, work: np.ndarray) -> None:
+    """``learners.linear_id.rls_update`` for one regressor row ``D`` (1, p), in place on ``W`` and ``P``.
+
+    The same products in the same order as rls_update (so the same numbers), without its new arrays:
+    ``work`` is a (p, p) scratch array.
+    """
+    PDt = P @ D.T
+    gain = PDt / (lam * 1.0 + float(D[0] @ PDt[:, 0]))
+    W += gain @ (y - D @ W)
+    np.matmul(gain, PDt.T, out=work)
+    np.subtract(P, work, out=work)
+    if lam != 1.0:  # a division by 1 changes nothing
+        work /= lam
+    np.add(work, work.T, out=P)
+    P *= 0.5
+
+
+def _pad_index(blocks: Sequence[Sequence[int]], width: int, pad: int) -> np.ndarray:
+    """(len(blocks), width) index array: each block's indices, then ``pad``."""
+    idx = np.full((len(blocks), width), pad, dtype=np.intp)
+    for k, b in enumerate(blocks):
+        idx[k, :len(b)] = b
+    return idx
+
+
+class _Refs:
+    """The arrays a batch handed to its members as views; ``stale()`` is True once a member holds another one
+    (it was updated, reset or restored on its own), and the batch then takes the members' values back."""
+
+    def __init__(self) -> None:
+        self.items: list[tuple[Any, str, Any]] = []
+
+    def set(self, obj: Any, name: str, value: Any) -> None:
+        setattr(obj, name, value)
+        self.items.append((obj, name, value))
+
+    def stale(self) -> bool:
+        return not all(getattr(o, n) is v for o, n, v in self.items)
+
+
+class _LWPRUnion:
+    """The receptive fields of several LWPR members in one store, each member's ``_store`` a block of views.
+
+    Every member keeps its own rows (its own capacity; unused rows are empty, untrusted fields), so its
+    own methods work unchanged on the views. Predictions are one set of products over all rows (the
+    members' weighted means by one ``bincount`` with a group per member and output); learning gathers
+    the fields that the sample activates in any member and updates them in one ``_update_fields`` call
+    (the update is row by row, with settings the members share), then each member adds or prunes its
+    own fields (``LWPR._add_or_prune``). When a member's store grows the union is rebuilt.
+    """
+
+    def __init__(self, members: Sequence[Any]):
+        from . import lwpr
+
+        self._gathered, self._updated, self._min_activation = lwpr._GATHERED, lwpr._UPDATED, lwpr.UPDATE_MIN_ACTIVATION
+        self.members = list(members)
+        self.n_out = int(self.members[0].n_out)
+        self.adopt()
+
+    def adopt(self) -> None:
+        ms = self.members
+        caps = [int(m._store["out"].shape[0]) for m in ms]
+        edges = np.concatenate([[0], np.cumsum(caps)]).astype(int)
+        self.offsets = edges[:-1].tolist()
+        store = {k: np.concatenate([m._store[k] for m in ms]) for k in ms[0]._store}
+        for m, a, c in zip(ms, edges[:-1], caps):
+            for value in store.values():
+                value[a + m._n_rf:a + c] = 0  # rows past _n_rf hold nothing the member reads; empty fields
+        self.store = store
+        self.refs = _Refs()
+        M = len(ms)
+        self.mean_x = np.stack([m.mean_x for m in ms])
+        self.var_x = np.stack([m.var_x for m in ms])
+        for i, (m, a, c) in enumerate(zip(ms, edges[:-1], caps)):
+            self.refs.set(m, "_store", {k: v[a:a + c] for k, v in store.items()})
+            self.refs.set(m, "mean_x", self.mean_x[i])
+            self.refs.set(m, "var_x", self.var_x[i])
+            self.refs.items.append((m, "norm_in", m.norm_in))
+            self.refs.items.append((m, "norm_out", m.norm_out))
+        self.member_of_row = np.repeat(np.arange(M), caps)
+        self.local_row = np.concatenate([np.arange(c) for c in caps])
+        self.group_offset = self.member_of_row * self.n_out
+        self.norm_in = ms[0].norm_in
+        self.norm_out = np.stack([m.norm_out for m in ms])
+        self.cutoff = float(ms[0].cutoff)
+
+    @staticmethod
+    def compatible(members: Sequence[Any]) -> bool:
+        """Members that one union can serve: same sizes, update settings, input scales and cutoff."""
+        keys = ("n_in", "n_out", "_R", "penalty", "init_lambda", "final_lambda", "tau_lambda", "cutoff")
+        m0 = members[0]
+        if not all(hasattr(m, k) for m in members for k in keys + ("_store", "_n_rf", "norm_in", "norm_out")):
+            return False
+        return all(all(getattr(m, k) == getattr(m0, k) for k in keys) and np.array_equal(m.norm_in, m0.norm_in)
+                   for m in members)
+
+    def predict(self, u: np.ndarray) -> np.ndarray:
+        """(n_members, n_out): ``LWPR._predict_normalised`` of every member at once."""
+        st = self.store
+        xn = u / self.norm_in
+        q = st["D"] @ (xn * xn) - 2.0 * (st["Dc"] @ xn) + st["cDc"]
+        w = np.exp(-0.5 * np.maximum(q, 0.0))
+        w = w * (((w > self.cutoff) & st["trust"]) if self.cutoff > 0.0 else st["trust"])
+        yk = st["slope"] @ xn + st["icpt"]
+        group = st["out"] + self.group_offset
+        n = len(self.members) * self.n_out
+        den = np.bincount(group, w, minlength=n)
+        num = np.bincount(group, w * yk, minlength=n)
+        mean = np.divide(num, den, out=np.zeros(n), where=den > 0.0).reshape(len(self.members), self.n_out)
+        return mean * self.norm_out
+
+    def learn(self, u: np.ndarray, y: np.ndarray) -> None:
+        """``LWPR.learn_one`` of every member on the validated sample ``(u, y)``."""
+        ms = self.members
+        n_data = np.array([m.n_data for m in ms]) + 1
+        for m, n in zip(ms, n_data.tolist()):
+            m.n_data = n
+        # Welford's update, in place on the members' views (LWPR._count_sample)
+        mean_old = self.mean_x.copy()
+        self.mean_x += (u - mean_old) / n_data[:, None]
+        self.var_x += ((u - mean_old) * (u - self.mean_x) - self.var_x) / n_data[:, None]
+        xn = u / self.norm_in
+        yn = y / self.norm_out
+        st = self.store
+        n_rf = np.array([m._n_rf for m in ms])
+        dx = xn - st["c"]
+        w_all = np.exp(-0.5 * np.einsum("kd,kd->k", st["D"], dx * dx))
+        act = np.flatnonzero((self.local_row < n_rf[self.member_of_row]) & (w_all > self._min_activation))
+        if act.size:
+            g = {key: st[key][act] for key in self._gathered}
+            ms[0]._update_fields(g, xn, yn[self.member_of_row[act], g["out"]], w_all[act], dx[act])
+            for key in self._updated:
+                st[key][act] = g[key]
+        for i, (m, a, k) in enumerate(zip(ms, self.offsets, n_rf.tolist())):
+            m._add_or_prune(xn, yn[i], w_all[a:a + k])
+        if self.refs.stale():  # a member outgrew its rows
+            self.adopt()
+
+
 class ForwardPool:
     """The members of the pool with their names and families; inputs are validated once per call.
 
@@ -132,6 +271,24 @@ class ForwardPool:
     ``predict_one`` does), ``learn(u, y)`` has every member learn the sample, ``advance(u)`` moves the
     stateful members on without learning, ``reset_state()`` starts a new independent sequence.
     ``family_slices`` gives each family's rows.
+
+    Each family is computed as one batch (members of exactly the classes ESN, OESGP, RARX, LWPR; any
+    other member is called one by one):
+
+    * ESNs and OESGPs: one sparse product for all their reservoirs' steps (the reservoirs are fixed;
+      ``learners.esn.Reservoir.step_matrix``), the members' states views of one vector;
+    * ESN readouts and RARX parameters: zero-padded stacks (the members' ``W_out`` and ``theta`` are
+      views into them), one product for each family's five predictions; the recursive least-squares
+      updates run member by member in place (:func:`_rls_in_place`, the member's own arithmetic);
+    * OESGP: the GPs' bases and weights in zero-padded stacks, one kernel product for the five means;
+      the updates (each GP's own Csato-Opper step, whose basis can grow or shrink) run member by member;
+    * LWPR: :class:`_LWPRUnion`.
+
+    ``predict`` keeps what ``learn`` needs (next states, regressors), so predict-then-learn advances every
+    state once. States and learned parameters are those of the members run one by one, bit for bit (the
+    stacked reservoir product sums each row in the member's own order); the predictions agree to
+    round-off (the stacked readout products sum in another order). A member changed on its own (its own
+    ``learn_one``, ``reset_state``) holds new arrays, and the pool takes them back before its next step.
     """
 
     def __init__(self, members: Sequence[OnlineRegressor], names: Sequence[str], families: Sequence[str]):
@@ -142,72 +299,159 @@ class ForwardPool:
         self.families = list(families)
         self.n_features = int(self.members[0].n_features)
         self.n_outputs = int(self.members[0].n_outputs)
-        self._fast_predict = [getattr(m, "_predict_checked", m.predict_one) for m in self.members]
-        self._fast_learn = [getattr(m, "_learn_checked", m.learn_one) for m in self.members]
         self._preds = np.empty((len(self.members), self.n_outputs))
-        self._build_reservoir_batch()
-        self._build_lwpr_batch()
-
-    _LWPR_KEYS = ("D", "Dc", "cDc", "trust", "slope", "icpt", "out")
-
-    def _build_lwpr_batch(self) -> None:
-        """The LWPR members whose receptive fields can be evaluated together in one set of products.
-
-        Their fields change with every update, so the arrays are stacked anew at each prediction
-        (seven concatenations), and ``q = D.x^2 - 2 Dc.x + cDc``, the weights, the local models and
-        the per-output weighted means (``learners.lwpr.LWPR._predict_normalised``) are then computed for
-        all fields of all members at once, one weighted mean per member and output. Members with
-        another input normalisation, or without those arrays, are predicted one by one.
-        """
+        kinds = [type(m) for m in self.members]
+        self._esn_rows = [i for i, k in enumerate(kinds) if k is ESN]
+        self._gp_rows = [i for i, k in enumerate(kinds) if k is OESGP]
+        self._res_rows = [i for i, k in enumerate(kinds) if k is ESN or k is OESGP]
+        self._arx_rows = [i for i, k in enumerate(kinds) if k is RARX and self.members[i].n_features == self.n_features]
         cls = lwpr_class()
-        cand = [i for i in self._other_members if cls is not None and type(self.members[i]) is cls
-                and hasattr(self.members[i], "_store") and hasattr(self.members[i], "_n_rf")]
-        if len(cand) > 1:
-            norm = self.members[cand[0]].norm_in
-            cand = [i for i in cand if np.array_equal(self.members[i].norm_in, norm)]
-        self._lwpr_members = cand if len(cand) > 1 else []
-        self._one_by_one = [i for i in self._other_members if i not in set(self._lwpr_members)]
+        lw = [i for i, k in enumerate(kinds) if cls is not None and k is cls]
+        self._lwpr_members = lw if lw and _LWPRUnion.compatible([self.members[i] for i in lw]) else []
+        batched = set(self._res_rows) | set(self._arx_rows) | set(self._lwpr_members)
+        self._one_by_one = [i for i in range(len(self.members)) if i not in batched]
+        self._fast_predict = {i: getattr(self.members[i], "_predict_checked", self.members[i].predict_one)
+                              for i in self._one_by_one}
+        self._fast_learn = {i: getattr(self.members[i], "_learn_checked", self.members[i].learn_one)
+                            for i in self._one_by_one}
+        self._lwpr = _LWPRUnion([self.members[i] for i in self._lwpr_members]) if self._lwpr_members else None
+        self._build_reservoirs()
+        self._build_arx()
+        self._pending_u: np.ndarray | None = None
 
-    def _predict_lwpr(self, u: np.ndarray, out: np.ndarray) -> None:
-        members = [self.members[i] for i in self._lwpr_members]
-        n_out = self.n_outputs
-        sizes = [m._n_rf for m in members]
-        st = {k: np.concatenate([m._store[k][:K] for m, K in zip(members, sizes)]) for k in self._LWPR_KEYS}
-        cutoff = np.repeat([float(m.cutoff) for m in members], sizes)
-        group = st["out"] + np.repeat(np.arange(len(members)) * n_out, sizes)
-        xn = u / members[0].norm_in
-        q = st["D"] @ (xn * xn) - 2.0 * (st["Dc"] @ xn) + st["cDc"]
-        w = np.exp(-0.5 * np.maximum(q, 0.0))
-        w = w * (st["trust"] & ((cutoff <= 0.0) | (w > cutoff)))
-        yk = st["slope"] @ xn + st["icpt"]
-        # float sums even with no field yet (bincount of nothing is an integer array)
-        den = np.bincount(group, w, minlength=len(members) * n_out).astype(float, copy=False)
-        num = np.bincount(group, w * yk, minlength=len(members) * n_out).astype(float, copy=False)
-        mean = np.divide(num, den, out=np.zeros(len(den)), where=den > 0.0).reshape(len(members), n_out)
-        out[self._lwpr_members] = mean * np.stack([m.norm_out for m in members])
-
-    def _build_reservoir_batch(self) -> None:
-        """One block-diagonal sparse step for every member's reservoir (ESNs and OESGPs together).
-
-        The members' reservoirs are fixed after construction, so their matrices are stacked once: ``W``
-        block-diagonal (sparse: connectivity is 0.1), ``W_in`` and ``b`` stacked, one leak rate per unit.
-        """
-        res = [i for i, m in enumerate(self.members)
-               if isinstance(m, StatefulRegressor) and getattr(m, "reservoir", None) is not None]
-        self._res_members = res
-        others = [i for i in range(len(self.members)) if i not in set(res)]
-        self._other_members = others
-        if not res:
+    # -- construction: the stacks, and the members' arrays as views of them -----------------------
+    def _build_reservoirs(self) -> None:
+        """One block-diagonal sparse step for every ESN and OESGP reservoir; the readout stacks."""
+        rows = self._res_rows
+        self._res_refs = _Refs()
+        if not rows:
             return
-        reservoirs = [self.members[i].reservoir for i in res]
+        reservoirs = [self.members[i].reservoir for i in rows]
         sizes = [r.n_units for r in reservoirs]
-        edges = np.concatenate([[0], np.cumsum(sizes)])
-        self._res_slices = [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
-        self._W_all = scipy.sparse.block_diag([scipy.sparse.csr_matrix(r.W) for r in reservoirs], format="csr")
-        self._W_in_all = np.vstack([r.W_in for r in reservoirs])
+        edges = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        n = int(edges[-1])
+        self._res_slice = {i: slice(int(a), int(b)) for i, a, b in zip(rows, edges[:-1], edges[1:])}
+        # [W_1 .. W_M (block diagonal)  W_in (stacked)]: every row holds its reservoir's Reservoir.step_matrix
+        # row, in the same column order, so the product with [s; u] is each member's own step exactly
+        parts = []
+        for a, k, r in zip(edges[:-1], sizes, reservoirs):
+            A = r.step_matrix.tocoo()
+            cols = np.where(A.col < k, A.col + a, n + A.col - k)
+            parts.append((A.data, A.row + a, cols))
+        data, r_idx, c_idx = (np.concatenate(x) for x in zip(*parts))
+        self._A_all = scipy.sparse.csr_matrix((data, (r_idx, c_idx)), shape=(n, n + self.n_features))
         self._b_all = np.concatenate([r.b for r in reservoirs])
-        self._lr_all = np.concatenate([np.full(n, r.leak_rate) for n, r in zip(sizes, reservoirs)])
+        self._lr_all = np.concatenate([np.full(k, r.leak_rate) for k, r in zip(sizes, reservoirs)])
         self._keep_all = 1.0 - self._lr_all
+        self._res_state = np.zeros(n)
+        self._res_next = np.zeros(n)
+        # the extended state [s_next, 1, 0]: gathers give the padded regressors [s; 1; 0...]
+        one, zero = n, n + 1
+        self._esn_p = max([self.members[i].reservoir.n_units + 1 for i in self._esn_rows], default=0)
+        self._esn_phi_idx = _pad_index([list(range(self._res_slice[i].start, self._res_slice[i].stop)) + [one]
+                                        for i in self._esn_rows], self._esn_p, zero)
+        self._gp_d = max([self.members[i].reservoir.n_units for i in self._gp_rows], default=0)
+        self._gp_s_idx = _pad_index([list(range(self._res_slice[i].start, self._res_slice[i].stop))
+                                     for i in self._gp_rows], self._gp_d, zero)
+        gps = [self.members[i].gp for i in self._gp_rows]
+        self._gp_cap = max([gp.capacity for gp in gps], default=0)
+        self._gp_factor = np.array([-0.5 / (gp.length_scale * gp.length_scale) for gp in gps])[:, None]
+        self._gp_signal = np.array([gp.signal_var for gp in gps])[:, None]
+        self._adopt_reservoirs()
+
+    def _adopt_reservoirs(self) -> None:
+        refs = self._res_refs = _Refs()
+        for i in self._res_rows:
+            self._res_state[self._res_slice[i]] = self.members[i].state
+            refs.set(self.members[i], "state", self._res_state[self._res_slice[i]])
+        M, p, o = len(self._esn_rows), self._esn_p, self.n_outputs
+        self._esn_W = np.zeros((M, p, o))
+        self._esn_work = []
+        for k, i in enumerate(self._esn_rows):
+            m = self.members[i]
+            q = m.W_out.shape[0]
+            self._esn_W[k, :q] = m.W_out
+            refs.set(m, "W_out", self._esn_W[k, :q])
+            refs.set(m, "cov", np.array(m.cov))  # updated in place from now on
+            self._esn_work.append(np.empty_like(m.cov))
+        M, c, d = len(self._gp_rows), self._gp_cap, self._gp_d
+        self._gp_B = np.zeros((M, c, d))
+        self._gp_bsq = np.zeros((M, c))
+        self._gp_alpha = np.zeros((M, c, o))
+        self._gp_seen: list = [None] * M
+        self._sync_gps()
+
+    def _sync_gps(self) -> None:
+        """Copy each GP's basis and weights into the padded stacks where they changed (every update does)."""
+        for k, i in enumerate(self._gp_rows):
+            gp = self.members[i].gp
+            seen = self._gp_seen[k]
+            if seen is not None and seen[0] is gp.alpha and seen[1] is gp.basis:
+                continue
+            n, d = gp.basis.shape
+            if seen is None or seen[1] is not gp.basis:
+                self._gp_B[k, :n, :d] = gp.basis
+                self._gp_B[k, n:] = 0.0
+                self._gp_bsq[k, :n] = gp.basis_sq_norm
+                self._gp_bsq[k, n:] = 0.0
+            self._gp_alpha[k, :n] = gp.alpha
+            self._gp_alpha[k, n:] = 0.0  # padding rows weigh nothing in the mean
+            self._gp_seen[k] = (gp.alpha, gp.basis)
+
+    def _build_arx(self) -> None:
+        """RARX histories as views of one vector (the next one is one gather), parameters zero-padded."""
+        rows = self._arx_rows
+        self._arx_refs = _Refs()
+        if not rows:
+            return
+        ms = [self.members[i] for i in rows]
+        sizes = [len(m.state) for m in ms]
+        edges = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        n = int(edges[-1])
+        self._arx_slice = {i: slice(int(a), int(b)) for i, a, b in zip(rows, edges[:-1], edges[1:])}
+        # RARX._next as indices into [old history (n), u]
+        gather = np.empty(n, dtype=np.intp)
+        for m, a in zip(ms, edges[:-1]):
+            nx, nm, ax, L = m.n_state, m.n_command, m.na * m.n_state, len(m.state)
+            idx = np.empty(L, dtype=np.intp)
+            idx[:nx] = n + np.arange(nx)
+            idx[nx:ax] = a + np.arange(ax - nx)
+            idx[ax:ax + nm] = n + nx + np.arange(nm)
+            idx[ax + nm:] = a + ax + np.arange(L - nm - ax)
+            gather[a:a + L] = idx
+        self._arx_gather = gather
+        self._arx_p = max(sizes) + 1
+        self._arx_phi_idx = _pad_index([list(range(a, b)) + [n] for a, b in zip(edges[:-1], edges[1:])],
+                                       self._arx_p, n + 1)
+        self._arx_state = np.zeros(n)
+        self._arx_next = np.zeros(n)
+        self._adopt_arx()
+
+    def _adopt_arx(self) -> None:
+        refs = self._arx_refs = _Refs()
+        M, p, o = len(self._arx_rows), self._arx_p, self.n_outputs
+        self._arx_W = np.zeros((M, p, o))
+        self._arx_work = []
+        for k, i in enumerate(self._arx_rows):
+            m = self.members[i]
+            self._arx_state[self._arx_slice[i]] = m.state
+            refs.set(m, "state", self._arx_state[self._arx_slice[i]])
+            q = m.theta.shape[0]
+            self._arx_W[k, :q] = m.theta
+            refs.set(m, "theta", self._arx_W[k, :q])
+            refs.set(m, "cov", np.array(m.cov))  # updated in place from now on
+            self._arx_work.append(np.empty_like(m.cov))
+
+    def _take_back(self) -> None:
+        """Take back the arrays of members that were changed on their own since the pool's last step."""
+        if self._res_rows:
+            if self._res_refs.stale():
+                self._adopt_reservoirs()
+            self._sync_gps()
+        if self._arx_rows and self._arx_refs.stale():
+            self._adopt_arx()
+        if self._lwpr is not None and self._lwpr.refs.stale():
+            self._lwpr.adopt()
 
     def __len__(self) -> int:
         return len(self.members)
@@ -220,47 +464,113 @@ class ForwardPool:
     def _check_u(self, u: Any) -> np.ndarray:
         return check_array(u, "u", ndim=1, shape=(self.n_features,), owner="ForwardPool")
 
+    # -- the batched step ------------------------------------------------------------------------
+    def _step(self, u: np.ndarray) -> None:
+        """Next states and every member's prediction for the validated ``u``, kept for ``learn``/``advance``."""
+        out = self._preds
+        if self._res_rows:
+            s = self._res_state
+            pre = self._A_all @ np.concatenate([s, u])
+            pre += self._b_all
+            nxt = self._keep_all * s + self._lr_all * np.tanh(pre)
+            self._res_next = nxt
+            ext = np.concatenate([nxt, (1.0, 0.0)])
+            if self._esn_rows:
+                self._esn_phi = phi = ext[self._esn_phi_idx]
+                out[self._esn_rows] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
+            if self._gp_rows:
+                self._gp_S = S = ext[self._gp_s_idx]
+                d2 = self._gp_bsq - 2.0 * np.matmul(self._gp_B, S[:, :, None])[:, :, 0] \
+                    + np.einsum("md,md->m", S, S)[:, None]
+                np.maximum(d2, 0.0, out=d2)
+                d2 *= self._gp_factor
+                self._gp_k = k = self._gp_signal * np.exp(d2)
+                out[self._gp_rows] = np.matmul(k[:, None, :], self._gp_alpha)[:, 0, :]
+        if self._arx_rows:
+            nxt = np.concatenate([self._arx_state, u])[self._arx_gather]
+            self._arx_next = nxt
+            self._arx_phi = phi = np.concatenate([nxt, (1.0, 0.0)])[self._arx_phi_idx]
+            out[self._arx_rows] = np.matmul(phi[:, None, :], self._arx_W)[:, 0, :]
+        if self._lwpr is not None:
+            out[self._lwpr_members] = self._lwpr.predict(u)
+        for i in self._one_by_one:
+            out[i] = self._fast_predict[i](u)
+        self._pending_u = u
+
+    def _ensure_step(self, u: np.ndarray) -> None:
+        if self._pending_u is None or not np.array_equal(self._pending_u, u):
+            self._take_back()
+            self._step(u)
+
+    def _commit(self) -> None:
+        """Make the next states the committed ones (the members' ``state`` views follow)."""
+        if self._res_rows:
+            self._res_state[:] = self._res_next
+        if self._arx_rows:
+            self._arx_state[:] = self._arx_next
+        for i in self._res_rows + self._arx_rows:
+            self.members[i]._pending_u = self.members[i]._pending_state = None
+        self._pending_u = None
+
     def predict(self, u: Any) -> np.ndarray:
         """Every member's prediction for input ``u``: (n_members, n_outputs), a fresh array."""
         u = self._check_u(u)
-        out = self._preds
-        if self._res_members:
-            s_all = np.concatenate([self.members[i].state for i in self._res_members])
-            pre = self._W_all @ s_all
-            pre += self._W_in_all @ u
-            pre += self._b_all
-            nxt = self._keep_all * s_all + self._lr_all * np.tanh(pre)
-            for i, sl in zip(self._res_members, self._res_slices):
-                m = self.members[i]
-                state = nxt[sl]
-                m._pending_u, m._pending_state = u, state  # learn_one then commits this state
-                out[i] = m._readout(state)
-        if self._lwpr_members:
-            self._predict_lwpr(u, out)
-        for i in self._one_by_one:
-            m = self.members[i]
-            if isinstance(m, StatefulRegressor):
-                state = m._next(u)
-                m._pending_u, m._pending_state = u, state
-                out[i] = m._readout(state)
-            else:
-                out[i] = self._fast_predict[i](u)
-        return out.copy()
+        self._take_back()
+        self._step(u)
+        return self._preds.copy()
 
     def learn(self, u: Any, y: Any) -> None:
         u = self._check_u(u)
         y = check_array(y, "y", ndim=1, shape=(self.n_outputs,), owner="ForwardPool")
-        for fn in self._fast_learn:
-            fn(u, y)
+        self._ensure_step(u)
+        # the readouts' recursive least squares member by member, each in its own size: the same products
+        # as the member's own step, so the same numbers (a zero-padded batch sums in another order, which
+        # RLS's ill-conditioned covariance (P0 = 1e3 to 1e4 I) turns into differences of some 1e-12
+        # relative), and for the ESNs' covariances (51 to 201 rows) padding would cost 2.5 times the work
+        y_row = y[None, :]
+        for k, i in enumerate(self._esn_rows):
+            m = self.members[i]
+            _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], y_row, m.forgetting,
+                          self._esn_work[k])
+        for k, i in enumerate(self._arx_rows):
+            m = self.members[i]
+            _rls_in_place(m.theta, m.cov, self._arx_phi[k:k + 1, :m.theta.shape[0]], y_row, m.forgetting,
+                          self._arx_work[k])
+        for k, i in enumerate(self._gp_rows):
+            gp = self.members[i].gp
+            n, d = gp.basis.shape
+            gp._update(self._gp_S[k, :d], y)
+            gp.n_seen += 1
+        if self._lwpr is not None:
+            self._lwpr.learn(u, y)
+        for i in self._one_by_one:
+            self._fast_learn[i](u, y)
+        for i in self._res_rows + self._arx_rows:
+            self.members[i].n_seen += 1
+        self._commit()
+        if self._gp_rows:
+            self._sync_gps()
 
     def advance(self, u: Any) -> None:
         u = self._check_u(u)
-        for m in self.members:
+        self._ensure_step(u)
+        self._commit()
+        for i in self._one_by_one:
+            m = self.members[i]
             if hasattr(m, "_advance_checked"):
                 m._advance_checked(u)
 
     def reset_state(self) -> None:
-        for m in self.members:
+        self._take_back()
+        if self._res_rows:
+            self._res_state[:] = 0.0
+        if self._arx_rows:
+            self._arx_state[:] = 0.0
+        self._pending_u = None
+        for i in self._res_rows + self._arx_rows:
+            self.members[i]._pending_u = self.members[i]._pending_state = None
+        for i in self._one_by_one:
+            m = self.members[i]
             if hasattr(m, "reset_state"):
                 m.reset_state()
 

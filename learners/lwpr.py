@@ -227,7 +227,7 @@ class LWPR(OnlineRegressor):
     def _new_field(self, o: int, xn: np.ndarray, yn: float, template: int | None) -> dict:
         """One fresh field for output ``o`` centred on ``xn`` (paper Table 5: 'create a new RF at c = x')."""
         f = self._empty_fields(1)
-        rf = self._rf
+        rf = self._store  # the template is a row in use
         if template is None:
             f["D"][0] = self.init_D
             f["M"][0] = np.sqrt(self.init_D)
@@ -300,13 +300,7 @@ class LWPR(OnlineRegressor):
     def learn_one(self, x: Any, y: Any) -> None:
         """Update every field the sample activates, then add or prune fields (paper Table 5)."""
         x, y = self._check_xy(x, y)
-        self.n_data += 1
-        # Welford's update: the exact population mean and variance (the library's variant is approximate)
-        mean_old = self.mean_x
-        self.mean_x = mean_old + (x - mean_old) / self.n_data
-        self.var_x = self.var_x + ((x - mean_old) * (x - self.mean_x) - self.var_x) / self.n_data
-        xn = x / self.norm_in
-        yn = y / self.norm_out
+        xn, yn = self._count_sample(x, y)
         st = self._store
         K = self._n_rf
         dx = xn - st["c"][:K]
@@ -318,6 +312,15 @@ class LWPR(OnlineRegressor):
             for key in _UPDATED:
                 st[key][act] = g[key]
         self._add_or_prune(xn, yn, w_all)
+
+    def _count_sample(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Count a (validated) sample in the model-level input statistics; its normalised ``x`` and ``y``."""
+        self.n_data += 1
+        # Welford's update: the exact population mean and variance (the library's variant is approximate)
+        mean_old = self.mean_x
+        self.mean_x = mean_old + (x - mean_old) / self.n_data
+        self.var_x = self.var_x + ((x - mean_old) * (x - self.mean_x) - self.var_x) / self.n_data
+        return x / self.norm_in, y / self.norm_out
 
     def _update_fields(self, g: dict, xn: np.ndarray, y: np.ndarray, w: np.ndarray, dx: np.ndarray) -> None:
         """Means, PLS regression, distance metric, new directions and forgetting for the active fields."""
@@ -468,8 +471,8 @@ class LWPR(OnlineRegressor):
 
     def _add_or_prune(self, xn: np.ndarray, yn: np.ndarray, w_all: np.ndarray) -> None:
         """Per output: a new field if no activation exceeds ``w_gen``, else prune past ``w_prune``."""
-        rf = self._rf
-        out = rf["out"]
+        rf = self._store  # rows below _n_rf only are read here
+        out = rf["out"][:self._n_rf]
         new_fields: list = []
         drop = []
         for o in range(self.n_out):
@@ -495,6 +498,7 @@ class LWPR(OnlineRegressor):
         for victim in sorted(drop, reverse=True):
             for value in store.values():  # shift the later rows up: the order of the others is kept
                 value[victim:K - 1] = value[victim + 1:K]
+                value[K - 1] = 0  # a freed row is an empty field (untrusted), whoever reads past _n_rf
             K -= 1
         if new_fields:
             need = K + len(new_fields)

@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from .esn import Reservoir, StatefulRegressor
+from .esn import Reservoir, ReservoirModel
 from .sparse_gp import SparseOnlineGP
 
 __all__ = ["OESGP"]
 
 
-class OESGP(StatefulRegressor):
+class OESGP(ReservoirModel):
     """Reservoir state -> sparse online GP (module docstring). ``predict_var_one`` adds the variance."""
 
     def __init__(self, n_in: int, n_out: int, n_units: int = 100, *, spectral_radius: float = 0.9,
@@ -39,20 +39,12 @@ class OESGP(StatefulRegressor):
                  leak_rate: float = 0.1, length_scale: float = 1.0, signal_var: float = 1.0,
                  noise_var: float = 0.01, eps: float = 1e-3, capacity: int = 200,
                  seed: int | np.random.Generator = 0):
-        self.reservoir = Reservoir(n_in, n_units, spectral_radius=spectral_radius, connectivity=connectivity,
-                                   input_scaling=input_scaling, bias_scaling=bias_scaling, leak_rate=leak_rate,
-                                   seed=seed, owner="OESGP")
+        reservoir = Reservoir(n_in, n_units, spectral_radius=spectral_radius, connectivity=connectivity,
+                              input_scaling=input_scaling, bias_scaling=bias_scaling, leak_rate=leak_rate,
+                              seed=seed, owner="OESGP")
         self.gp = SparseOnlineGP(int(n_units), n_out, length_scale=length_scale, signal_var=signal_var,
                                  noise_var=noise_var, eps=eps, capacity=capacity)
-        self.n_features = int(n_in)
-        self.n_outputs = int(n_out)
-        self.state = np.zeros(int(n_units))
-        self.n_seen = 0
-        self._pending_u: np.ndarray | None = None
-        self._pending_state: np.ndarray | None = None
-
-    def _next(self, u: np.ndarray) -> np.ndarray:
-        return self.reservoir.next_state(self.state, u)
+        self._init_reservoir(reservoir, n_in, n_out)
 
     def _readout(self, s: np.ndarray) -> np.ndarray:
         return self.gp._mean(s)

@@ -31,6 +31,7 @@ BASES = {OnlineLearner, OnlineClassifier, OnlineRegressor, ScoreClassifier}
 NOT_LEARNERS = {
     "learners.lssvm.MinMaxScaler": "an input scaler, not a model",
     "learners.esn.StatefulRegressor": "the base of the reservoir models (ESN, OESGP), checked through them",
+    "learners.esn.ReservoirModel": "the shared reservoir part of ESN and OESGP, checked through them",
 }
 
 

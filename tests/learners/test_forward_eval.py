@@ -197,3 +197,74 @@ def test_reset_between_sequences_starts_each_sequence_from_zero_state(data):
     np.testing.assert_allclose(np.array(reset["test_predictions"][0][0]),
                                np.array(reset["final_weights"]["ens-all"]) @ first, atol=1e-12)
     assert carry["rmse_test"] != reset["rmse_test"]
+
+
+def _assert_same_members(pool, twin):
+    """Every state and learned quantity of the pool's members equals its twin's, bit for bit: the pool's
+    stacked reservoir step sums each row as the member does, and the updates are the members' own."""
+    for name, a, b in zip(pool.names, pool.members, twin.members):
+        keys = {"esn": ("state", "W_out", "cov"), "rarx": ("state", "theta", "cov"), "oesgp": ("state",),
+                "lwpr": ("mean_x", "var_x", "n_data", "_n_rf")}[name.split("-")[0]]
+        arrays = [(k, getattr(a, k), getattr(b, k)) for k in keys]
+        if name.startswith("oesgp"):
+            arrays += [(k, getattr(a.gp, k), getattr(b.gp, k)) for k in ("basis", "alpha", "C", "Q")]
+        if name.startswith("lwpr"):
+            arrays += [(k, a._store[k][:a._n_rf], b._store[k][:b._n_rf]) for k in b._store]
+        for key, x, y in arrays:
+            x, y = np.asarray(x), np.asarray(y)
+            assert x.shape == y.shape, (name, key)
+            np.testing.assert_array_equal(x, y, err_msg=f"{name}.{key}")
+
+
+def test_batched_pool_of_20_equals_its_members_run_one_by_one():
+    pool = build_pool(4, 2, seed=5)
+    twin = build_pool(4, 2, seed=5)
+    assert len(pool) == 20 and not pool._one_by_one  # every family takes the batched path
+    U, Y = synthetic_arm_sequences(13, 20, seed=6)  # 260 samples
+    worst = 0.0
+    for t, (u, y) in enumerate(zip(U, Y)):
+        batch = pool.predict(u)
+        one = np.stack([m.predict_one(u) for m in twin.members])
+        np.testing.assert_allclose(batch, one, rtol=0, atol=1e-12)
+        worst = max(worst, float(np.abs(one).max()))
+        if t % 50 == 49:  # a test-run stretch: states advance, nothing learns
+            pool.advance(u)
+            for m in twin.members:
+                if hasattr(m, "advance_one"):
+                    m.advance_one(u)
+        else:
+            pool.learn(u, y)
+            for m in twin.members:
+                m.learn_one(u, y)
+        if t == 130:
+            pool.reset_state()
+            for m in twin.members:
+                if hasattr(m, "reset_state"):
+                    m.reset_state()
+    assert worst > 0.1  # the members learned something to compare
+    assert all(m.n_fields.sum() > 8 for m in pool.members[15:])
+    assert sum(m.gp.n_removed for m in pool.members[5:10]) > 0  # GP basis removals were exercised
+    _assert_same_members(pool, twin)
+
+
+def test_pool_takes_back_members_changed_on_their_own():
+    pool = build_pool(4, 2, SMALL, seed=1)
+    twin = build_pool(4, 2, SMALL, seed=1)
+    U, Y = synthetic_arm_sequences(4, 20, seed=7)
+    for t, (u, y) in enumerate(zip(U, Y)):
+        if t % 7 == 3:  # one member of each family learns the sample on its own, outside the pool
+            for i in (0, 5, 10, 15):
+                for p in (pool, twin):
+                    p.members[i].predict_one(u)
+                    p.members[i].learn_one(u, y)
+            if t == 10:
+                for p in (pool, twin):
+                    p.members[2].reset_state()
+                    p.members[12].reset_state()
+            continue
+        np.testing.assert_allclose(pool.predict(u), np.stack([m.predict_one(u) for m in twin.members]),
+                                   rtol=0, atol=1e-12)
+        pool.learn(u, y)
+        for m in twin.members:
+            m.learn_one(u, y)
+    _assert_same_members(pool, twin)
