@@ -39,7 +39,40 @@ import scipy.sparse
 from .base import OnlineRegressor, as_generator, check_array
 from .linear_id import rls_update
 
-__all__ = ["Reservoir", "ESN", "StatefulRegressor", "ReservoirModel", "check_leak_rate"]
+try:  # the kernel behind scipy's CSR matrix-vector product, without its per-call argument handling
+    from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
+except ImportError:  # pragma: no cover - another scipy layout: the public product is used
+    _csr_matvec = None
+
+
+class SparseStep:
+    """``A @ x`` for a fixed CSR matrix ``A``, by scipy's own kernel called directly when it is found.
+
+    Either way each row's non-zero terms are summed from zero in column order, so a matrix that
+    stacks rows of several such matrices gives each row's result exactly (``learners.forward_pool``).
+    The direct call is checked once against ``A @ x`` and used only when it agrees.
+    """
+
+    def __init__(self, A: scipy.sparse.csr_matrix):
+        self.A = A
+        self._parts = (A.shape[0], A.shape[1], A.indptr, A.indices, A.data)
+        probe = np.random.default_rng(0).uniform(-1.0, 1.0, A.shape[1])
+        self._fast = False
+        if _csr_matvec is not None:
+            try:
+                self._fast = bool(np.array_equal(self._direct(probe), A @ probe))
+            except (TypeError, ValueError):  # another kernel signature
+                self._fast = False
+
+    def _direct(self, x: np.ndarray) -> np.ndarray:
+        y = np.zeros(self._parts[0])
+        _csr_matvec(*self._parts, x, y)
+        return y
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self._direct(x) if self._fast else self.A @ x
+
+__all__ = ["Reservoir", "ESN", "StatefulRegressor", "ReservoirModel", "SparseStep", "check_leak_rate"]
 
 
 def check_leak_rate(leak_rate: float, owner: str) -> float:
@@ -103,15 +136,19 @@ class Reservoir:
         either, so a pool of reservoirs steps exactly as each one alone. Built on first use; ``W`` and
         ``W_in`` are fixed after construction.
         """
-        A = getattr(self, "_step_matrix", None)
-        if A is None:
-            A = self._step_matrix = scipy.sparse.hstack([scipy.sparse.csr_matrix(self.W),
-                                                         scipy.sparse.csr_matrix(self.W_in)], format="csr")
-        return A
+        return self._step().A
+
+    def _step(self) -> SparseStep:
+        step = getattr(self, "_sparse_step", None)
+        if step is None:
+            A = scipy.sparse.hstack([scipy.sparse.csr_matrix(self.W), scipy.sparse.csr_matrix(self.W_in)],
+                                    format="csr")
+            step = self._sparse_step = SparseStep(A)
+        return step
 
     def next_state(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The leaky update ``(1 - lr) s + lr tanh(W s + W_in u + b)`` (no validation: callers check ``u``)."""
-        pre = self.step_matrix @ np.concatenate([s, u])
+        pre = self._step()(np.concatenate([s, u]))
         pre += self.b
         if self.leak_rate == 1.0:
             return np.tanh(pre)

@@ -25,14 +25,15 @@ warning, and the pool holds the other fifteen models.
 
 from __future__ import annotations
 
+import operator
 import warnings
 from typing import Any, Callable, Sequence
 
 import numpy as np
 import scipy.sparse
 
-from .base import OnlineRegressor, check_array
-from .esn import ESN
+from .base import MAX_ABS_INPUT, OnlineRegressor, check_array
+from .esn import ESN, SparseStep
 from .oesgp import OESGP
 from .rarx import RARX
 
@@ -142,6 +143,13 @@ def _rls_in_place(W: np.ndarray, P: np.ndarray, D: np.ndarray, y: np.ndarray, la
     P *= 0.5
 
 
+def _rows(rows: Sequence[int]) -> slice | list[int]:
+    """``rows`` as a slice when they are consecutive (a cheaper assignment), else the list."""
+    if rows and list(rows) == list(range(rows[0], rows[0] + len(rows))):
+        return slice(rows[0], rows[0] + len(rows))
+    return list(rows)
+
+
 def _pad_index(blocks: Sequence[Sequence[int]], width: int, pad: int) -> np.ndarray:
     """(len(blocks), width) index array: each block's indices, then ``pad``."""
     idx = np.full((len(blocks), width), pad, dtype=np.intp)
@@ -155,14 +163,23 @@ class _Refs:
     (it was updated, reset or restored on its own), and the batch then takes the members' values back."""
 
     def __init__(self) -> None:
-        self.items: list[tuple[Any, str, Any]] = []
+        self.objects: list[Any] = []
+        self.names: list[str] = []
+        self.values: list[Any] = []
+
+    def keep(self, obj: Any, name: str) -> None:
+        """Watch ``obj.name`` as it is now."""
+        self.objects.append(obj)
+        self.names.append(name)
+        self.values.append(getattr(obj, name))
 
     def set(self, obj: Any, name: str, value: Any) -> None:
         setattr(obj, name, value)
-        self.items.append((obj, name, value))
+        self.keep(obj, name)
 
     def stale(self) -> bool:
-        return not all(getattr(o, n) is v for o, n, v in self.items)
+        # identity checks in C loops (map), called at every step
+        return not all(map(operator.is_, map(getattr, self.objects, self.names), self.values))
 
 
 class _LWPRUnion:
@@ -202,13 +219,14 @@ class _LWPRUnion:
             self.refs.set(m, "_store", {k: v[a:a + c] for k, v in store.items()})
             self.refs.set(m, "mean_x", self.mean_x[i])
             self.refs.set(m, "var_x", self.var_x[i])
-            self.refs.items.append((m, "norm_in", m.norm_in))
-            self.refs.items.append((m, "norm_out", m.norm_out))
+            self.refs.keep(m, "norm_in")
+            self.refs.keep(m, "norm_out")
         self.member_of_row = np.repeat(np.arange(M), caps)
         self.local_row = np.concatenate([np.arange(c) for c in caps])
         self.group_offset = self.member_of_row * self.n_out
         self.norm_in = ms[0].norm_in
         self.norm_out = np.stack([m.norm_out for m in ms])
+        self.unit_in, self.unit_out = bool(np.all(self.norm_in == 1.0)), bool(np.all(self.norm_out == 1.0))
         self.cutoff = float(ms[0].cutoff)
 
     @staticmethod
@@ -224,17 +242,23 @@ class _LWPRUnion:
     def predict(self, u: np.ndarray) -> np.ndarray:
         """(n_members, n_out): ``LWPR._predict_normalised`` of every member at once."""
         st = self.store
-        xn = u / self.norm_in
-        q = st["D"] @ (xn * xn) - 2.0 * (st["Dc"] @ xn) + st["cDc"]
-        w = np.exp(-0.5 * np.maximum(q, 0.0))
-        w = w * (((w > self.cutoff) & st["trust"]) if self.cutoff > 0.0 else st["trust"])
-        yk = st["slope"] @ xn + st["icpt"]
+        xn = u if self.unit_in else u / self.norm_in  # a division by 1 changes nothing
+        q = st["D"] @ (xn * xn)
+        q -= 2.0 * (st["Dc"] @ xn)
+        q += st["cDc"]
+        np.maximum(q, 0.0, out=q)
+        q *= -0.5
+        w = np.exp(q, out=q)
+        w *= ((w > self.cutoff) & st["trust"]) if self.cutoff > 0.0 else st["trust"]
+        yk = st["slope"] @ xn
+        yk += st["icpt"]
+        yk *= w
         group = st["out"] + self.group_offset
         n = len(self.members) * self.n_out
         den = np.bincount(group, w, minlength=n)
-        num = np.bincount(group, w * yk, minlength=n)
+        num = np.bincount(group, yk, minlength=n)
         mean = np.divide(num, den, out=np.zeros(n), where=den > 0.0).reshape(len(self.members), self.n_out)
-        return mean * self.norm_out
+        return mean if self.unit_out else mean * self.norm_out
 
     def learn(self, u: np.ndarray, y: np.ndarray) -> None:
         """``LWPR.learn_one`` of every member on the validated sample ``(u, y)``."""
@@ -310,6 +334,8 @@ class ForwardPool:
         self._lwpr_members = lw if lw and _LWPRUnion.compatible([self.members[i] for i in lw]) else []
         batched = set(self._res_rows) | set(self._arx_rows) | set(self._lwpr_members)
         self._one_by_one = [i for i in range(len(self.members)) if i not in batched]
+        self._out_rows = {f: _rows(r) for f, r in (("esn", self._esn_rows), ("gp", self._gp_rows),
+                                                   ("arx", self._arx_rows), ("lwpr", self._lwpr_members))}
         self._fast_predict = {i: getattr(self.members[i], "_predict_checked", self.members[i].predict_one)
                               for i in self._one_by_one}
         self._fast_learn = {i: getattr(self.members[i], "_learn_checked", self.members[i].learn_one)
@@ -339,7 +365,7 @@ class ForwardPool:
             cols = np.where(A.col < k, A.col + a, n + A.col - k)
             parts.append((A.data, A.row + a, cols))
         data, r_idx, c_idx = (np.concatenate(x) for x in zip(*parts))
-        self._A_all = scipy.sparse.csr_matrix((data, (r_idx, c_idx)), shape=(n, n + self.n_features))
+        self._res_step = SparseStep(scipy.sparse.csr_matrix((data, (r_idx, c_idx)), shape=(n, n + self.n_features)))
         self._b_all = np.concatenate([r.b for r in reservoirs])
         self._lr_all = np.concatenate([np.full(k, r.leak_rate) for k, r in zip(sizes, reservoirs)])
         self._keep_all = 1.0 - self._lr_all
@@ -356,7 +382,8 @@ class ForwardPool:
         gps = [self.members[i].gp for i in self._gp_rows]
         self._gp_cap = max([gp.capacity for gp in gps], default=0)
         self._gp_factor = np.array([-0.5 / (gp.length_scale * gp.length_scale) for gp in gps])[:, None]
-        self._gp_signal = np.array([gp.signal_var for gp in gps])[:, None]
+        signal = np.array([gp.signal_var for gp in gps])[:, None]
+        self._gp_signal = None if np.all(signal == 1.0) else signal  # a product with 1 changes nothing
         self._adopt_reservoirs()
 
     def _adopt_reservoirs(self) -> None:
@@ -375,7 +402,7 @@ class ForwardPool:
             refs.set(m, "cov", np.array(m.cov))  # updated in place from now on
             self._esn_work.append(np.empty_like(m.cov))
         M, c, d = len(self._gp_rows), self._gp_cap, self._gp_d
-        self._gp_B = np.zeros((M, c, d))
+        self._gp_B2 = np.zeros((M, c, d))
         self._gp_bsq = np.zeros((M, c))
         self._gp_alpha = np.zeros((M, c, o))
         self._gp_seen: list = [None] * M
@@ -390,8 +417,8 @@ class ForwardPool:
                 continue
             n, d = gp.basis.shape
             if seen is None or seen[1] is not gp.basis:
-                self._gp_B[k, :n, :d] = gp.basis
-                self._gp_B[k, n:] = 0.0
+                np.multiply(gp.basis, -2.0, out=self._gp_B2[k, :n, :d])
+                self._gp_B2[k, n:] = 0.0
                 self._gp_bsq[k, :n] = gp.basis_sq_norm
                 self._gp_bsq[k, n:] = 0.0
             self._gp_alpha[k, :n] = gp.alpha
@@ -461,8 +488,20 @@ class ForwardPool:
         fams = np.array(self.families)
         return {f: np.flatnonzero(fams == f) for f in dict.fromkeys(self.families)}
 
+    def _check_vector(self, v: Any, name: str, n: int) -> np.ndarray:
+        """``check_array(v, name, ndim=1, shape=(n,))``: a finite float copy within ``MAX_ABS_INPUT``.
+
+        One comparison covers NaN, inf and the magnitude of a well-formed input; anything else goes to
+        ``check_array`` for its error message.
+        """
+        if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,):
+            arr = v.copy()
+            if np.abs(arr).max(initial=0.0) <= MAX_ABS_INPUT:
+                return arr
+        return check_array(v, name, ndim=1, shape=(n,), owner="ForwardPool")
+
     def _check_u(self, u: Any) -> np.ndarray:
-        return check_array(u, "u", ndim=1, shape=(self.n_features,), owner="ForwardPool")
+        return self._check_vector(u, "u", self.n_features)
 
     # -- the batched step ------------------------------------------------------------------------
     def _step(self, u: np.ndarray) -> None:
@@ -470,29 +509,33 @@ class ForwardPool:
         out = self._preds
         if self._res_rows:
             s = self._res_state
-            pre = self._A_all @ np.concatenate([s, u])
+            pre = self._res_step(np.concatenate([s, u]))
             pre += self._b_all
             nxt = self._keep_all * s + self._lr_all * np.tanh(pre)
             self._res_next = nxt
             ext = np.concatenate([nxt, (1.0, 0.0)])
             if self._esn_rows:
                 self._esn_phi = phi = ext[self._esn_phi_idx]
-                out[self._esn_rows] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
+                out[self._out_rows["esn"]] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
             if self._gp_rows:
                 self._gp_S = S = ext[self._gp_s_idx]
-                d2 = self._gp_bsq - 2.0 * np.matmul(self._gp_B, S[:, :, None])[:, :, 0] \
-                    + np.einsum("md,md->m", S, S)[:, None]
+                # SparseOnlineGP._k: |b|^2 - 2 b.s + |s|^2 (the stack holds -2 b: a power of two scales exactly)
+                d2 = np.matmul(self._gp_B2, S[:, :, None])[:, :, 0]
+                d2 += self._gp_bsq
+                d2 += np.einsum("md,md->m", S, S)[:, None]
                 np.maximum(d2, 0.0, out=d2)
                 d2 *= self._gp_factor
-                self._gp_k = k = self._gp_signal * np.exp(d2)
-                out[self._gp_rows] = np.matmul(k[:, None, :], self._gp_alpha)[:, 0, :]
+                k = np.exp(d2, out=d2)
+                if self._gp_signal is not None:
+                    k *= self._gp_signal
+                out[self._out_rows["gp"]] = np.matmul(k[:, None, :], self._gp_alpha)[:, 0, :]
         if self._arx_rows:
             nxt = np.concatenate([self._arx_state, u])[self._arx_gather]
             self._arx_next = nxt
             self._arx_phi = phi = np.concatenate([nxt, (1.0, 0.0)])[self._arx_phi_idx]
-            out[self._arx_rows] = np.matmul(phi[:, None, :], self._arx_W)[:, 0, :]
+            out[self._out_rows["arx"]] = np.matmul(phi[:, None, :], self._arx_W)[:, 0, :]
         if self._lwpr is not None:
-            out[self._lwpr_members] = self._lwpr.predict(u)
+            out[self._out_rows["lwpr"]] = self._lwpr.predict(u)
         for i in self._one_by_one:
             out[i] = self._fast_predict[i](u)
         self._pending_u = u
@@ -521,7 +564,7 @@ class ForwardPool:
 
     def learn(self, u: Any, y: Any) -> None:
         u = self._check_u(u)
-        y = check_array(y, "y", ndim=1, shape=(self.n_outputs,), owner="ForwardPool")
+        y = self._check_vector(y, "y", self.n_outputs)
         self._ensure_step(u)
         # the readouts' recursive least squares member by member, each in its own size: the same products
         # as the member's own step, so the same numbers (a zero-padded batch sums in another order, which

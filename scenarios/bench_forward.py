@@ -6,21 +6,25 @@ of :func:`learners.forward_eval.synthetic_arm_sequences` (inputs ``[x, m]`` of 6
 then times, call by call over the next samples (predict, then learn, as in the experiment):
 
 * every member's ``predict_one`` (validation included) and ``learn_one``;
-* the pool's batched ``ForwardPool.predict`` (one validation, one block-diagonal sparse step for all
-  ten reservoirs, the five LWPRs' receptive fields in one set of products) against the same members
-  called one by one, and ``ForwardPool.learn``; the batched
+* the pool's batched ``ForwardPool.predict`` (one validation, one sparse step for all ten reservoirs,
+  one product per family for the readouts, the five LWPRs' receptive fields in one set of products)
+  against the same members called one by one, and ``ForwardPool.learn``; the batched
   prediction again in a test run (no learning between predictions, as on test data);
+* each family batched on its own (a pool of that family's five members), predict and learn;
 * the update of the heterogeneous ensemble's weights (eqs 2-4, ``EnsembleWeights.update``).
 
 Ratios are to baselines measured in the same run: one dense 100-unit ``tanh(W s + W_in u + b)``
 step in plain numpy (the cheapest thing a reservoir model can do per sample), and, when reservoirpy is
 installed, reservoirpy's ``Reservoir.step`` on each ESN's own reservoir (the peer). Per-call times
 are medians (the machine may be shared: a median ignores the calls that were preempted), with the
-means beside them. BLAS runs single-threaded.
+means beside them; the pool's calls are also timed by the process's CPU time, which a preemption
+does not lengthen (a learning step of some milliseconds is often preempted on a loaded machine).
+The load average before and after is part of the result. BLAS runs single-threaded.
 """
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from typing import Any, Callable
@@ -52,6 +56,34 @@ def _time_calls(fn: Callable[[np.ndarray], Any], inputs: np.ndarray) -> np.ndarr
     return out * 1e6
 
 
+def _load_average() -> list[float] | None:
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:  # not available on this platform
+        return None
+
+
+def _family_batched_us(fam: str, n_state: int, n_command: int, U: np.ndarray, Y: np.ndarray, n_warm: int,
+                       seed: int) -> dict:
+    """Median wall and CPU microseconds of ``predict`` and ``learn`` of a pool of one family alone."""
+    pool = build_pool(n_state, n_command, families=(fam,), seed=seed)
+    for u, y in zip(U[:n_warm], Y[:n_warm]):
+        pool.predict(u)
+        pool.learn(u, y)
+    n = len(U) - n_warm
+    t = np.zeros((4, n))
+    for k, (u, y) in enumerate(zip(U[n_warm:], Y[n_warm:])):
+        t0, c0 = time.perf_counter(), time.process_time()
+        pool.predict(u)
+        t1, c1 = time.perf_counter(), time.process_time()
+        pool.learn(u, y)
+        t2, c2 = time.perf_counter(), time.process_time()
+        t[:, k] = t1 - t0, c1 - c0, t2 - t1, c2 - c1
+    med = np.median(t, axis=1) * 1e6
+    return {"n_members": len(pool), "predict_us": float(med[0]), "predict_cpu_us": float(med[1]),
+            "learn_us": float(med[2]), "learn_cpu_us": float(med[3])}
+
+
 def _summary(us: np.ndarray) -> dict:
     return {"median_us": float(np.median(us)), "mean_us": float(np.mean(us))}
 
@@ -80,8 +112,9 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
     """Time the pool's members, the batched pool and the ensemble update (module docstring).
 
     Returns ``per_model`` (name -> predict/learn medians and means in microseconds), ``per_family``
-    (mean over the family's members of the median predict and learn, ratio to the baseline step),
-    ``pool`` (batched predict, one-by-one predict, learn, ensemble update; ratio to the paper's 0.2 ms),
+    (mean over the family's members of the median predict and learn, ratio to the baseline step, and
+    ``batched``: the family's members as one pool), ``pool`` (batched predict, one-by-one predict,
+    learn, CPU times, ensemble update; ratio to the paper's 0.2 ms), ``load_average``,
     ``baseline_step_us``, ``reservoirpy`` (per ESN: its step and ours, or None), ``table``,
     ``extra_tables`` and ``notes``.
     """
@@ -91,6 +124,7 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
     U, Y = synthetic_arm_sequences(n_prim, 20, seed=seed)
     n_state, n_in = Y.shape[1], U.shape[1]
     notes: list[str] = []
+    load_before = _load_average()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         pool = build_pool(n_state, n_in - n_state, seed=seed)
@@ -120,15 +154,17 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
                 learn_us[i, k] = (t2 - t1) * 1e6
         # the batched pool and the ensemble update, on the same samples
         pool_predict, pool_learn, ens_update = np.zeros(n_time), np.zeros(n_time), np.zeros(n_time)
+        pool_predict_cpu, pool_learn_cpu = np.zeros(n_time), np.zeros(n_time)
         for k, (u, y) in enumerate(zip(timed_u, timed_y)):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             preds = pool.predict(u)
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             ens.update(preds, y)
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), time.process_time()
             pool.learn(u, y)
-            t3 = time.perf_counter()
+            t3, c3 = time.perf_counter(), time.process_time()
             pool_predict[k], ens_update[k], pool_learn[k] = (t1 - t0) * 1e6, (t2 - t1) * 1e6, (t3 - t2) * 1e6
+            pool_predict_cpu[k], pool_learn_cpu[k] = (c1 - c0) * 1e6, (c3 - c2) * 1e6
         peer_u = U[n_warm + n_time:n_warm + 2 * n_time]
         # prediction alone (a test run: the state advances, nothing learns), so no update evicts the
         # members' matrices from the cache between two predictions
@@ -139,6 +175,10 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
             pool_only[k] = (time.perf_counter() - t0) * 1e6
             pool.advance(u)
         baseline = _baseline_step_us(n_in, peer_u, seed)
+        fam_u = np.concatenate([U[:n_warm], timed_u])
+        fam_y = np.concatenate([Y[:n_warm], timed_y])
+        batched = {f: _family_batched_us(f, n_state, n_in - n_state, fam_u, fam_y, n_warm, seed)
+                   for f in dict.fromkeys(pool.families)}
         rpy: dict[str, Any] = {}
         for name, m in zip(pool.names, members):
             if name.startswith("esn-"):
@@ -157,11 +197,15 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
             continue
         p = float(np.mean([np.median(predict_us[i]) for i in idx]))
         q = float(np.mean([np.median(learn_us[i]) for i in idx]))
+        b = batched[fam]
         per_family[fam] = {"predict_us": p, "learn_us": q, "predict_over_baseline": p / baseline,
-                           "learn_over_baseline": q / baseline}
+                           "learn_over_baseline": q / baseline, "batched": b,
+                           "batched_predict_over_baseline": b["predict_us"] / baseline,
+                           "batched_learn_over_baseline": b["learn_us"] / baseline}
     one_by_one = predict_us.sum(axis=0)
     pool_res = {"n_members": len(pool), "predict": _summary(pool_predict), "predict_one_by_one": _summary(one_by_one),
                 "predict_without_learning": _summary(pool_only),
+                "predict_cpu": _summary(pool_predict_cpu), "learn_cpu": _summary(pool_learn_cpu),
                 "learn": _summary(pool_learn), "ensemble_update": _summary(ens_update),
                 "predict_over_paper": float(np.median(pool_predict)) / PAPER_POOL_PREDICT_US,
                 "one_by_one_over_batched": float(np.median(one_by_one) / np.median(pool_predict))}
@@ -174,6 +218,14 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
                  "columns": ["family", "predict us", "predict / step", "learn us", "learn / step"],
                  "rows": [[f, round(v["predict_us"], 1), round(v["predict_over_baseline"], 2), round(v["learn_us"], 1),
                            round(v["learn_over_baseline"], 2)] for f, v in per_family.items()]}
+    batched_table = {"title": "per family batched: a pool of the family's members alone, microseconds per call for "
+                              f"all of them (median; ratios to the {baseline:.1f} us step)",
+                     "columns": ["family", "members", "predict us", "predict cpu us", "predict / step", "learn us",
+                                 "learn cpu us", "learn / step"],
+                     "rows": [[f, v["batched"]["n_members"], round(v["batched"]["predict_us"], 1),
+                               round(v["batched"]["predict_cpu_us"], 1), round(v["batched_predict_over_baseline"], 2),
+                               round(v["batched"]["learn_us"], 1), round(v["batched"]["learn_cpu_us"], 1),
+                               round(v["batched_learn_over_baseline"], 2)] for f, v in per_family.items()]}
     pool_table = {"title": f"pool of {len(pool)} (paper 002: all base models predict in under 0.2 ms)",
                   "columns": ["what", "median us", "mean us", "ratio"],
                   "rows": [["pool predict (batched)", round(pool_res["predict"]["median_us"], 1),
@@ -184,18 +236,23 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
                             round(pool_res["predict_without_learning"]["mean_us"], 1),
                             f"{pool_res['predict_without_learning']['median_us'] / PAPER_POOL_PREDICT_US:.2f} x paper's"
                             " 0.2 ms"],
+                           ["pool predict (batched), process CPU time", round(pool_res["predict_cpu"]["median_us"], 1),
+                            round(pool_res["predict_cpu"]["mean_us"], 1),
+                            f"{pool_res['predict_cpu']['median_us'] / PAPER_POOL_PREDICT_US:.2f} x paper's 0.2 ms"],
                            ["pool predict, one by one", round(pool_res["predict_one_by_one"]["median_us"], 1),
                             round(pool_res["predict_one_by_one"]["mean_us"], 1),
                             f"{pool_res['one_by_one_over_batched']:.2f} x batched"],
                            ["pool learn", round(pool_res["learn"]["median_us"], 1),
                             round(pool_res["learn"]["mean_us"], 1), ""],
+                           ["pool learn, process CPU time", round(pool_res["learn_cpu"]["median_us"], 1),
+                            round(pool_res["learn_cpu"]["mean_us"], 1), ""],
                            ["ensemble weights update (eqs 2-4)", round(pool_res["ensemble_update"]["median_us"], 1),
                             round(pool_res["ensemble_update"]["mean_us"], 1), ""]]}
     peer_rows = [[k, v["units"], round(v["ours_step_us"], 1),
                   "-" if v["reservoirpy_step_us"] is None else round(v["reservoirpy_step_us"], 1),
                   "-" if v["reservoirpy_over_ours"] is None else round(v["reservoirpy_over_ours"], 2)]
                  for k, v in rpy.items()]
-    extra = [fam_table, pool_table]
+    extra = [fam_table, batched_table, pool_table]
     if peer_rows:
         extra.append({"title": "reservoir step on the same matrices: ours vs reservoirpy (peer)",
                       "columns": ["model", "units", "ours us", "reservoirpy us", "reservoirpy / ours"],
@@ -204,8 +261,13 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
         notes.append("reservoirpy is not installed: no peer timing (pip install reservoirpy)")
     notes.append(f"synthetic two-link arm babbling stream; {n_warm} samples learned before timing, {n_time} timed; "
                  "medians ignore preempted calls on a shared machine, means include them")
+    load = {"before": load_before, "after": _load_average()}
+    if load_before is not None:
+        notes.append(f"load average (1, 5, 15 min) before {load['before']}, after {load['after']} on "
+                     f"{os.cpu_count()} CPUs")
     return {"benchmark": "forward", "per_model": per_model, "per_family": per_family, "pool": pool_res,
-            "baseline_step_us": baseline, "reservoirpy": rpy, "table": table, "extra_tables": extra, "notes": notes,
+            "baseline_step_us": baseline, "load_average": load, "reservoirpy": rpy, "table": table,
+            "extra_tables": extra, "notes": notes,
             "config": {"seed": seed, "quick": quick, "n_warmup": n_warm, "n_timed": n_time}}
 
 
