@@ -228,6 +228,8 @@ class _LWPRUnion:
         self.norm_out = np.stack([m.norm_out for m in ms])
         self.unit_in, self.unit_out = bool(np.all(self.norm_in == 1.0)), bool(np.all(self.norm_out == 1.0))
         self.cutoff = float(ms[0].cutoff)
+        self.w_gen = np.repeat([float(m.w_gen) for m in ms], self.n_out)
+        self.w_prune = np.repeat([float(m.w_prune) for m in ms], self.n_out)
 
     @staticmethod
     def compatible(members: Sequence[Any]) -> bool:
@@ -260,6 +262,29 @@ class _LWPRUnion:
         mean = np.divide(num, den, out=np.zeros(n), where=den > 0.0).reshape(len(self.members), self.n_out)
         return mean if self.unit_out else mean * self.norm_out
 
+    def _to_add_or_prune(self, w_all: np.ndarray, n_rf: np.ndarray) -> np.ndarray:
+        """The members for which ``LWPR._add_or_prune`` has something to do, from all activations at once.
+
+        A member acts on an output with no field, with no activation above its ``w_gen`` (a new field),
+        or with a second largest activation above its ``w_prune`` (pruning); the others are left as
+        they are, so calling it only for the members found here changes nothing.
+        """
+        valid = np.flatnonzero(self.local_row < n_rf[self.member_of_row])
+        M, n_out = len(self.members), self.n_out
+        group = self.store["out"][valid] + self.group_offset[valid]
+        w = w_all[valid]
+        order = np.lexsort((w, group))  # by group, then by activation: a group's last entry is its maximum
+        count = np.bincount(group, minlength=M * n_out)
+        last = np.cumsum(count) - 1
+        has = count > 0
+        w_max = np.full(M * n_out, -1.0)
+        w_max[has] = w[order[last[has]]]
+        two = count > 1
+        w_sec = np.full(M * n_out, -1.0)
+        w_sec[two] = w[order[last[two] - 1]]
+        act = (~has) | (w_max <= self.w_gen) | (two & (w_sec > self.w_prune))
+        return np.flatnonzero(act.reshape(M, n_out).any(axis=1))
+
     def learn(self, u: np.ndarray, y: np.ndarray) -> None:
         """``LWPR.learn_one`` of every member on the validated sample ``(u, y)``."""
         ms = self.members
@@ -282,8 +307,9 @@ class _LWPRUnion:
             ms[0]._update_fields(g, xn, yn[self.member_of_row[act], g["out"]], w_all[act], dx[act])
             for key in self._updated:
                 st[key][act] = g[key]
-        for i, (m, a, k) in enumerate(zip(ms, self.offsets, n_rf.tolist())):
-            m._add_or_prune(xn, yn[i], w_all[a:a + k])
+        for i in self._to_add_or_prune(w_all, n_rf).tolist():
+            a, k = self.offsets[i], int(n_rf[i])
+            ms[i]._add_or_prune(xn, yn[i], w_all[a:a + k])
         if self.refs.stale():  # a member outgrew its rows
             self.adopt()
 
