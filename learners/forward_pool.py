@@ -15,6 +15,11 @@ length scales, LWPR's ``init_D``) assume inputs of that order.
 LWPR lives in ``learners.lwpr``; when that module cannot be imported its family is left out with a
 warning, and the pool holds the other fifteen models.
 
+The pool computes each family as one batch (:class:`ForwardPool`): one sparse product steps all ten
+reservoirs, one product per family gives the readouts, the LWPRs' receptive fields sit in one store.
+Its states and learned parameters equal those of the members run one by one bit for bit, and its
+predictions equal theirs to round-off (the stacked readouts sum in another order).
+
 >>> import numpy as np
 >>> pool = build_pool(2, 1, families=("esn", "rarx"), seed=0)
 >>> pool.names[:2], len(pool)
