@@ -308,7 +308,7 @@ class _LWPRUnion:
         w_all = np.exp(-0.5 * np.einsum("kd,kd->k", st["D"], dx * dx))
         act = np.flatnonzero((self.local_row < n_rf[self.member_of_row]) & (w_all > self._min_activation))
         if act.size:
-            g = {key: st[key][act] for key in self._gathered}
+            g = {key: np.take(st[key], act, axis=0) for key in self._gathered}  # take: half of [act]'s time
             ms[0]._update_fields(g, xn, yn[self.member_of_row[act], g["out"]], w_all[act], dx[act])
             for key in self._updated:
                 st[key][act] = g[key]

@@ -307,7 +307,7 @@ class LWPR(OnlineRegressor):
         w_all = np.exp(-0.5 * np.einsum("kd,kd->k", st["D"][:K], dx * dx))
         act = np.flatnonzero(w_all > UPDATE_MIN_ACTIVATION)
         if act.size:
-            g = {key: st[key][act] for key in _GATHERED}
+            g = {key: np.take(st[key], act, axis=0) for key in _GATHERED}  # take: faster than st[key][act]
             self._update_fields(g, xn, yn[g["out"]], w_all[act], dx[act])
             for key in _UPDATED:
                 st[key][act] = g[key]
