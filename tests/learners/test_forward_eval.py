@@ -268,3 +268,19 @@ def test_pool_takes_back_members_changed_on_their_own():
         for m in twin.members:
             m.learn_one(u, y)
     _assert_same_members(pool, twin)
+
+
+def test_pool_pads_reservoirs_and_gp_bases_of_different_sizes():
+    settings = {**SMALL, "oesgp_units": [6, 8, 10, 12, 14], "oesgp_capacity": [5, 8, 10, 12, 15],
+                "rarx_na": [3, 1, 2, 1, 2], "rarx_nb": [1, 3, 1, 1, 2]}
+    pool = build_pool(4, 2, settings, families=("oesgp", "rarx", "esn"), seed=2)
+    twin = build_pool(4, 2, settings, families=("oesgp", "rarx", "esn"), seed=2)
+    U, Y = synthetic_arm_sequences(5, 20, seed=8)
+    for u, y in zip(U, Y):
+        np.testing.assert_allclose(pool.predict(u), np.stack([m.predict_one(u) for m in twin.members]),
+                                   rtol=0, atol=1e-12)
+        pool.learn(u, y)
+        for m in twin.members:
+            m.learn_one(u, y)
+    assert [len(m.gp.basis) for m in pool.members[:5]] == [5, 8, 10, 12, 15]  # every basis full, removals ran
+    _assert_same_members(pool, twin)
