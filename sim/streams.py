@@ -130,20 +130,38 @@ class CorruptionState:
         self._noise_rng, self._drift_rng, self._dropout_rng = rng.spawn(3)
         self._drift: np.ndarray | None = None
         self._last: np.ndarray | None = None
+        self._settings_of: Corruption | None = None
+
+    def _settings(self) -> tuple:
+        # the settings as arrays and which stages are on, resolved once per corruption (a stream applies
+        # them to every chunk; resolving them per call cost more than the arithmetic on a chunk)
+        c = self.corruption
+        if self._settings_of is not c:
+            quantum = _as_float_array(c.quantum)
+            quantum_on = np.asarray(quantum) > 0
+            self._resolved = (_as_float_array(c.bias), _as_float_array(c.drift_std_per_sqrt_s),
+                              bool(np.any(_as_float_array(c.drift_std_per_sqrt_s))),
+                              _as_float_array(c.noise_std), bool(np.any(_as_float_array(c.noise_std))),
+                              None if c.saturation is None else (_as_float_array(c.saturation[0]),
+                                                                 _as_float_array(c.saturation[1])),
+                              quantum, bool(np.any(quantum)), bool(np.all(quantum_on)), quantum_on,
+                              np.where(quantum_on, quantum, 1.0), float(c.dropout_prob))
+            self._settings_of = c
+        return self._resolved
 
     def apply(self, values: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Corrupt the next ``values`` (T, *shape) at ``t_s`` (T,); returns (corrupted, fresh mask)."""
-        c = self.corruption
+        (bias, drift_std, drift_on, noise_std, noise_on, saturation, quantum, quantum_any, quantum_all,
+         quantum_on, quantum_div, dropout_prob) = self._settings()
         values = np.asarray(values, dtype=float)
         t_s = np.asarray(t_s, dtype=float)
         n = values.shape[0]
         if t_s.shape != (n,):
             raise ValueError(f"CorruptionState.apply: t_s has shape {t_s.shape}, expected ({n},)")
-        out = values + _as_float_array(c.bias)
+        out = values + bias
         if n == 0:
             return out, np.ones(0, dtype=bool)
-        drift_std = _as_float_array(c.drift_std_per_sqrt_s)
-        if np.any(drift_std):
+        if drift_on:
             prev_t = self._drift_t if self._drift is not None else t_s[0]
             dt = np.diff(np.concatenate([[prev_t], t_s]))
             steps = self._drift_rng.standard_normal(values.shape) * (
@@ -156,18 +174,18 @@ class CorruptionState:
             self._drift = drift[-1].copy()
             self._drift_t = float(t_s[-1])
             out = out + drift
-        noise_std = _as_float_array(c.noise_std)
-        if np.any(noise_std):
+        if noise_on:
             out = out + self._noise_rng.standard_normal(values.shape) * noise_std
-        if c.saturation is not None:
-            out = np.clip(out, _as_float_array(c.saturation[0]), _as_float_array(c.saturation[1]))
-        quantum = _as_float_array(c.quantum)
-        if np.any(quantum):
-            q = np.where(np.asarray(quantum) > 0, quantum, 1.0)
-            out = np.where(np.asarray(quantum) > 0, np.round(out / q) * q, out)
+        if saturation is not None:
+            out = np.clip(out, saturation[0], saturation[1])
+        if quantum_any:
+            if quantum_all:
+                out = np.round(out / quantum_div) * quantum_div
+            else:
+                out = np.where(quantum_on, np.round(out / quantum_div) * quantum_div, out)
         valid = np.ones(n, dtype=bool)
-        if c.dropout_prob > 0:
-            valid = self._dropout_rng.random(n) >= c.dropout_prob
+        if dropout_prob > 0:
+            valid = self._dropout_rng.random(n) >= dropout_prob
             if self._last is None:
                 valid[0] = True  # the first reading of a run always arrives; there is nothing to hold before it
             held = np.concatenate([self._last[None], out]) if self._last is not None else out

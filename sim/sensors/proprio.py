@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..streams import backward_difference
 from .base import PhysicsChunk, Sensor, sensor_slice
 
 __all__ = ["ProprioSensor"]
@@ -49,24 +48,43 @@ class ProprioSensor(Sensor):
 
     def sample(self, chunk: PhysicsChunk) -> "StreamData":  # noqa: F821
         instants = self.instants(chunk)
-        q_true = chunk.qpos[:, self.qpos_idx]
+        idx = self.step_index(chunk, instants)
         q_sensed = chunk.qpos[:, self.enc_qpos_idx]
-        # the encoder is read (and quantised, noisy) at the DSP rate, before differentiation
+        # the encoder is read (and quantised, noisy) at the DSP rate, before differentiation; every step
+        # is corrupted (drift, noise and held values run per step) but only the sampled steps' DSP
+        # outputs are evaluated: the zero-order hold reads nothing else
         q_enc, _ = self.corruption.apply(q_sensed, chunk.t_s)
         if self.derivatives == "numerical":
-            full = np.vstack([self._history, q_enc])
-            qd_full = backward_difference(full, self.window, self.dt_s)
-            qdd_full = backward_difference(qd_full, self.window, self.dt_s)
+            full = np.concatenate([self._history, q_enc]) if len(self._history) else q_enc
             k = self._history.shape[0]
+            qd, qdd = self._differences(full, k + idx)
             # the differences of the next chunk reach 2 windows back
             self._history = full[-(2 * self.window + 1):]
-            steps = np.hstack([q_enc, qd_full[k:], qdd_full[k:]])
+            value = np.hstack([q_enc[idx], qd, qdd])
         else:
-            steps = np.hstack([q_enc, chunk.qvel[:, self.enc_dof_idx], chunk.qacc[:, self.enc_dof_idx]])
-        truth_steps = np.hstack([q_true, chunk.qvel[:, self.dof_idx], chunk.qacc[:, self.dof_idx]])
+            value = np.hstack([q_enc[idx], chunk.qvel[idx][:, self.enc_dof_idx], chunk.qacc[idx][:, self.enc_dof_idx]])
+        rows = chunk.state[idx]
+        nq = self.model.nq
+        truth = np.hstack([rows[:, 1 + self.qpos_idx], rows[:, 1 + nq + self.dof_idx],
+                           chunk.qacc[idx][:, self.dof_idx]])
         if self.effort_idx is not None:
-            effort = chunk.sensordata[:, self.effort_idx]
-            steps = np.hstack([steps, effort])
-            truth_steps = np.hstack([truth_steps, effort])
-        idx = self.step_index(chunk, instants)
-        return self.stream_data(instants, steps[idx], truth_steps[idx], np.ones(len(instants), dtype=bool))
+            effort = chunk.sensordata[idx][:, self.effort_idx]
+            value = np.hstack([value, effort])
+            truth = np.hstack([truth, effort])
+        return self.stream_data(instants, value, truth, np.ones(len(instants), dtype=bool))
+
+    def _differences(self, x: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First and second backward differences of ``x`` at ``rows``, as
+        ``backward_difference(backward_difference(x, W, dt), W, dt)[rows]`` gives them (paper 003,
+        eq. 1.1, applied twice), computed on the rows those values reach only."""
+        if x.shape[0] <= 1:
+            zeros = np.zeros((len(rows), x.shape[1]))
+            return zeros, zeros.copy()
+        w = self.window
+        lag = np.minimum(rows, w)
+        inner = np.concatenate([rows, rows - lag])      # the first differences the second one takes
+        inner_lag = np.minimum(inner, w)
+        denom = (np.where(inner_lag > 0, inner_lag, 1) * self.dt_s)[:, None]
+        qd = (x[inner] - x[inner - inner_lag]) / denom
+        m = len(rows)
+        return qd[:m], (qd[:m] - qd[m:]) / denom[:m]
