@@ -234,6 +234,7 @@ class Run:
         self._record_k: int | None = None
         self._rec_data: mujoco.MjData | None = None
         self._warned: dict[str, int] = {}
+        self._rollout = None
         self.done = False
         nm = self.model.nmocap
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
@@ -314,33 +315,49 @@ class Run:
             target[...] = value.reshape(shape)
         self.done = bool(action.done)
 
-    def _controls(self, t: np.ndarray, commands, applied_wrench) -> np.ndarray:
+    def _controls(self, t: np.ndarray, commands, applied_wrench, xfrc: bool = True) -> np.ndarray:
+        """The rollout's control rows: ctrl, then (with ``xfrc``) the applied wrenches, then mocap targets."""
         n = len(t)
         m, d = self.model, self.data
+        width = m.nu + (m.nbody * 6 if xfrc else 0) + m.nmocap * 7
+        out = np.empty((n, width))
         if commands is not None:
-            ctrl = np.asarray(commands(t), dtype=float).reshape(n, m.nu)
+            out[:, :m.nu] = np.asarray(commands(t), dtype=float).reshape(n, m.nu)
         else:
-            ctrl = np.broadcast_to(d.ctrl, (n, m.nu))
-        if applied_wrench is not None:
-            xfrc = np.asarray(applied_wrench(t), dtype=float).reshape(n, m.nbody * 6)
-        else:
-            xfrc = np.broadcast_to(d.xfrc_applied.reshape(-1), (n, m.nbody * 6))
-        parts = [ctrl, xfrc]
+            out[:, :m.nu] = d.ctrl
+        col = m.nu
+        if xfrc:
+            if applied_wrench is not None:
+                out[:, col:col + m.nbody * 6] = np.asarray(applied_wrench(t), dtype=float).reshape(n, m.nbody * 6)
+            else:
+                out[:, col:col + m.nbody * 6] = d.xfrc_applied.reshape(-1)
+            col += m.nbody * 6
         if m.nmocap:
-            parts += [np.broadcast_to(d.mocap_pos.reshape(-1), (n, m.nmocap * 3)),
-                      np.broadcast_to(d.mocap_quat.reshape(-1), (n, m.nmocap * 4))]
-        return np.hstack(parts)
+            out[:, col:col + m.nmocap * 3] = d.mocap_pos.reshape(-1)
+            out[:, col + m.nmocap * 3:] = d.mocap_quat.reshape(-1)
+        return out
 
     def _roll(self, n: int, commands, applied_wrench) -> None:
         model = self.model
         t = (self._step + np.arange(n)) * self.dt_s
-        controls = self._controls(t, commands, applied_wrench)
-        states, sensordata = rollout.rollout(model, self.data, self._state[None], controls[None],
-                                             control_spec=self._control_spec, initial_warmstart=self._warmstart[None])
-        states, sensordata = states[0], sensordata[0]
-        pre = np.vstack([self._state[None], states[:-1]])
+        # without applied wrenches the rollout's own zero xfrc_applied is the same physics, and each step
+        # sets (and copies) nbody x 6 fewer numbers
+        xfrc = applied_wrench is not None or bool(self.data.xfrc_applied.any())
+        controls = self._controls(t, commands, applied_wrench, xfrc)
+        spec = self._control_spec if xfrc else self._control_spec & ~int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+        # row 0: the state the chunk starts from; rows 1..n: the states the rollout reaches (written in
+        # place, so the states each step started from are a view, not a stacked copy)
+        track = np.empty((n + 1, self._state.shape[0]))
+        track[0] = self._state
+        sensordata = np.empty((n, model.nsensordata))
+        if self._rollout is None:
+            self._rollout = rollout.Rollout(nthread=0)
+        self._rollout.rollout([model], [self.data], self._state[None], controls[None], control_spec=spec,
+                              skip_checks=True, nstep=n, initial_warmstart=self._warmstart[None],
+                              state=track[1:][None], sensordata=sensordata[None])
+        states, pre = track[1:], track[:-1]
         nq, nv = model.nq, model.nv
-        qacc = (states[:, 1 + nq:1 + nq + nv] - pre[:, 1 + nq:1 + nq + nv]) / self.dt_s
+        qacc = np.diff(track[:, 1 + nq:1 + nq + nv], axis=0) / self.dt_s
         self._check_physics(t, states)
         chunk = PhysicsChunk(model, t, float((self._step + n) * self.dt_s), pre, sensordata,
                              controls[:, :model.nu], qacc)
@@ -397,7 +414,7 @@ class Run:
         if len(part) == 0 or not self.check_stability:
             return
         value = np.asarray(part.value)
-        if value.dtype.kind != "f":
+        if value.dtype.kind != "f" or np.isfinite(value).all():
             return
         valid = np.asarray(part.valid, dtype=bool)
         finite = np.isfinite(value.reshape(len(part), -1)).all(axis=1)

@@ -106,7 +106,9 @@ class Sensor:
     def step_index(chunk: PhysicsChunk, instants: np.ndarray) -> np.ndarray:
         """Row of the chunk whose state a sample at each instant sees (the step at or just before it)."""
         idx = np.searchsorted(chunk.t_s, instants + TIME_TOLERANCE_S, side="right") - 1
-        return np.clip(idx, 0, chunk.n - 1)
+        # in place: np.clip's argument checks cost more than the clipping of a chunk's indices
+        np.maximum(idx, 0, out=idx)
+        return np.minimum(idx, chunk.n - 1, out=idx)
 
     def stream_data(self, instants: np.ndarray, value: np.ndarray, truth: np.ndarray,
                     valid: np.ndarray) -> StreamData:

@@ -8,6 +8,8 @@ names only a force sensor (``options["torque_sensor"] = None``).
 
 from __future__ import annotations
 
+import numpy as np
+
 from .base import PhysicsChunk, Sensor, sensor_slice
 
 __all__ = ["WrenchSensor"]
@@ -23,9 +25,14 @@ class WrenchSensor(Sensor):
         names = [force] + ([torque] if torque else [])
         self.idx = sensor_slice(scene.model, *names, owner=f"stream {spec.name!r}")
         self.channels = ["fx", "fy", "fz"] + (["tx", "ty", "tz"] if torque else [])
+        # adjacent sensors (the usual force-then-torque pair) are one slice of sensordata: one gather per chunk
+        adjacent = len(self.idx) and np.array_equal(self.idx, np.arange(self.idx[0], self.idx[0] + len(self.idx)))
+        self._columns = slice(int(self.idx[0]), int(self.idx[0]) + len(self.idx)) if adjacent else self.idx
 
     def sample(self, chunk: PhysicsChunk):
         instants = self.instants(chunk)
-        truth = chunk.sensordata[self.step_index(chunk, instants)][:, self.idx]
+        rows = self.step_index(chunk, instants)
+        truth = chunk.sensordata[rows, self._columns] if isinstance(self._columns, slice) else \
+            chunk.sensordata[rows][:, self._columns]
         value, valid = self.corruption.apply(truth, instants)
         return self.stream_data(instants, value, truth, valid)
