@@ -14,10 +14,18 @@ Measured: the testbed's run (``sim.run.Run``) with every non-image stream on (pr
 differentiation and wrench at 1 kHz, corrupted), and with the camera streams (depth, vision) on at
 their default rates. Ratios are steps per second of a measured run over steps per second of the
 baseline named in the row; the real-time factor is simulated over wall-clock seconds.
+
+Each time is the best of several repeats, and the repeats of a baseline and of the runs compared with it
+alternate (baseline, run, baseline, run, ...), so a change of the machine's load during the bench
+slows both alike rather than one of them. Every renderer draws a frame before the timing starts: the
+first frames of a new context (shader compilation) are not a cost any later frame pays. The load
+average before and after is reported: on a shared machine the ratios are what carries over, not the
+steps per second.
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import mujoco
@@ -31,12 +39,25 @@ from sim.streams import sample_instants
 
 
 def _best_of(fn, repeats: int) -> float:
-    best = np.inf
+    return _best_of_each({"fn": fn}, repeats)["fn"]
+
+
+def _best_of_each(fns: dict, repeats: int) -> dict[str, float]:
+    """Best wall-clock time of each function over ``repeats`` rounds, the functions alternating within a round."""
+    best = {name: np.inf for name in fns}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return best
+
+
+def _load_average() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:   # not every platform reports one
+        return float("nan")
 
 
 def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
@@ -99,17 +120,22 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
                 else:
                     renderers[name].centroid(rdata, "head_cam", hand)
 
-    raw_s = _best_of(raw_step, repeats)
-    rollout_s = _best_of(raw_rollout, repeats)
-    renders_s = _best_of(bare_renders, max(1, repeats - 1))
+    for name in cams:   # a context's first frames compile its shaders: not a per-frame cost
+        mujoco.mj_setState(model, rdata, states[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(model, rdata)
+        renderers[name].depth(rdata, "head_cam")
+        renderers[name].centroid(rdata, "head_cam", hand)
+    # the cheap runs get more repeats: a 2-core machine shared with other work needs them for a stable best
+    plain = _best_of_each({"raw": raw_step, "rollout": raw_rollout, "testbed": streamed(no_images)}, 3 * repeats)
+    imaged = _best_of_each({"renders": bare_renders, "testbed": streamed(with_images)}, repeats + 1)
+    raw_s, rollout_s, renders_s = plain["raw"], plain["rollout"], imaged["renders"]
     rows = [{"scene": "identify", "run": "raw mj_step (baseline)", "seconds": raw_s, "baseline_s": raw_s},
             {"scene": "identify", "run": "raw rollout", "seconds": rollout_s, "baseline_s": raw_s},
-            {"scene": "identify", "run": "testbed run, no images", "seconds": _best_of(streamed(no_images), repeats),
-             "baseline_s": raw_s},
+            {"scene": "identify", "run": "testbed run, no images", "seconds": plain["testbed"], "baseline_s": raw_s},
             {"scene": "identify", "run": "raw rollout + bare renders (camera baseline)",
              "seconds": rollout_s + renders_s, "baseline_s": rollout_s + renders_s},
             {"scene": "identify", "run": "testbed run, depth+vision 10 Hz",
-             "seconds": _best_of(streamed(with_images), max(1, repeats - 1)), "baseline_s": rollout_s + renders_s}]
+             "seconds": imaged["testbed"], "baseline_s": rollout_s + renders_s}]
     for row in rows:
         row["steps"] = n
         row["steps_per_s"] = n / row["seconds"]
@@ -153,8 +179,10 @@ def _bench_grasp(repeats: int, seed: int) -> list[dict]:
 def run_bench(seed: int = 0, quick: bool = False) -> dict:
     duration_s = 4.0 if quick else 10.0
     repeats = 2 if quick else 3
+    load_before = _load_average()
     rows = _bench_arm(duration_s, repeats, seed)
     rows.extend(_bench_grasp(repeats, seed))
+    load_after = _load_average()
     by_run = {r["run"]: r for r in rows}
     plain = by_run["testbed run, no images"]
     cams = by_run["testbed run, depth+vision 10 Hz"]
@@ -164,10 +192,13 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
              f"({'meets' if cams['ratio_to_baseline'] >= 0.8 else 'misses'} the 0.8 aim)",
              f"babble-sized run with every arm stream at {cams['realtime_factor']:.1f}x real time "
              f"({'meets' if cams['realtime_factor'] >= 15 else 'misses'} the 15x aim; rendering dominates, "
-             "software OpenGL here)"]
-    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time; grasp: one episode; "
-                      f"best of {repeats})",
+             "software OpenGL here)",
+             f"1-minute load average {load_before:.2f} before the bench, {load_after:.2f} after "
+             f"({os.cpu_count()} CPUs)"]
+    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {3 * repeats} "
+                      f"without images, {repeats + 1} with; grasp: one episode, best of {repeats})",
              "columns": ["scene", "run", "steps/s", "ratio to baseline", "x real time"],
              "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_baseline"], r["realtime_factor"]]
                       for r in rows]}
-    return {"benchmark": "sim", "rows": rows, "table": table, "notes": notes}
+    return {"benchmark": "sim", "rows": rows, "table": table, "notes": notes,
+            "load_average": {"before": load_before, "after": load_after}}
