@@ -13,7 +13,8 @@ Baselines measured in the same run, on the same scene and the same commands:
 Measured: the testbed's run (``sim.run.Run``) with every non-image stream on (proprio with DSP
 differentiation and wrench at 1 kHz, corrupted), and with the camera streams (depth, vision) on at
 their default rates. Ratios are steps per second of a measured run over steps per second of the
-baseline named in the row; the real-time factor is simulated over wall-clock seconds.
+baseline named in the row, from wall-clock time and (for the identify rows) from the process's CPU
+time; the real-time factor is simulated over wall-clock seconds.
 
 Each time is the best of several repeats, and the repeats of a baseline and of the runs compared with it
 alternate (baseline, run, baseline, run, ...), so a change of the machine's load during the bench
@@ -39,18 +40,22 @@ from sim.streams import sample_instants
 
 
 def _best_of(fn, repeats: int) -> float:
-    return _best_of_each({"fn": fn}, repeats)["fn"]
+    return _best_of_each({"fn": fn}, repeats)[0]["fn"]
 
 
-def _best_of_each(fns: dict, repeats: int) -> dict[str, float]:
-    """Best wall-clock time of each function over ``repeats`` rounds, the functions alternating within a round."""
-    best = {name: np.inf for name in fns}
+def _best_of_each(fns: dict, repeats: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Best wall-clock and best CPU time (s) of each function over ``repeats`` rounds, the functions
+    alternating within a round. CPU time is the process's, all threads (the software renderer's too):
+    what other work on the machine changes least."""
+    wall = {name: np.inf for name in fns}
+    cpu = {name: np.inf for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             fn()
-            best[name] = min(best[name], time.perf_counter() - t0)
-    return best
+            wall[name] = min(wall[name], time.perf_counter() - t0)
+            cpu[name] = min(cpu[name], time.process_time() - c0)
+    return wall, cpu
 
 
 def _load_average() -> float:
@@ -126,20 +131,28 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
         renderers[name].depth(rdata, "head_cam")
         renderers[name].centroid(rdata, "head_cam", hand)
     # the cheap runs get more repeats: a 2-core machine shared with other work needs them for a stable best
-    plain = _best_of_each({"raw": raw_step, "rollout": raw_rollout, "testbed": streamed(no_images)}, 3 * repeats)
-    imaged = _best_of_each({"renders": bare_renders, "testbed": streamed(with_images)}, repeats + 1)
+    plain, plain_cpu = _best_of_each({"raw": raw_step, "rollout": raw_rollout, "testbed": streamed(no_images)},
+                                     3 * repeats)
+    imaged, imaged_cpu = _best_of_each({"renders": bare_renders, "testbed": streamed(with_images)}, 2 * repeats + 1)
     raw_s, rollout_s, renders_s = plain["raw"], plain["rollout"], imaged["renders"]
-    rows = [{"scene": "identify", "run": "raw mj_step (baseline)", "seconds": raw_s, "baseline_s": raw_s},
-            {"scene": "identify", "run": "raw rollout", "seconds": rollout_s, "baseline_s": raw_s},
-            {"scene": "identify", "run": "testbed run, no images", "seconds": plain["testbed"], "baseline_s": raw_s},
+    raw_cpu, camera_cpu = plain_cpu["raw"], plain_cpu["rollout"] + imaged_cpu["renders"]
+    rows = [{"scene": "identify", "run": "raw mj_step (baseline)", "seconds": raw_s, "baseline_s": raw_s,
+             "cpu_s": raw_cpu, "baseline_cpu_s": raw_cpu},
+            {"scene": "identify", "run": "raw rollout", "seconds": rollout_s, "baseline_s": raw_s,
+             "cpu_s": plain_cpu["rollout"], "baseline_cpu_s": raw_cpu},
+            {"scene": "identify", "run": "testbed run, no images", "seconds": plain["testbed"], "baseline_s": raw_s,
+             "cpu_s": plain_cpu["testbed"], "baseline_cpu_s": raw_cpu},
             {"scene": "identify", "run": "raw rollout + bare renders (camera baseline)",
-             "seconds": rollout_s + renders_s, "baseline_s": rollout_s + renders_s},
+             "seconds": rollout_s + renders_s, "baseline_s": rollout_s + renders_s,
+             "cpu_s": camera_cpu, "baseline_cpu_s": camera_cpu},
             {"scene": "identify", "run": "testbed run, depth+vision 10 Hz",
-             "seconds": imaged["testbed"], "baseline_s": rollout_s + renders_s}]
+             "seconds": imaged["testbed"], "baseline_s": rollout_s + renders_s,
+             "cpu_s": imaged_cpu["testbed"], "baseline_cpu_s": camera_cpu}]
     for row in rows:
         row["steps"] = n
         row["steps_per_s"] = n / row["seconds"]
         row["ratio_to_baseline"] = row["baseline_s"] / row["seconds"]
+        row["cpu_ratio_to_baseline"] = row["baseline_cpu_s"] / row["cpu_s"]
         row["realtime_factor"] = duration_s / row["seconds"]
     return rows
 
@@ -193,12 +206,15 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
              f"babble-sized run with every arm stream at {cams['realtime_factor']:.1f}x real time "
              f"({'meets' if cams['realtime_factor'] >= 15 else 'misses'} the 15x aim; rendering dominates, "
              "software OpenGL here)",
+             f"by CPU time (less sensitive to other work on the machine): without images "
+             f"{plain['cpu_ratio_to_baseline']:.2f} of raw mj_step, with cameras {cams['cpu_ratio_to_baseline']:.2f} "
+             "of raw rollout + bare renders",
              f"1-minute load average {load_before:.2f} before the bench, {load_after:.2f} after "
              f"({os.cpu_count()} CPUs)"]
     table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {3 * repeats} "
-                      f"without images, {repeats + 1} with; grasp: one episode, best of {repeats})",
-             "columns": ["scene", "run", "steps/s", "ratio to baseline", "x real time"],
-             "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_baseline"], r["realtime_factor"]]
-                      for r in rows]}
+                      f"without images, {2 * repeats + 1} with; grasp: one episode, best of {repeats})",
+             "columns": ["scene", "run", "steps/s", "ratio to baseline", "ratio by CPU time", "x real time"],
+             "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_baseline"],
+                       r.get("cpu_ratio_to_baseline", float("nan")), r["realtime_factor"]] for r in rows]}
     return {"benchmark": "sim", "rows": rows, "table": table, "notes": notes,
             "load_average": {"before": load_before, "after": load_after}}

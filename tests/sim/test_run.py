@@ -234,3 +234,77 @@ def test_controller_receives_note_events_only_after_their_latency():
     assert heard[-1] == 1 and heard[0] == 0
     with pytest.raises(KeyError, match="no events"):
         run.observations().events("proprio")
+
+
+def _step_rows(trace_t_s, sample_t_s):
+    """The physics step whose starting state a sample at each instant reads (the step at or before it)."""
+    return np.searchsorted(trace_t_s, sample_t_s + 1e-9, side="right") - 1
+
+
+@pytest.mark.parametrize("chunk_s, cuts", [(0.5, (0.9,)), (0.03, (0.0005, 0.002, 0.4137, 0.9))])
+def test_proprio_samples_are_the_dsp_differences_of_the_whole_corrupted_encoder_trace(chunk_s, cuts):
+    """The stream samples (zero-order hold at 50 Hz) the backward differences of paper 003, eq. 1.1,
+    applied twice to the encoder corrupted at every physics step: whatever the chunks (shorter than the
+    two windows the differences reach back, or longer), every sample equals that run-long computation."""
+    from sim.scenes import build_identify_scene
+    from sim.streams import CorruptionState, backward_difference
+
+    scene = build_identify_scene(np.random.default_rng(0), series_elastic=True)   # encoders on the motor side
+    specs = scene.stream_specs(["proprio.noise_std=0.002", "proprio.drift_std_per_sqrt_s=0.01", "proprio.window=9"],
+                               disabled=("depth", "vision"))
+    moves = _moves(scene)
+    run = Run(scene, specs, rng=np.random.default_rng(4), chunk_s=chunk_s)
+    for cut in cuts:
+        run.advance(cut, commands=lambda t: moves.commands(t, "position"))
+    tr = run.trace()
+    got = run.samples("proprio")
+
+    spec = specs["proprio"]
+    child = dict(zip(sorted(specs), np.random.default_rng(4).spawn(len(specs))))["proprio"]
+    encoders = scene.joint_qpos_indices(scene.info["encoder_joints"])
+    q_enc, _ = CorruptionState(spec.corruption, child).apply(tr["qpos"][:, encoders], tr["t"])
+    dt = scene.model.opt.timestep
+    qd = backward_difference(q_enc, 9, dt)
+    qdd = backward_difference(qd, 9, dt)
+    rows = _step_rows(tr["t"], got.t_s)
+    assert len(rows) == 45 and rows[0] == 0
+    np.testing.assert_array_equal(got.value, np.hstack([q_enc, qd, qdd])[rows])
+    links, dofs = scene.joint_qpos_indices(), scene.joint_dof_indices()
+    np.testing.assert_array_equal(got.truth, np.hstack([tr["qpos"][:, links], tr["qvel"][:, dofs],
+                                                        tr["qacc"][:, dofs]])[rows])
+
+
+def test_run_physics_is_a_plain_mj_step_loop_of_the_same_commands():
+    """The trace (state each step starts from, sensor readings, accelerations) is bit for bit what a
+    hand-written mj_step loop gives under the same commands, over chunks and advances; applied wrenches
+    of zero (sent to the rollout every step) give the same physics as none."""
+    import mujoco
+
+    scene = _arm()
+    moves = _moves(scene)
+    model = scene.model
+    n = 700
+    t = np.arange(n) * model.opt.timestep
+    ctrl = moves.commands(t, "position")
+    data = scene.make_data()
+    qpos, sensordata, qvel = [], [], []
+    for k in range(n):
+        qpos.append(data.qpos.copy())
+        qvel.append(data.qvel.copy())
+        data.ctrl[:] = ctrl[k]
+        mujoco.mj_step(model, data)
+        sensordata.append(data.sensordata.copy())
+    qvel.append(data.qvel.copy())
+
+    def cmd(tt):
+        return moves.commands(tt, "position")
+
+    for wrench in (None, lambda tt: np.zeros((len(tt), model.nbody, 6))):
+        run = Run(scene, {}, rng=np.random.default_rng(0), chunk_s=0.25)
+        run.advance(0.3137, commands=cmd, applied_wrench=wrench)
+        run.advance(n * model.opt.timestep, commands=cmd, applied_wrench=wrench)
+        tr = run.trace()
+        np.testing.assert_array_equal(tr["qpos"], np.array(qpos))
+        np.testing.assert_array_equal(tr["sensordata"], np.array(sensordata))
+        np.testing.assert_array_equal(tr["qacc"], np.diff(np.array(qvel), axis=0) / model.opt.timestep)
+        np.testing.assert_array_equal(run.data.qpos, data.qpos)
