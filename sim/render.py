@@ -101,10 +101,36 @@ class CameraRenderer:
         finally:
             self._renderer.disable_segmentation_rendering()
 
+    def _colour_codes(self, data: mujoco.MjData, camera: str | int) -> np.ndarray:
+        """(H, W) uint32: the segmentation pass's colour code of each pixel, ``segid + 1`` of the scene geom
+        drawn there (0: nothing). The same pass and readback as :meth:`segmentation`, without mapping every
+        pixel to its object."""
+        self._update(data, camera)
+        flags = self._renderer.scene.flags
+        saved = flags.copy()
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            rgb = self._renderer.render()
+        finally:
+            np.copyto(flags, saved)
+        # the code is r + 256 g + 65536 b: the three bytes and a zero read as one little-endian integer
+        padded = np.zeros(rgb.shape[:2] + (4,), dtype=np.uint8)
+        padded[..., :3] = rgb
+        return padded.view("<u4")[..., 0]
+
     def centroid(self, data: mujoco.MjData, camera: str | int, geom_ids: np.ndarray) -> tuple[np.ndarray, int]:
         """Pixel centroid (u right, v down) of the given geoms and how many pixels they cover."""
-        seg = self.segmentation(data, camera)
-        mask = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 0], geom_ids)
+        codes = self._colour_codes(data, camera)
+        scene = self._renderer.scene
+        wanted = {int(i) for i in np.asarray(geom_ids).ravel()}
+        geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+        # a lookup from colour code to "one of the geoms"; codes past the scene's geoms are not among them
+        lut = np.zeros(scene.ngeom + 2, dtype=bool)
+        for g in scene.geoms[:scene.ngeom]:
+            if g.segid != -1 and g.objtype == geom and g.objid in wanted:
+                lut[g.segid + 1] = True
+        mask = lut.take(codes, mode="clip")
         count = int(mask.sum())
         if count == 0:
             return np.array([np.nan, np.nan]), 0

@@ -91,3 +91,35 @@ def test_shared_renderer_without_shadows_draws_the_same_geometry_faster_to_build
     a, b = plain.rgb(data, "head_cam").astype(int), shadowed.rgb(data, "head_cam").astype(int)
     assert np.abs(a - b).max() > 0                              # the shadows are what differs
     assert scene.model.vis.quality.shadowsize > 0               # the model is left as it was
+
+
+def test_centroid_is_that_of_the_geoms_pixels_in_the_segmentation():
+    """The centroid reads the segmentation pass's colour codes without mapping each pixel to its object:
+    it must find exactly the pixels the object map (``segmentation``) gives to the geoms, partly in view
+    or not at all, and for geoms that are not the hand's."""
+    scene = build_identify_scene(np.random.default_rng(0))
+    model = scene.model
+    data = scene.make_data()
+    cam = CameraRenderer(model, width=96, height=72)
+    qidx = scene.joint_qpos_indices()
+    names = [model.geom(i).name or "" for i in range(model.ngeom)]
+    groups = [np.array([i for i, n in enumerate(names) if n.startswith("hand")]),
+              np.array([i for i, n in enumerate(names) if n.startswith(("forearm", "upper"))]),
+              np.array([0, model.ngeom - 1]), np.array([], dtype=int)]   # the floor and a hidden collision geom
+    counts = []
+    for pose in ([-0.6, 0.6, 0.3, 0.8], [-0.2, 0.1, -0.4, 1.2], [1.5, -0.5, 1.0, 0.2], [-1.0, 1.2, 0.6, 0.4]):
+        data.qpos[qidx] = pose
+        mujoco.mj_forward(model, data)
+        seg = cam.segmentation(data, "head_cam")
+        for ids in groups:
+            mask = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 0], ids)
+            uv, count = cam.centroid(data, "head_cam", ids)
+            assert count == int(mask.sum())
+            counts.append(count)
+            if count:
+                rows, cols = np.nonzero(mask)
+                np.testing.assert_array_equal(uv, [cols.mean(), rows.mean()])
+            else:
+                assert np.all(np.isnan(uv))
+    cam.close()
+    assert min(counts) == 0 and max(counts) > 50
