@@ -20,6 +20,11 @@ def test_bench_sim_reports_ratios_for_every_scene(tmp_path):
     cam = next(r for r in rows if r["run"].startswith("testbed run, depth"))
     base = next(r for r in rows if r["run"].startswith("raw rollout + bare renders"))
     assert cam["baseline_s"] == base["seconds"]
+    # the same ratios by the process's CPU time, against the same baselines
+    assert cam["baseline_cpu_s"] == base["cpu_s"]
+    for r in rows:
+        if r["scene"] == "identify":
+            assert abs(r["cpu_ratio_to_baseline"] - r["baseline_cpu_s"] / r["cpu_s"]) < 1e-9
 
 
 def test_bench_learners_covers_every_learner(tmp_path):
