@@ -132,7 +132,7 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
         renderers[name].centroid(rdata, "head_cam", hand)
     # the cheap runs get more repeats: a 2-core machine shared with other work needs them for a stable best
     plain, plain_cpu = _best_of_each({"raw": raw_step, "rollout": raw_rollout, "testbed": streamed(no_images)},
-                                     3 * repeats)
+                                     10 * repeats)
     imaged, imaged_cpu = _best_of_each({"renders": bare_renders, "testbed": streamed(with_images)}, 2 * repeats + 1)
     raw_s, rollout_s, renders_s = plain["raw"], plain["rollout"], imaged["renders"]
     raw_cpu, camera_cpu = plain_cpu["raw"], plain_cpu["rollout"] + imaged_cpu["renders"]
@@ -211,7 +211,7 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
              "of raw rollout + bare renders",
              f"1-minute load average {load_before:.2f} before the bench, {load_after:.2f} after "
              f"({os.cpu_count()} CPUs)"]
-    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {3 * repeats} "
+    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {10 * repeats} "
                       f"without images, {2 * repeats + 1} with; grasp: one episode, best of {repeats})",
              "columns": ["scene", "run", "steps/s", "ratio to baseline", "ratio by CPU time", "x real time"],
              "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_baseline"],
