@@ -144,15 +144,15 @@ class CorruptionState:
                               _as_float_array(c.noise_std), bool(np.any(_as_float_array(c.noise_std))),
                               None if c.saturation is None else (_as_float_array(c.saturation[0]),
                                                                  _as_float_array(c.saturation[1])),
-                              quantum, bool(np.any(quantum)), bool(np.all(quantum_on)), quantum_on,
+                              bool(np.any(quantum)), bool(np.all(quantum_on)), quantum_on,
                               np.where(quantum_on, quantum, 1.0), float(c.dropout_prob))
             self._settings_of = c
         return self._resolved
 
     def apply(self, values: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Corrupt the next ``values`` (T, *shape) at ``t_s`` (T,); returns (corrupted, fresh mask)."""
-        (bias, drift_std, drift_on, noise_std, noise_on, saturation, quantum, quantum_any, quantum_all,
-         quantum_on, quantum_div, dropout_prob) = self._settings()
+        (bias, drift_std, drift_on, noise_std, noise_on, saturation, quantum_any, quantum_all, quantum_on,
+         quantum_div, dropout_prob) = self._settings()
         values = np.asarray(values, dtype=float)
         t_s = np.asarray(t_s, dtype=float)
         n = values.shape[0]
