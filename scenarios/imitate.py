@@ -69,6 +69,10 @@ def default_config() -> dict:
         # reuse babbling saved as .npz (babble --scene keyboard --set keyboard.save_npz=...)
         "babbling_path": "",
         "stream_overrides": [],
+        # viewpoint experiment (not the iCub's head): move the eye camera to camera_eye_m (world, m) and aim it
+        # at camera_target_m; null keeps the model's left eye at (0.07, 0.034, 0.932) aimed at (0.27, 0.25, 0.47)
+        "camera_eye_m": None,
+        "camera_target_m": None,
     }
 
 
@@ -177,6 +181,52 @@ def _summary(trials) -> dict:
             "mse_std": {k: float(np.nanstd(mse[:, i])) for i, k in enumerate(("vision_x", "vision_y", "touch"))}}
 
 
+def _placement(trials) -> dict:
+    """Per demonstrated note over trials: the fingertip at first contact and at the hover before (evaluation only)."""
+    out = {}
+    for i, note in enumerate(trials[0].notes_demonstrated if trials else []):
+        ps = [t.placement[i] for t in trials if i < len(t.placement)]
+        con = [p["contact"] for p in ps if p["contact"] is not None]
+        hov = [p["hover"] for p in ps if p["hover"] is not None]
+
+        def stat(rows, key):
+            v = np.array([r[key] for r in rows], dtype=float)
+            return {"mean": float(np.mean(v)), "std": float(np.std(v))} if v.size else None
+
+        out[str(note)] = {"trials": len(ps), "touched": len(con),
+                          "within_clearance": int(sum(c["within_clearance"] for c in con)),
+                          "contact_lateral_mm": stat(con, "lateral_mm"),
+                          "contact_image_error_px": stat(con, "image_error_px"),
+                          "hover_along_ray_mm": stat(hov, "along_ray_mm"),
+                          "hover_across_ray_mm": stat(hov, "across_ray_mm"),
+                          "hover_lateral_mm": stat(hov, "lateral_mm"),
+                          "hover_image_error_px": stat(hov, "image_error_px"),
+                          "ray_key_row_component": stat(hov, "ray_key_row_component")}
+    return out
+
+
+def _placement_note(placement: dict) -> str:
+    from sim.imitation import LATERAL_CLEARANCE_M
+
+    parts = []
+    for note, p in placement.items():
+        if not p["touched"]:
+            parts.append(f"{note}: never touched")
+            continue
+        h, c = p["hover_along_ray_mm"], p["contact_lateral_mm"]
+        lat, px_h, px_c = (p["hover_lateral_mm"]["mean"], p["hover_image_error_px"]["mean"],
+                           p["contact_image_error_px"]["mean"])
+        parts.append(f"{note}: at the hover before the press the fingertip was {h['mean']:.1f} +- {h['std']:.1f} mm "
+                     f"along the eye's line of sight from the demonstrator's (lateral {lat:+.1f} mm) with the hand "
+                     f"image {px_h:.1f} px off; at first contact {c['mean']:+.1f} +- {c['std']:.1f} mm across the key "
+                     f"row (image {px_c:.1f} px off), {p['within_clearance']}/{p['touched']} within the "
+                     f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours")
+    ray = next((p["ray_key_row_component"]["mean"] for p in placement.values() if p["ray_key_row_component"]), None)
+    tail = (f"; the line of sight from the left eye to these keys runs {ray:.2f} along the key row, so a hand "
+            f"pose that matches the image but sits deeper along it lands on a neighbour" if ray is not None else "")
+    return "fingertip placement (forward kinematics of the encoders, evaluation only): " + "; ".join(parts) + tail
+
+
 def _record(rec, demo, trials, image_size) -> None:
     if not rec.enabled:
         return
@@ -255,7 +305,15 @@ def run(config: dict, ctx: RunContext) -> dict:
         constrained_joints(config["constrain"])  # names the valid choices
     notes = [int(n) for n in config["notes"]]
     rng_scene, rng_seeds = ctx.rng.spawn(2)
-    scene = build_keyboard_scene(rng_scene)
+    view = {}
+    if config["camera_eye_m"] is not None:
+        view["camera_eye_m"] = config["camera_eye_m"]
+    if config["camera_target_m"] is not None:
+        view["camera_target_m"] = config["camera_target_m"]
+    if view and config["babbling_path"]:
+        raise ConfigError("imitate: babbling_path holds babbling seen from the model's eye; with camera_eye_m or "
+                          "camera_target_m set, leave babbling_path empty so the run babbles with the moved camera")
+    scene = build_keyboard_scene(rng_scene, **view)
     Demonstrator(scene, notes)  # a note off the keyboard or out of reach fails here, before any work
     started = time.perf_counter()
     n_prim = int(config["primitives"])
@@ -289,7 +347,9 @@ def run(config: dict, ctx: RunContext) -> dict:
                                    "reference": demo.reference.tolist(), "t_s": demo.t_s.tolist()},
                  "babbling": {k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note",
                                                         "notes")},
-                 "timing_s": {"babbling": babble_s, "forward_ensemble": forward_s}}
+                 "timing_s": {"babbling": babble_s, "forward_ensemble": forward_s},
+                 "viewpoint": {"camera_eye_m": config["camera_eye_m"], "camera_target_m": config["camera_target_m"],
+                               "icub_left_eye": not view}}
     notes_out: list[str] = []
     missing = [n for n in notes if n not in heard_babbling]
     if missing:
@@ -333,6 +393,11 @@ def run(config: dict, ctx: RunContext) -> dict:
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
+    out["placement"] = _placement(trials)
+    out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
+                                       "contact_lateral_mm": p["contact_lateral_mm"],
+                                       "hover_along_ray_mm": p["hover_along_ray_mm"]}
+                                   for n, p in out["placement"].items()}
     _record(ctx.recorder, demo, trials[:n_keep], experience.image_size)
     rows = [[f"constrain {config['constrain']}", f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
@@ -374,6 +439,7 @@ def run(config: dict, ctx: RunContext) -> dict:
                          f"or before the target: the hand's image matches the demonstration while the fingertip is "
                          f"laterally off, the image does not fix the hand's orientation), {len(short)} missed or "
                          f"reordered a note; heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
+    notes_out.append(_placement_note(out["placement"]))
     if s["successes_all_notes"] != s["successes"]:
         notes_out.append(f"counting also the notes sounded by Algorithm 1's exploration primitives, "
                          f"{s['successes_all_notes']}/{s['trials']} trials succeed")

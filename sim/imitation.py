@@ -74,7 +74,7 @@ from .sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, 
 __all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Experience",
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
            "merge_repeats", "constrained_joints", "DirectInverse", "fit_direct_inverse", "direct_training_set",
-           "babbling_states", "STATE_NAMES", "STEP_COLUMNS"]
+           "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M"]
 
 #: ``--constrain`` choices and the joints they hold (paper 002, Figs 11 and 13: q0 and q2)
 CONSTRAINTS: dict[str, tuple[str, ...]] = {
@@ -626,6 +626,81 @@ class Imitator:
         self._pending_columns = keep
 
 
+# -- where the fingertip went (evaluation only) ---------------------------------------------------
+
+#: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
+#: presses the key below its neighbours' tops without touching them: the key pitch (23.5 mm) minus the
+#: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.keyboard)
+LATERAL_CLEARANCE_M = 0.0235 - 0.011 - 0.007
+
+
+def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], joint_ranges: np.ndarray,
+                        image_size: Sequence[float]) -> list[dict]:
+    """Per demonstrated note: where the imitator's fingertip was when it first touched, and at the hover before.
+
+    Evaluation only, never seen by the imitator: the fingertip and the hand centre are computed by
+    forward kinematics of the encoder reading logged with each step (``x``), the key's centre line and
+    the demonstrator's hover point from the scene. For press ``i`` (the ``i``-th interval where
+    p* = 1): ``contact`` is the first step whose reference is in the interval (or the settle steps
+    after it) with the hand touching; ``lateral_mm`` its fingertip's offset across the key row from
+    the key's centre line (world y, + toward the lower neighbour), ``image_error_px`` the hand image
+    error then. ``hover`` is the last step before the interval: the fingertip's offset from the
+    demonstrator's hover point split along the eye camera's line of sight to that point and across
+    it, and the image error (px) of the hand there. ``within_clearance``: |lateral| <=
+    :data:`LATERAL_CLEARANCE_M`.
+    """
+    import mujoco
+
+    from .keyboard import HOVER_M, key_press_point
+
+    model = scene.model
+    data = mujoco.MjData(model)
+    qi = scene.joint_qpos_indices()
+    ranges = np.asarray(joint_ranges, dtype=float)
+    site = scene.info["fingertip_site"]
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)  # camera poses
+    cam = data.cam("head_cam").xpos.copy()
+    w, h = (float(v) for v in image_size)
+
+    def tip(xn):
+        data.qpos[qi] = ranges[:, 0] + np.asarray(xn[:len(ARM_JOINTS)]) * (ranges[:, 1] - ranges[:, 0])
+        mujoco.mj_kinematics(model, data)
+        return data.site(site).xpos.copy()
+
+    def image_px(s):
+        return float(np.hypot((s["x"][4] - s["reference"][0]) * w, (s["x"][5] - s["reference"][1]) * h))
+
+    out = []
+    k_of = np.searchsorted(demo.t_s, [a for a, _ in demo.press_intervals_s])
+    k_end = np.searchsorted(demo.t_s, [b for _, b in demo.press_intervals_s], side="right")
+    for i, note in enumerate(demo.notes_asked[:len(demo.press_intervals_s)]):
+        press = key_press_point(scene, note)
+        hover_pt = key_press_point(scene, note, depth_m=-HOVER_M)
+        ka, kb = int(k_of[i]), int(k_end[i])
+        last = kb + (int(k_of[i + 1]) - kb if i + 1 < len(k_of) else len(demo.t_s)) // 2
+        entry: dict = {"note": int(note), "contact": None, "hover": None}
+        contact = next((s for s in steps if ka <= s["k"] < last and s["x"][6] > 0.5), None)
+        if contact is not None:
+            ft = tip(contact["x"])
+            lat = float(ft[1] - press[1])
+            entry["contact"] = {"k": int(contact["k"]), "t_s": float(contact["t_s"]), "fingertip_m": ft.tolist(),
+                                "lateral_mm": lat * 1e3, "within_clearance": abs(lat) <= LATERAL_CLEARANCE_M,
+                                "image_error_px": image_px(contact)}
+        before = [s for s in steps if s["k"] < ka]
+        if before:
+            s = before[-1]
+            d = tip(s["x"]) - hover_pt
+            ray = (hover_pt - cam) / np.linalg.norm(hover_pt - cam)
+            along = float(d @ ray)
+            entry["hover"] = {"k": int(s["k"]), "offset_mm": (d * 1e3).tolist(), "along_ray_mm": along * 1e3,
+                              "across_ray_mm": float(np.linalg.norm(d - along * ray)) * 1e3,
+                              "lateral_mm": float(d[1]) * 1e3, "image_error_px": image_px(s),
+                              "ray_key_row_component": float(abs(ray[1]))}
+        out.append(entry)
+    return out
+
+
 # -- a trial --------------------------------------------------------------------------------------
 
 @dataclass
@@ -634,7 +709,9 @@ class TrialResult:
 
     ``steps``: per imitation step the reference, the state the command was computed from (``x``), the
     state reached (``x_reached``), ``e_r``, ``e_p``, the command, the neighbours found and the
-    confidences. ``errors``: per step the vision error (Euclidean, normalised image units), the touch
+    confidences. ``placement``: per demonstrated note, the fingertip at first contact and at the hover
+    before it (:func:`fingertip_placement`, evaluation only). ``errors``: per step the vision error
+    (Euclidean, normalised image units), the touch
     error |p* - p| and the constrained joints' error (normalised, Euclidean; None without constraint).
     """
 
@@ -652,6 +729,7 @@ class TrialResult:
     steps: list[dict] = field(repr=False)
     errors: dict = field(repr=False)
     events: list[dict] = field(repr=False)
+    placement: list[dict] = field(repr=False, default_factory=list)
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
 
@@ -669,6 +747,7 @@ class TrialResult:
                                              "n_explorations", "n_columns_added", "duration_s")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
+        out["placement"] = self.placement
         if with_steps:
             out["steps"] = self.steps
             out["events"] = self.events
@@ -750,6 +829,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     def exploring(t):
         return any(a - _TOL_S <= t < b for a, b in imitator.explorations)
 
+    placement = fingertip_placement(scene, demo, imitator.steps, experience.joint_ranges, experience.image_size)
     played = merge_repeats([e.note for e in on if not exploring(e.t_s)])
     exploring_notes = [int(e.note) for e in on if exploring(e.t_s)]
     steps = imitator.steps
@@ -761,5 +841,5 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         errors=_errors(steps, len(joints)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
+        placement=placement, touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())

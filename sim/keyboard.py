@@ -187,8 +187,13 @@ def add_finger(spec: mujoco.MjSpec) -> list[str]:
 
 def build_keyboard_scene(rng: np.random.Generator, *, pivot_x_m: float = 0.35, lowest_key_y_m: float = 0.4425,
                          key_top_z_m: float = 0.47, camera_target_m: Iterable[float] = (0.27, 0.25, 0.47),
-                         light_jitter: float = 0.0, home_note: int = 64) -> Scene:
-    """The arm before the keyboard (see the module docstring); ``rng`` draws the light jitter only."""
+                         light_jitter: float = 0.0, home_note: int = 64,
+                         camera_eye_m: Iterable[float] | None = None) -> Scene:
+    """The arm before the keyboard (see the module docstring); ``rng`` draws the light jitter only.
+
+    ``camera_eye_m``: move the eye camera there (world, m) instead of the model's iCub left eye, for
+    experiments on the viewpoint; it still looks at ``camera_target_m``.
+    """
     spec = load_spec(model_path("arm4", "scene.xml"))
     home_values, home_ctrl = _take_home_key(spec)
     set_actuator_mode(spec, "position")
@@ -219,6 +224,11 @@ def build_keyboard_scene(rng: np.random.Generator, *, pivot_x_m: float = 0.35, l
                    pos=[pivot_x_m + 0.06, lowest_key_y_m - span_y / 2, (top_z - 0.03) / 2],
                    rgba=[0.35, 0.3, 0.25, 1])
     cam = spec.camera("head_cam")
+    if camera_eye_m is not None:
+        eye = np.asarray(list(camera_eye_m), dtype=float)
+        if eye.shape != (3,) or not np.all(np.isfinite(eye)):
+            raise ConfigError(f"camera_eye_m must be three finite numbers (m), got {list(camera_eye_m)!r}")
+        cam.pos = eye
     cam.quat = look_at_quat(np.asarray(cam.pos, dtype=float), np.asarray(list(camera_target_m), dtype=float))
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
     cam.fovy = 60.0

@@ -195,3 +195,79 @@ def test_settle_steps_after_the_last_reference_point_keep_their_own_tracking_err
     assert [s["e_r"] is not None for s in imitator.steps] == [True] * 7 + [False]
     for s in imitator.steps[4:7]:
         np.testing.assert_allclose(s["e_r"][:2], np.asarray(goal[4:6]) - np.asarray(s["x_reached"])[4:6], atol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def keyboard_scene():
+    from sim.keyboard import build_keyboard_scene
+
+    return build_keyboard_scene(np.random.default_rng(0))
+
+
+def _step(k, q, ranges, touch, reference):
+    xn = (np.asarray(q) - ranges[:, 0]) / (ranges[:, 1] - ranges[:, 0])
+    return {"k": k, "t_s": 0.2 * k, "x": [*xn, reference[0], reference[1] + 0.01, touch], "reference": list(reference)}
+
+
+def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_the_line_of_sight(keyboard_scene):
+    from sim.imitation import LATERAL_CLEARANCE_M, Demonstration, fingertip_placement
+    from sim.keyboard import _key_targets
+
+    scene = keyboard_scene
+    ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+    t = np.arange(10) * 0.2
+    demo = Demonstration(reference=np.zeros((10, 3)), t_s=t, notes=[64], notes_asked=[64], duration_s=1.8,
+                         vision_t_s=t, vision_uv=np.zeros((10, 2)), press_intervals_s=[(1.0, 1.4)])
+    hover_64, press_64 = _key_targets(scene, 64)
+    hover_65, press_65 = _key_targets(scene, 65)
+    ref = (0.5, 0.5, 0.0)
+    # at the hover before the press the fingertip is the demonstrator's; it touches first at k = 6
+    on_key = [_step(k, hover_64, ranges, 0.0, ref) for k in range(5)] + \
+             [_step(5, press_64, ranges, 0.0, ref), _step(6, press_64, ranges, 1.0, ref)]
+    p = fingertip_placement(scene, demo, on_key, ranges, (320, 240))[0]
+    assert p["note"] == 64 and p["contact"]["k"] == 6 and p["hover"]["k"] == 4
+    assert abs(p["contact"]["lateral_mm"]) < 1.0 and p["contact"]["within_clearance"]
+    assert abs(p["hover"]["along_ray_mm"]) < 1.0 and p["hover"]["across_ray_mm"] < 1.0
+    assert p["contact"]["image_error_px"] == pytest.approx(0.01 * 240)
+    # the same press one key higher (F4, 23.5 mm toward -y): outside the clearance, sign toward -y
+    off_key = on_key[:5] + [_step(6, press_65, ranges, 1.0, ref)]
+    p = fingertip_placement(scene, demo, off_key, ranges, (320, 240))[0]
+    assert p["contact"]["lateral_mm"] == pytest.approx(-23.5, abs=1.0)
+    assert not p["contact"]["within_clearance"] and LATERAL_CLEARANCE_M == pytest.approx(0.0055)
+    # a hover 20 mm further along the eye's line of sight shows up as such, not across it
+    hover_pt = np.array(_key_targets(scene, 64)[0])
+    import mujoco
+
+    d = mujoco.MjData(scene.model)
+    mujoco.mj_kinematics(scene.model, d)
+    mujoco.mj_camlight(scene.model, d)
+    cam = d.cam("head_cam").xpos.copy()
+    from sim.keyboard import HOVER_M, fingertip_ik, key_press_point
+
+    aim = key_press_point(scene, 64, depth_m=-HOVER_M)
+    ray = (aim - cam) / np.linalg.norm(aim - cam)
+    deeper = fingertip_ik(scene, aim + 0.02 * ray, q_init=hover_pt)
+    moved = [_step(k, deeper, ranges, 0.0, ref) for k in range(5)]
+    p = fingertip_placement(scene, demo, moved, ranges, (320, 240))[0]
+    assert p["contact"] is None
+    assert p["hover"]["along_ray_mm"] == pytest.approx(20.0, abs=1.0) and p["hover"]["across_ray_mm"] < 1.0
+    assert p["hover"]["lateral_mm"] == pytest.approx(20.0 * ray[1], abs=1.0)
+
+
+def test_the_eye_camera_can_be_moved_for_viewpoint_experiments():
+    import mujoco
+
+    from sim.keyboard import build_keyboard_scene
+
+    eye, target = (0.07, 0.21, 0.932), (0.27, 0.21, 0.47)
+    scene = build_keyboard_scene(np.random.default_rng(0), camera_eye_m=eye, camera_target_m=target)
+    d = mujoco.MjData(scene.model)
+    mujoco.mj_kinematics(scene.model, d)
+    mujoco.mj_camlight(scene.model, d)
+    cam = d.cam("head_cam")
+    np.testing.assert_allclose(cam.xpos, eye, atol=1e-12)
+    forward = -cam.xmat.reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(forward, (np.subtract(target, eye)) / np.linalg.norm(np.subtract(target, eye)),
+                               atol=1e-9)
+    with pytest.raises(ConfigError, match="camera_eye_m"):
+        build_keyboard_scene(np.random.default_rng(0), camera_eye_m=(0.1, 0.2))
