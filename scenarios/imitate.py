@@ -173,6 +173,7 @@ def _summary(trials) -> dict:
     mse = np.array([[t.mse()[k] for k in ("vision_x", "vision_y", "touch")] for t in trials])
     return {"trials": len(trials), "successes": int(sum(t.success for t in trials)),
             "successes_all_notes": int(sum(t.success_all_notes for t in trials)),
+            "demonstrated_in_order": int(sum(t.demonstrated_in_order for t in trials)),
             "empty_searches": int(sum(t.empty_searches for t in trials)),
             "explorations": int(sum(t.n_explorations for t in trials)),
             "notes_played": [t.notes_played for t in trials],
@@ -391,6 +392,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     out["timing_s"]["trials"] = trials_s
     out["summary"] = {"successes": s["successes"], "trials": s["trials"], "paper_successes": list(PAPER_SUCCESSES),
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
+                      "demonstrated_in_order": s["demonstrated_in_order"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
     out["placement"] = _placement(trials)
@@ -440,6 +442,10 @@ def run(config: dict, ctx: RunContext) -> dict:
                          f"laterally off, the image does not fix the hand's orientation), {len(short)} missed or "
                          f"reordered a note; heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
     notes_out.append(_placement_note(out["placement"]))
+    if s["demonstrated_in_order"] != s["successes"]:
+        notes_out.append(f"{s['demonstrated_in_order']}/{s['trials']} trials sounded the demonstrated notes in order "
+                         f"when other notes are allowed besides them (not counted as successes: the sound then "
+                         f"differs from the demonstration's)")
     if s["successes_all_notes"] != s["successes"]:
         notes_out.append(f"counting also the notes sounded by Algorithm 1's exploration primitives, "
                          f"{s['successes_all_notes']}/{s['trials']} trials succeed")

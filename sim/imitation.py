@@ -123,7 +123,8 @@ class Demonstration:
     ``reference`` (n_target, 3): hand u / width, v / height and the touch reference p* at each point;
     ``t_s`` (n_target,): the demonstration time of each point; ``notes``: the note-ons the
     demonstrator's sound stream heard (repeats merged; the ground truth); ``vision_t_s`` /
-    ``vision_uv``: the raw demonstrated vision samples (normalised); ``press_intervals_s``: where p* = 1.
+    ``vision_uv``: the raw demonstrated vision samples (normalised); ``press_intervals_s``: where p* = 1;
+    ``hover_end_s``: when the demonstrator, settled at the hover point above each key, started to press.
     """
 
     reference: np.ndarray
@@ -134,6 +135,7 @@ class Demonstration:
     vision_t_s: np.ndarray
     vision_uv: np.ndarray
     press_intervals_s: list[tuple[float, float]]
+    hover_end_s: list[float] = field(default_factory=list)
 
     @property
     def n_target(self) -> int:
@@ -191,7 +193,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
                               f"{result.notes_played}: no ground truth to imitate")
     return Demonstration(reference=ref, t_s=t_ref, notes=heard, notes_asked=[int(n) for n in notes],
                          duration_s=float(end_s), vision_t_s=np.asarray(vis.t_s[ok]), vision_uv=uv[ok],
-                         press_intervals_s=intervals)
+                         press_intervals_s=intervals, hover_end_s=list(starts["press"]))
 
 
 # -- the forward model ----------------------------------------------------------------------------
@@ -644,7 +646,8 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     p* = 1): ``contact`` is the first step whose reference is in the interval (or the settle steps
     after it) with the hand touching; ``lateral_mm`` its fingertip's offset across the key row from
     the key's centre line (world y, + toward the lower neighbour), ``image_error_px`` the hand image
-    error then. ``hover`` is the last step before the interval: the fingertip's offset from the
+    error then. ``hover`` is the last step whose reference point precedes the demonstrator's press from
+    its hover point (``hover_end_s``; the interval's start without it): the fingertip's offset from the
     demonstrator's hover point split along the eye camera's line of sight to that point and across
     it, and the image error (px) of the hand there. ``within_clearance``: |lateral| <=
     :data:`LATERAL_CLEARANCE_M`.
@@ -687,7 +690,8 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
             entry["contact"] = {"k": int(contact["k"]), "t_s": float(contact["t_s"]), "fingertip_m": ft.tolist(),
                                 "lateral_mm": lat * 1e3, "within_clearance": abs(lat) <= LATERAL_CLEARANCE_M,
                                 "image_error_px": image_px(contact)}
-        before = [s for s in steps if s["k"] < ka]
+        k_hover = ka if i >= len(demo.hover_end_s) else int(np.searchsorted(demo.t_s, demo.hover_end_s[i], "right"))
+        before = [s for s in steps if s["k"] < min(k_hover, ka)]
         if before:
             s = before[-1]
             d = tip(s["x"]) - hover_pt
@@ -707,6 +711,9 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
 class TrialResult:
     """One trial: notes heard (imitating / exploring), success, counts, the per-step log.
 
+    ``success``: the note-ons heard while imitating (repeats merged) are the demonstrated ones;
+    ``demonstrated_in_order``: they contain the demonstrated ones in order, other notes allowed (a
+    neighbour sounded with the target fails ``success`` but not this).
     ``steps``: per imitation step the reference, the state the command was computed from (``x``), the
     state reached (``x_reached``), ``e_r``, ``e_p``, the command, the neighbours found and the
     confidences. ``placement``: per demonstrated note, the fingertip at first contact and at the hover
@@ -730,6 +737,7 @@ class TrialResult:
     errors: dict = field(repr=False)
     events: list[dict] = field(repr=False)
     placement: list[dict] = field(repr=False, default_factory=list)
+    demonstrated_in_order: bool = False
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
 
@@ -743,7 +751,8 @@ class TrialResult:
 
     def to_json(self, with_steps: bool = True) -> dict:
         out = {k: getattr(self, k) for k in ("seed", "notes_played", "notes_exploring", "notes_demonstrated",
-                                             "success", "success_all_notes", "empty_searches", "n_steps",
+                                             "success", "success_all_notes", "demonstrated_in_order",
+                                             "empty_searches", "n_steps",
                                              "n_explorations", "n_columns_added", "duration_s")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
@@ -765,6 +774,12 @@ def _errors(steps: list[dict], n_constrained: int) -> dict:
         touch.append(float(abs(e[2])))
         prop.append(float(np.linalg.norm(e[3:])) if n_constrained else None)
     return {"vision": vis, "touch": touch, "proprio": prop}
+
+
+def _in_order(wanted: list[int], heard: list[int]) -> bool:
+    """True when ``wanted`` occurs in ``heard`` in order, other notes allowed between and around."""
+    it = iter(heard)
+    return all(any(n == h for h in it) for n in wanted)
 
 
 def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *, seed: int,
@@ -836,6 +851,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     return TrialResult(
         seed=int(seed), notes_played=played, notes_exploring=exploring_notes, notes_demonstrated=list(demo.notes),
         success=played == list(demo.notes), success_all_notes=merge_repeats([e.note for e in on]) == list(demo.notes),
+        demonstrated_in_order=_in_order(list(demo.notes), played),
         empty_searches=int(imitator.empty_searches), n_steps=len(steps), n_explorations=len(imitator.explorations),
         n_columns_added=int(imitator.n_columns_added), duration_s=float(run.now_s), steps=steps,
         errors=_errors(steps, len(joints)),
