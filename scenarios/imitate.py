@@ -9,6 +9,15 @@ scene's streams, each from the home pose with its own copy of S, A and the ensem
 (drawn up front). A trial succeeds when the note-ons heard while imitating (repeats merged) equal the
 demonstrated ones. See :mod:`sim.imitation` for the controller and every choice the paper leaves open.
 
+``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
+encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
+the key row at first contact against the 5.5 mm that clears the neighbouring keys, and its offset from
+the demonstrator's at the hover before the press, along and across the eye camera's line of sight. One
+camera image fixes the hand only up to that line: from the iCub's left eye the played keys lie about
+50 degrees to the side, so the line runs 0.3-0.4 along the key row and a hand that matches the image
+while sitting deeper along it lands on a neighbour. ``--set camera_eye_m=[x,y,z]`` (with
+``camera_target_m``) moves the eye for a viewpoint experiment; that is not the iCub's head.
+
 Results: successes beside the paper's 45/50, ``summary.empty_searches`` (an empty range search is no
 error: the arm holds still and it is counted), the error per modality over the reference points
 (mean and std over trials, Fig. 11), the per-step log of the first trials (demonstrated vs executed
@@ -70,9 +79,9 @@ def default_config() -> dict:
         "babbling_path": "",
         "stream_overrides": [],
         # viewpoint experiment (not the iCub's head): move the eye camera to camera_eye_m (world, m) and aim it
-        # at camera_target_m; null keeps the model's left eye at (0.07, 0.034, 0.932) aimed at (0.27, 0.25, 0.47)
-        "camera_eye_m": None,
-        "camera_target_m": None,
+        # at camera_target_m; [] keeps the model's left eye at (0.07, 0.034, 0.932) aimed at (0.27, 0.25, 0.47)
+        "camera_eye_m": [],
+        "camera_target_m": [],
     }
 
 
@@ -217,8 +226,10 @@ def _placement_note(placement: dict) -> str:
         h, c = p["hover_along_ray_mm"], p["contact_lateral_mm"]
         lat, px_h, px_c = (p["hover_lateral_mm"]["mean"], p["hover_image_error_px"]["mean"],
                            p["contact_image_error_px"]["mean"])
+        across = p["hover_across_ray_mm"]["mean"]
         parts.append(f"{note}: at the hover before the press the fingertip was {h['mean']:.1f} +- {h['std']:.1f} mm "
-                     f"along the eye's line of sight from the demonstrator's (lateral {lat:+.1f} mm) with the hand "
+                     f"along the eye's line of sight from the demonstrator's and {across:.1f} mm across it (lateral "
+                     f"{lat:+.1f} mm) with the hand "
                      f"image {px_h:.1f} px off; at first contact {c['mean']:+.1f} +- {c['std']:.1f} mm across the key "
                      f"row (image {px_c:.1f} px off), {p['within_clearance']}/{p['touched']} within the "
                      f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours")
@@ -307,10 +318,11 @@ def run(config: dict, ctx: RunContext) -> dict:
     notes = [int(n) for n in config["notes"]]
     rng_scene, rng_seeds = ctx.rng.spawn(2)
     view = {}
-    if config["camera_eye_m"] is not None:
-        view["camera_eye_m"] = config["camera_eye_m"]
-    if config["camera_target_m"] is not None:
-        view["camera_target_m"] = config["camera_target_m"]
+    for key in ("camera_eye_m", "camera_target_m"):
+        if config[key]:
+            if len(config[key]) != 3:
+                raise ConfigError(f"imitate: {key} must be [x, y, z] in metres (world), got {config[key]!r}")
+            view[key] = [float(v) for v in config[key]]
     if view and config["babbling_path"]:
         raise ConfigError("imitate: babbling_path holds babbling seen from the model's eye; with camera_eye_m or "
                           "camera_target_m set, leave babbling_path empty so the run babbles with the moved camera")
@@ -437,10 +449,10 @@ def run(config: dict, ctx: RunContext) -> dict:
         extra = [f for f in fails if any(n not in notes for n in f)]
         short = [f for f in fails if all(n in notes for n in f)]
         notes_out.append(f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
-                         f"trials sounded another key besides the demonstrated ones (mostly a neighbour pressed with "
-                         f"or before the target: the hand's image matches the demonstration while the fingertip is "
-                         f"laterally off, the image does not fix the hand's orientation), {len(short)} missed or "
-                         f"reordered a note; heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
+                         f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
+                         f"before the target: the fingertip lands off the key's centre line, see the placement note), "
+                         f"{len(short)} missed or reordered a note (touched a key without sounding it, the paper's "
+                         f"own failure, or never touched); heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
     notes_out.append(_placement_note(out["placement"]))
     if s["demonstrated_in_order"] != s["successes"]:
         notes_out.append(f"{s['demonstrated_in_order']}/{s['trials']} trials sounded the demonstrated notes in order "
