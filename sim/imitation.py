@@ -48,6 +48,13 @@ Choices the paper leaves open, made here:
   then learns it. After ``kappa_bar`` low-confidence steps ``n_explore`` babbling primitives of eq. 10
   (speeds ``U(-v_max, v_max)``, constrained joints 0) are executed from the current pose; each gives a
   column of ``S`` and ``A``, and its steps are learned by the ensemble. The reference waits meanwhile.
+- **What one camera leaves free.** The referenced rows (hand u, v, binary touch, held joints) fix the
+  hand only up to the eye camera's line of sight: with three or four joints free, a pose whose hand
+  image matches the demonstration may sit deeper along that line, and nothing in ``eps`` pulls it
+  back (it is the paper's method, not a defect of the search). :func:`fingertip_placement` measures
+  it per trial. From the iCub's left eye the played keys lie about 50 degrees to the side, so the line
+  runs 0.3-0.4 along the key row, and the hand's drift along it during the approach (about 2 cm)
+  puts the 7 mm fingertip on a neighbouring key (``testbed imitate``'s placement note).
 - **Notes while exploring.** A babbling primitive near the keys can sound a note. Success counts the
   notes heard while imitating (``notes_played``); the notes heard while exploring are kept apart
   (``notes_exploring``) and :attr:`TrialResult.success_all_notes` counts every note.

@@ -14,6 +14,7 @@ from scenarios.cli import main
     (["--constrain", "wrist"], "allowed: one of none, shoulder_pitch, shoulder_yaw, both"),
     (["--notes", "90"], "notes"),
     (["--primitives", "0"], "primitives"),
+    (["--set", "camera_eye_m=[0.1,0.2]"], "camera_eye_m must be [x, y, z]"),
 ])
 def test_bad_input_is_refused_with_a_named_error(args, message, capsys):
     rc = main(["imitate", "--no-record", "--no-progress", *args])
@@ -39,6 +40,10 @@ def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
     res = json.loads(out.read_text())
     s = res["summary"]
     assert s["trials"] == 5 and s["paper_successes"] == [45, 50]
+    for note in ("64", "67"):
+        p = s["placement"][note]
+        assert 0 <= p["within_clearance"] <= p["touched"] <= 5
+    assert s["demonstrated_in_order"] >= s["successes"]
     assert s["successes"] >= 3, res["notes"]
     assert s["empty_searches"] >= 0
     assert len(res["error_over_time"]["vision"]["mean"]) == res["demonstration"]["n_target"]
