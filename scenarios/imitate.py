@@ -454,6 +454,22 @@ def run(config: dict, ctx: RunContext) -> dict:
                          f"{len(short)} missed or reordered a note (touched a key without sounding it, the paper's "
                          f"own failure, or never touched); heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
     notes_out.append(_placement_note(out["placement"]))
+    held = constrained_joints(config["constrain"])
+    if held:
+        from sim.imitation import reach_with_held_joints
+
+        reach = reach_with_held_joints(scene, notes, held)
+        out["reach_with_held_joints"] = {str(n): r for n, r in reach.items()}
+        far = {n: r for n, r in reach.items() if max(r.values()) > 1.0}
+        if far:
+            notes_out.append(f"with {', '.join(held)} held at the start angles the fingertip cannot reach the "
+                             f"demonstrated keys: it stays " + ", ".join(
+                                 f"{r['press_mm']:.0f} mm from {n}'s press point and {r['hover_mm']:.0f} mm from its "
+                                 f"hover point" for n, r in far.items())
+                             + " at best (free joints within their ranges); no imitation can play them")
+        else:
+            notes_out.append(f"with {', '.join(held)} held at the start angles the demonstrated keys stay within "
+                             f"the fingertip's reach")
     if s["demonstrated_in_order"] != s["successes"]:
         notes_out.append(f"{s['demonstrated_in_order']}/{s['trials']} trials sounded the demonstrated notes in order "
                          f"when other notes are allowed besides them (not counted as successes: the sound then "

@@ -81,7 +81,8 @@ from .sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, 
 __all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Experience",
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
            "merge_repeats", "constrained_joints", "DirectInverse", "fit_direct_inverse", "direct_training_set",
-           "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M"]
+           "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M",
+           "reach_with_held_joints"]
 
 #: ``--constrain`` choices and the joints they hold (paper 002, Figs 11 and 13: q0 and q2)
 CONSTRAINTS: dict[str, tuple[str, ...]] = {
@@ -710,6 +711,50 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
                               "ray_key_row_component": float(abs(ray[1]))}
         out.append(entry)
     return out
+
+
+def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[str],
+                           q_held: np.ndarray | None = None) -> dict[int, dict[str, float]]:
+    """How close the fingertip can come to each key's hover and press points with ``held`` joints fixed.
+
+    Geometry only (forward kinematics; no image, no learning): the free joints, inside their ranges,
+    minimise the distance from the ``fingertip`` site to the demonstrator's targets
+    (:func:`sim.keyboard.key_press_point`, hover ``HOVER_M`` above it). ``q_held``: the angles of every
+    joint, of which the held ones are used (default: the scene's home pose, where a trial starts).
+    Returns per note the smallest distances in mm, ``{"hover_mm": .., "press_mm": ..}``; 0 when reachable.
+    """
+    import mujoco
+    import scipy.optimize
+
+    from .keyboard import HOVER_M, key_press_point
+
+    model = scene.model
+    data = mujoco.MjData(model)
+    qi = scene.joint_qpos_indices()
+    ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
+    q0 = np.asarray(scene.info["home_qpos"] if q_held is None else q_held, dtype=float)
+    free = [i for i, j in enumerate(ARM_JOINTS) if j not in set(held)]
+    site = scene.info["fingertip_site"]
+
+    def closest(target: np.ndarray) -> float:
+        if not free:
+            data.qpos[qi] = q0
+            mujoco.mj_kinematics(model, data)
+            return float(np.linalg.norm(data.site(site).xpos - target))
+
+        def residual(z):
+            q = q0.copy()
+            q[free] = z
+            data.qpos[qi] = q
+            mujoco.mj_kinematics(model, data)
+            return data.site(site).xpos - target
+
+        start = np.clip(q0[free], ranges[free, 0], ranges[free, 1])
+        fit = scipy.optimize.least_squares(residual, start, bounds=(ranges[free, 0], ranges[free, 1]))
+        return float(np.linalg.norm(fit.fun))
+
+    return {int(n): {"hover_mm": closest(key_press_point(scene, n, depth_m=-HOVER_M)) * 1e3,
+                     "press_mm": closest(key_press_point(scene, n)) * 1e3} for n in notes}
 
 
 # -- a trial --------------------------------------------------------------------------------------

@@ -271,3 +271,26 @@ def test_the_eye_camera_can_be_moved_for_viewpoint_experiments():
                                atol=1e-9)
     with pytest.raises(ConfigError, match="camera_eye_m"):
         build_keyboard_scene(np.random.default_rng(0), camera_eye_m=(0.1, 0.2))
+
+
+def test_reach_with_held_joints_is_zero_when_the_free_joints_suffice_and_measures_the_gap_otherwise(keyboard_scene):
+    from sim.imitation import reach_with_held_joints
+    from sim.keyboard import HOVER_M, key_press_point
+
+    scene = keyboard_scene
+    one = reach_with_held_joints(scene, [64, 67], ["shoulder_yaw"])
+    assert all(r["hover_mm"] < 0.1 and r["press_mm"] < 0.1 for r in one.values())
+    # everything held: the distance from the home fingertip, computed by hand
+    import mujoco
+
+    d = scene.make_data()
+    mujoco.mj_kinematics(scene.model, d)
+    home_tip = d.site("fingertip").xpos.copy()
+    frozen = reach_with_held_joints(scene, [67], list(ARM_JOINTS))[67]
+    assert frozen["press_mm"] == pytest.approx(np.linalg.norm(home_tip - key_press_point(scene, 67)) * 1e3, rel=1e-9)
+    assert frozen["hover_mm"] == pytest.approx(
+        np.linalg.norm(home_tip - key_press_point(scene, 67, depth_m=-HOVER_M)) * 1e3, rel=1e-9)
+    # shoulder pitch and yaw held at home: roll and elbow alone leave the fingertip centimetres short
+    both = reach_with_held_joints(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
+    assert all(r["press_mm"] > 20.0 for r in both.values())
+    assert all(r["press_mm"] <= frozen["press_mm"] + 1e-9 for r in [both[67]])
