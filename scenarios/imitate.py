@@ -203,7 +203,11 @@ def _placement(trials) -> dict:
             v = np.array([r[key] for r in rows], dtype=float)
             return {"mean": float(np.mean(v)), "std": float(np.std(v))} if v.size else None
 
+        depth = [p["press_depth_mm"] for p in ps if p.get("press_depth_mm") is not None]
         out[str(note)] = {"trials": len(ps), "touched": len(con),
+                          "press_depth_mm": ({"mean": float(np.mean(depth)), "std": float(np.std(depth))}
+                                             if depth else None),
+                          "demonstrated_depth_mm": ps[0].get("demonstrated_depth_mm") if ps else None,
                           "within_clearance": int(sum(c["within_clearance"] for c in con)),
                           "contact_lateral_mm": stat(con, "lateral_mm"),
                           "contact_image_error_px": stat(con, "image_error_px"),
@@ -232,10 +236,12 @@ def _placement_note(placement: dict) -> str:
                      f"{lat:+.1f} mm) with the hand "
                      f"image {px_h:.1f} px off; at first contact {c['mean']:+.1f} +- {c['std']:.1f} mm across the key "
                      f"row (image {px_c:.1f} px off), {p['within_clearance']}/{p['touched']} within the "
-                     f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours")
+                     f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours; deepest "
+                     f"{p['press_depth_mm']['mean']:.1f} +- {p['press_depth_mm']['std']:.1f} mm below the key's top "
+                     f"(the demonstrator aims {p['demonstrated_depth_mm']:.1f} mm)")
     ray = next((p["ray_key_row_component"]["mean"] for p in placement.values() if p["ray_key_row_component"]), None)
-    tail = (f"; the line of sight from the left eye to these keys runs {ray:.2f} along the key row, so a hand "
-            f"pose that matches the image but sits deeper along it lands on a neighbour" if ray is not None else "")
+    tail = (f"; the eye's line of sight to these keys runs {ray:.2f} along the key row: a hand that matches the "
+            f"image d mm deeper along it is {ray:.2f} d mm off across the keys" if ray is not None else "")
     return "fingertip placement (forward kinematics of the encoders, evaluation only): " + "; ".join(parts) + tail
 
 
@@ -448,11 +454,16 @@ def run(config: dict, ctx: RunContext) -> dict:
         fails = [t.notes_played for t in trials if not t.success]
         extra = [f for f in fails if any(n not in notes for n in f)]
         short = [f for f in fails if all(n in notes for n in f)]
+        missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
+                  and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
+                  if n not in t.notes_played and i < len(t.placement)]
         notes_out.append(f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
                          f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
                          f"before the target: the fingertip lands off the key's centre line, see the placement note), "
-                         f"{len(short)} missed or reordered a note (touched a key without sounding it, the paper's "
-                         f"own failure, or never touched); heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
+                         f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
+                         f"{sum(missed)} were touched without sounding, the paper's own failure, and "
+                         f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
+                         f"{' ...' if len(fails) > 10 else ''}")
     notes_out.append(_placement_note(out["placement"]))
     held = constrained_joints(config["constrain"])
     if held:

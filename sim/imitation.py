@@ -658,7 +658,9 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     its hover point (``hover_end_s``; the interval's start without it): the fingertip's offset from the
     demonstrator's hover point split along the eye camera's line of sight to that point and across
     it, and the image error (px) of the hand there. ``within_clearance``: |lateral| <=
-    :data:`LATERAL_CLEARANCE_M`.
+    :data:`LATERAL_CLEARANCE_M`. ``press_depth_mm``: how far below the key's resting top the fingertip
+    went in the interval (and the settle steps after it), beside ``demonstrated_depth_mm``, where the
+    demonstrator aims (past the bottom of the key's travel there).
     """
     import mujoco
 
@@ -691,7 +693,11 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
         ka, kb = int(k_of[i]), int(k_end[i])
         last = kb + (int(k_of[i + 1]) - kb if i + 1 < len(k_of) else len(demo.t_s)) // 2
         entry: dict = {"note": int(note), "contact": None, "hover": None}
-        contact = next((s for s in steps if ka <= s["k"] < last and s["x"][6] > 0.5), None)
+        window = [s for s in steps if ka <= s["k"] < last]
+        contact = next((s for s in window if s["x"][6] > 0.5), None)
+        top_z = float(key_press_point(scene, note, depth_m=0.0)[2])
+        entry["press_depth_mm"] = max(((top_z - tip(s["x"])[2]) * 1e3 for s in window), default=None)
+        entry["demonstrated_depth_mm"] = float(top_z - press[2]) * 1e3
         if contact is not None:
             ft = tip(contact["x"])
             lat = float(ft[1] - press[1])

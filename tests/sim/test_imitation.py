@@ -229,6 +229,9 @@ def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_th
     assert abs(p["contact"]["lateral_mm"]) < 1.0 and p["contact"]["within_clearance"]
     assert abs(p["hover"]["along_ray_mm"]) < 1.0 and p["hover"]["across_ray_mm"] < 1.0
     assert p["contact"]["image_error_px"] == pytest.approx(0.01 * 240)
+    # the fingertip went to the demonstrator's press point: as deep below the key's top as it aims
+    assert p["press_depth_mm"] == pytest.approx(p["demonstrated_depth_mm"], abs=0.5)
+    assert 5.0 < p["demonstrated_depth_mm"] < 15.0
     # the same press one key higher (F4, 23.5 mm toward -y): outside the clearance, sign toward -y
     off_key = on_key[:5] + [_step(6, press_65, ranges, 1.0, ref)]
     p = fingertip_placement(scene, demo, off_key, ranges, (320, 240))[0]
