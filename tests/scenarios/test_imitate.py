@@ -34,10 +34,11 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
     "the paper's 45/50 is not reproduced: measured 2/5, 0/5 and 2/5 successes at seeds 0, 1, 2 (11/50 over 50 "
     "trials at seed 0). One camera image leaves the hand free along the eye's line of sight: at the hover before "
     "each press the fingertip is 18-23 mm deeper along it than the demonstrator's while the hand image is within "
-    "about 1 px, and from the iCub left eye that line runs 0.39 along the key row, so the fingertip lands +10 to +14 "
-    "mm across the key row (5.5 mm clears the neighbours) and a neighbour sounds. With the eye moved over the "
-    "played keys (camera_eye_m experiment, not the iCub's head) no neighbour sounded but notes touched without "
-    "sounding (the paper's own failure) left 5/10"))
+    "about 1 px, and from the iCub left eye that line runs 0.39 along the key row, so the fingertip lands +7 to +14 "
+    "mm across the key row on average (5.5 mm clears the neighbours) and a neighbour sounds. With the eye moved "
+    "over the played keys (camera_eye_m experiment, not the iCub's head) no neighbour sounded, but the fingertip "
+    "pressed about 6 mm of the demonstrator's 9.8 and notes touched without sounding (the paper's own failure) "
+    "left 5/10"))
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
     out = tmp_path / "q.json"
