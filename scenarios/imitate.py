@@ -9,6 +9,15 @@ scene's streams, each from the home pose with its own copy of S, A and the ensem
 (drawn up front). A trial succeeds when the note-ons heard while imitating (repeats merged) equal the
 demonstrated ones. See :mod:`sim.imitation` for the controller and every choice the paper leaves open.
 
+``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
+encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
+the key row at first contact against the 5.5 mm that clears the neighbouring keys, and its offset from
+the demonstrator's at the hover before the press, along and across the eye camera's line of sight. One
+camera image fixes the hand only up to that line: from the iCub's left eye the played keys lie about
+50 degrees to the side, so the line runs 0.3-0.4 along the key row and a hand that matches the image
+while sitting deeper along it lands on a neighbour. ``--set camera_eye_m=[x,y,z]`` (with
+``camera_target_m``) moves the eye for a viewpoint experiment; that is not the iCub's head.
+
 Results: successes beside the paper's 45/50, ``summary.empty_searches`` (an empty range search is no
 error: the arm holds still and it is counted), the error per modality over the reference points
 (mean and std over trials, Fig. 11), the per-step log of the first trials (demonstrated vs executed
@@ -69,6 +78,10 @@ def default_config() -> dict:
         # reuse babbling saved as .npz (babble --scene keyboard --set keyboard.save_npz=...)
         "babbling_path": "",
         "stream_overrides": [],
+        # viewpoint experiment (not the iCub's head): move the eye camera to camera_eye_m (world, m) and aim it
+        # at camera_target_m; [] keeps the model's left eye at (0.07, 0.034, 0.932) aimed at (0.27, 0.25, 0.47)
+        "camera_eye_m": [],
+        "camera_target_m": [],
     }
 
 
@@ -169,12 +182,67 @@ def _summary(trials) -> dict:
     mse = np.array([[t.mse()[k] for k in ("vision_x", "vision_y", "touch")] for t in trials])
     return {"trials": len(trials), "successes": int(sum(t.success for t in trials)),
             "successes_all_notes": int(sum(t.success_all_notes for t in trials)),
+            "demonstrated_in_order": int(sum(t.demonstrated_in_order for t in trials)),
             "empty_searches": int(sum(t.empty_searches for t in trials)),
             "explorations": int(sum(t.n_explorations for t in trials)),
             "notes_played": [t.notes_played for t in trials],
             "notes_exploring": [t.notes_exploring for t in trials],
             "mse_mean": {k: float(np.nanmean(mse[:, i])) for i, k in enumerate(("vision_x", "vision_y", "touch"))},
             "mse_std": {k: float(np.nanstd(mse[:, i])) for i, k in enumerate(("vision_x", "vision_y", "touch"))}}
+
+
+def _placement(trials) -> dict:
+    """Per demonstrated note over trials: the fingertip at first contact and at the hover before (evaluation only)."""
+    out = {}
+    for i, note in enumerate(trials[0].notes_demonstrated if trials else []):
+        ps = [t.placement[i] for t in trials if i < len(t.placement)]
+        con = [p["contact"] for p in ps if p["contact"] is not None]
+        hov = [p["hover"] for p in ps if p["hover"] is not None]
+
+        def stat(rows, key):
+            v = np.array([r[key] for r in rows], dtype=float)
+            return {"mean": float(np.mean(v)), "std": float(np.std(v))} if v.size else None
+
+        depth = [p["press_depth_mm"] for p in ps if p.get("press_depth_mm") is not None]
+        out[str(note)] = {"trials": len(ps), "touched": len(con),
+                          "press_depth_mm": ({"mean": float(np.mean(depth)), "std": float(np.std(depth))}
+                                             if depth else None),
+                          "demonstrated_depth_mm": ps[0].get("demonstrated_depth_mm") if ps else None,
+                          "within_clearance": int(sum(c["within_clearance"] for c in con)),
+                          "contact_lateral_mm": stat(con, "lateral_mm"),
+                          "contact_image_error_px": stat(con, "image_error_px"),
+                          "hover_along_ray_mm": stat(hov, "along_ray_mm"),
+                          "hover_across_ray_mm": stat(hov, "across_ray_mm"),
+                          "hover_lateral_mm": stat(hov, "lateral_mm"),
+                          "hover_image_error_px": stat(hov, "image_error_px"),
+                          "ray_key_row_component": stat(hov, "ray_key_row_component")}
+    return out
+
+
+def _placement_note(placement: dict) -> str:
+    from sim.imitation import LATERAL_CLEARANCE_M
+
+    parts = []
+    for note, p in placement.items():
+        if not p["touched"]:
+            parts.append(f"{note}: never touched")
+            continue
+        h, c = p["hover_along_ray_mm"], p["contact_lateral_mm"]
+        lat, px_h, px_c = (p["hover_lateral_mm"]["mean"], p["hover_image_error_px"]["mean"],
+                           p["contact_image_error_px"]["mean"])
+        across = p["hover_across_ray_mm"]["mean"]
+        parts.append(f"{note}: at the hover before the press the fingertip was {h['mean']:.1f} +- {h['std']:.1f} mm "
+                     f"along the eye's line of sight from the demonstrator's and {across:.1f} mm across it (lateral "
+                     f"{lat:+.1f} mm) with the hand "
+                     f"image {px_h:.1f} px off; at first contact {c['mean']:+.1f} +- {c['std']:.1f} mm across the key "
+                     f"row (image {px_c:.1f} px off), {p['within_clearance']}/{p['touched']} within the "
+                     f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours; deepest "
+                     f"{p['press_depth_mm']['mean']:.1f} +- {p['press_depth_mm']['std']:.1f} mm below the key's top "
+                     f"(the demonstrator aims {p['demonstrated_depth_mm']:.1f} mm)")
+    ray = next((p["ray_key_row_component"]["mean"] for p in placement.values() if p["ray_key_row_component"]), None)
+    tail = (f"; the eye's line of sight to these keys runs {ray:.2f} along the key row: a hand that matches the "
+            f"image d mm deeper along it is {ray:.2f} d mm off across the keys" if ray is not None else "")
+    return "fingertip placement (forward kinematics of the encoders, evaluation only): " + "; ".join(parts) + tail
 
 
 def _record(rec, demo, trials, image_size) -> None:
@@ -255,7 +323,16 @@ def run(config: dict, ctx: RunContext) -> dict:
         constrained_joints(config["constrain"])  # names the valid choices
     notes = [int(n) for n in config["notes"]]
     rng_scene, rng_seeds = ctx.rng.spawn(2)
-    scene = build_keyboard_scene(rng_scene)
+    view = {}
+    for key in ("camera_eye_m", "camera_target_m"):
+        if config[key]:
+            if len(config[key]) != 3:
+                raise ConfigError(f"imitate: {key} must be [x, y, z] in metres (world), got {config[key]!r}")
+            view[key] = [float(v) for v in config[key]]
+    if view and config["babbling_path"]:
+        raise ConfigError("imitate: babbling_path holds babbling seen from the model's eye; with camera_eye_m or "
+                          "camera_target_m set, leave babbling_path empty so the run babbles with the moved camera")
+    scene = build_keyboard_scene(rng_scene, **view)
     Demonstrator(scene, notes)  # a note off the keyboard or out of reach fails here, before any work
     started = time.perf_counter()
     n_prim = int(config["primitives"])
@@ -289,7 +366,9 @@ def run(config: dict, ctx: RunContext) -> dict:
                                    "reference": demo.reference.tolist(), "t_s": demo.t_s.tolist()},
                  "babbling": {k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note",
                                                         "notes")},
-                 "timing_s": {"babbling": babble_s, "forward_ensemble": forward_s}}
+                 "timing_s": {"babbling": babble_s, "forward_ensemble": forward_s},
+                 "viewpoint": {"camera_eye_m": config["camera_eye_m"], "camera_target_m": config["camera_target_m"],
+                               "icub_left_eye": not view}}
     notes_out: list[str] = []
     missing = [n for n in notes if n not in heard_babbling]
     if missing:
@@ -331,8 +410,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     out["timing_s"]["trials"] = trials_s
     out["summary"] = {"successes": s["successes"], "trials": s["trials"], "paper_successes": list(PAPER_SUCCESSES),
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
+                      "demonstrated_in_order": s["demonstrated_in_order"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
+    out["placement"] = _placement(trials)
+    out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
+                                       "contact_lateral_mm": p["contact_lateral_mm"],
+                                       "hover_along_ray_mm": p["hover_along_ray_mm"]}
+                                   for n, p in out["placement"].items()}
     _record(ctx.recorder, demo, trials[:n_keep], experience.image_size)
     rows = [[f"constrain {config['constrain']}", f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
@@ -369,11 +454,37 @@ def run(config: dict, ctx: RunContext) -> dict:
         fails = [t.notes_played for t in trials if not t.success]
         extra = [f for f in fails if any(n not in notes for n in f)]
         short = [f for f in fails if all(n in notes for n in f)]
+        missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
+                  and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
+                  if n not in t.notes_played and i < len(t.placement)]
         notes_out.append(f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
-                         f"trials sounded another key besides the demonstrated ones (mostly a neighbour pressed with "
-                         f"or before the target: the hand's image matches the demonstration while the fingertip is "
-                         f"laterally off, the image does not fix the hand's orientation), {len(short)} missed or "
-                         f"reordered a note; heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
+                         f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
+                         f"before the target: the fingertip lands off the key's centre line, see the placement note), "
+                         f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
+                         f"{sum(missed)} were touched without sounding, the paper's own failure, and "
+                         f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
+                         f"{' ...' if len(fails) > 10 else ''}")
+    notes_out.append(_placement_note(out["placement"]))
+    held = constrained_joints(config["constrain"])
+    if held:
+        from sim.imitation import reach_with_held_joints
+
+        reach = reach_with_held_joints(scene, notes, held)
+        out["reach_with_held_joints"] = {str(n): r for n, r in reach.items()}
+        far = {n: r for n, r in reach.items() if max(r.values()) > 1.0}
+        if far:
+            notes_out.append(f"with {', '.join(held)} held at the start angles the fingertip cannot reach the "
+                             f"demonstrated keys: it stays " + ", ".join(
+                                 f"{r['press_mm']:.0f} mm from {n}'s press point and {r['hover_mm']:.0f} mm from its "
+                                 f"hover point" for n, r in far.items())
+                             + " at best (free joints within their ranges); no imitation can play them")
+        else:
+            notes_out.append(f"with {', '.join(held)} held at the start angles the demonstrated keys stay within "
+                             f"the fingertip's reach")
+    if s["demonstrated_in_order"] != s["successes"]:
+        notes_out.append(f"{s['demonstrated_in_order']}/{s['trials']} trials sounded the demonstrated notes in order "
+                         f"when other notes are allowed besides them (not counted as successes: the sound then "
+                         f"differs from the demonstration's)")
     if s["successes_all_notes"] != s["successes"]:
         notes_out.append(f"counting also the notes sounded by Algorithm 1's exploration primitives, "
                          f"{s['successes_all_notes']}/{s['trials']} trials succeed")

@@ -48,6 +48,13 @@ Choices the paper leaves open, made here:
   then learns it. After ``kappa_bar`` low-confidence steps ``n_explore`` babbling primitives of eq. 10
   (speeds ``U(-v_max, v_max)``, constrained joints 0) are executed from the current pose; each gives a
   column of ``S`` and ``A``, and its steps are learned by the ensemble. The reference waits meanwhile.
+- **What one camera leaves free.** The referenced rows (hand u, v, binary touch, held joints) fix the
+  hand only up to the eye camera's line of sight: with three or four joints free, a pose whose hand
+  image matches the demonstration may sit deeper along that line, and nothing in ``eps`` pulls it
+  back (it is the paper's method, not a defect of the search). :func:`fingertip_placement` measures
+  it per trial. From the iCub's left eye the played keys lie about 50 degrees to the side, so the line
+  runs 0.3-0.4 along the key row, and the hand's drift along it during the approach (about 2 cm)
+  puts the 7 mm fingertip on a neighbouring key (``testbed imitate``'s placement note).
 - **Notes while exploring.** A babbling primitive near the keys can sound a note. Success counts the
   notes heard while imitating (``notes_played``); the notes heard while exploring are kept apart
   (``notes_exploring``) and :attr:`TrialResult.success_all_notes` counts every note.
@@ -74,7 +81,8 @@ from .sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, 
 __all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Experience",
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
            "merge_repeats", "constrained_joints", "DirectInverse", "fit_direct_inverse", "direct_training_set",
-           "babbling_states", "STATE_NAMES", "STEP_COLUMNS"]
+           "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M",
+           "reach_with_held_joints"]
 
 #: ``--constrain`` choices and the joints they hold (paper 002, Figs 11 and 13: q0 and q2)
 CONSTRAINTS: dict[str, tuple[str, ...]] = {
@@ -123,7 +131,8 @@ class Demonstration:
     ``reference`` (n_target, 3): hand u / width, v / height and the touch reference p* at each point;
     ``t_s`` (n_target,): the demonstration time of each point; ``notes``: the note-ons the
     demonstrator's sound stream heard (repeats merged; the ground truth); ``vision_t_s`` /
-    ``vision_uv``: the raw demonstrated vision samples (normalised); ``press_intervals_s``: where p* = 1.
+    ``vision_uv``: the raw demonstrated vision samples (normalised); ``press_intervals_s``: where p* = 1;
+    ``hover_end_s``: when the demonstrator, settled at the hover point above each key, started to press.
     """
 
     reference: np.ndarray
@@ -134,6 +143,7 @@ class Demonstration:
     vision_t_s: np.ndarray
     vision_uv: np.ndarray
     press_intervals_s: list[tuple[float, float]]
+    hover_end_s: list[float] = field(default_factory=list)
 
     @property
     def n_target(self) -> int:
@@ -191,7 +201,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
                               f"{result.notes_played}: no ground truth to imitate")
     return Demonstration(reference=ref, t_s=t_ref, notes=heard, notes_asked=[int(n) for n in notes],
                          duration_s=float(end_s), vision_t_s=np.asarray(vis.t_s[ok]), vision_uv=uv[ok],
-                         press_intervals_s=intervals)
+                         press_intervals_s=intervals, hover_end_s=list(starts["press"]))
 
 
 # -- the forward model ----------------------------------------------------------------------------
@@ -626,15 +636,147 @@ class Imitator:
         self._pending_columns = keep
 
 
+# -- where the fingertip went (evaluation only) ---------------------------------------------------
+
+#: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
+#: presses the key below its neighbours' tops without touching them: the key pitch (23.5 mm) minus the
+#: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.keyboard)
+LATERAL_CLEARANCE_M = 0.0235 - 0.011 - 0.007
+
+
+def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], joint_ranges: np.ndarray,
+                        image_size: Sequence[float]) -> list[dict]:
+    """Per demonstrated note: where the imitator's fingertip was when it first touched, and at the hover before.
+
+    Evaluation only, never seen by the imitator: the fingertip and the hand centre are computed by
+    forward kinematics of the encoder reading logged with each step (``x``), the key's centre line and
+    the demonstrator's hover point from the scene. For press ``i`` (the ``i``-th interval where
+    p* = 1): ``contact`` is the first step whose reference is in the interval (or the settle steps
+    after it) with the hand touching; ``lateral_mm`` its fingertip's offset across the key row from
+    the key's centre line (world y, + toward the lower neighbour), ``image_error_px`` the hand image
+    error then. ``hover`` is the last step whose reference point precedes the demonstrator's press from
+    its hover point (``hover_end_s``; the interval's start without it): the fingertip's offset from the
+    demonstrator's hover point split along the eye camera's line of sight to that point and across
+    it, and the image error (px) of the hand there. ``within_clearance``: |lateral| <=
+    :data:`LATERAL_CLEARANCE_M`. ``press_depth_mm``: how far below the key's resting top the fingertip
+    went in the interval (and the settle steps after it), beside ``demonstrated_depth_mm``, where the
+    demonstrator aims (past the bottom of the key's travel there).
+    """
+    import mujoco
+
+    from .keyboard import HOVER_M, key_press_point
+
+    model = scene.model
+    data = mujoco.MjData(model)
+    qi = scene.joint_qpos_indices()
+    ranges = np.asarray(joint_ranges, dtype=float)
+    site = scene.info["fingertip_site"]
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)  # camera poses
+    cam = data.cam("head_cam").xpos.copy()
+    w, h = (float(v) for v in image_size)
+
+    def tip(xn):
+        data.qpos[qi] = ranges[:, 0] + np.asarray(xn[:len(ARM_JOINTS)]) * (ranges[:, 1] - ranges[:, 0])
+        mujoco.mj_kinematics(model, data)
+        return data.site(site).xpos.copy()
+
+    def image_px(s):
+        return float(np.hypot((s["x"][4] - s["reference"][0]) * w, (s["x"][5] - s["reference"][1]) * h))
+
+    out = []
+    k_of = np.searchsorted(demo.t_s, [a for a, _ in demo.press_intervals_s])
+    k_end = np.searchsorted(demo.t_s, [b for _, b in demo.press_intervals_s], side="right")
+    for i, note in enumerate(demo.notes_asked[:len(demo.press_intervals_s)]):
+        press = key_press_point(scene, note)
+        hover_pt = key_press_point(scene, note, depth_m=-HOVER_M)
+        ka, kb = int(k_of[i]), int(k_end[i])
+        last = kb + (int(k_of[i + 1]) - kb if i + 1 < len(k_of) else len(demo.t_s)) // 2
+        entry: dict = {"note": int(note), "contact": None, "hover": None}
+        window = [s for s in steps if ka <= s["k"] < last]
+        contact = next((s for s in window if s["x"][6] > 0.5), None)
+        top_z = float(key_press_point(scene, note, depth_m=0.0)[2])
+        entry["press_depth_mm"] = max(((top_z - tip(s["x"])[2]) * 1e3 for s in window), default=None)
+        entry["demonstrated_depth_mm"] = float(top_z - press[2]) * 1e3
+        if contact is not None:
+            ft = tip(contact["x"])
+            lat = float(ft[1] - press[1])
+            entry["contact"] = {"k": int(contact["k"]), "t_s": float(contact["t_s"]), "fingertip_m": ft.tolist(),
+                                "lateral_mm": lat * 1e3, "within_clearance": abs(lat) <= LATERAL_CLEARANCE_M,
+                                "image_error_px": image_px(contact)}
+        k_hover = ka if i >= len(demo.hover_end_s) else int(np.searchsorted(demo.t_s, demo.hover_end_s[i], "right"))
+        before = [s for s in steps if s["k"] < min(k_hover, ka)]
+        if before:
+            s = before[-1]
+            d = tip(s["x"]) - hover_pt
+            ray = (hover_pt - cam) / np.linalg.norm(hover_pt - cam)
+            along = float(d @ ray)
+            entry["hover"] = {"k": int(s["k"]), "offset_mm": (d * 1e3).tolist(), "along_ray_mm": along * 1e3,
+                              "across_ray_mm": float(np.linalg.norm(d - along * ray)) * 1e3,
+                              "lateral_mm": float(d[1]) * 1e3, "image_error_px": image_px(s),
+                              "ray_key_row_component": float(abs(ray[1]))}
+        out.append(entry)
+    return out
+
+
+def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[str],
+                           q_held: np.ndarray | None = None) -> dict[int, dict[str, float]]:
+    """How close the fingertip can come to each key's hover and press points with ``held`` joints fixed.
+
+    Geometry only (forward kinematics; no image, no learning): the free joints, inside their ranges,
+    minimise the distance from the ``fingertip`` site to the demonstrator's targets
+    (:func:`sim.keyboard.key_press_point`, hover ``HOVER_M`` above it). ``q_held``: the angles of every
+    joint, of which the held ones are used (default: the scene's home pose, where a trial starts).
+    Returns per note the smallest distances in mm, ``{"hover_mm": .., "press_mm": ..}``; 0 when reachable.
+    """
+    import mujoco
+    import scipy.optimize
+
+    from .keyboard import HOVER_M, key_press_point
+
+    model = scene.model
+    data = mujoco.MjData(model)
+    qi = scene.joint_qpos_indices()
+    ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
+    q0 = np.asarray(scene.info["home_qpos"] if q_held is None else q_held, dtype=float)
+    free = [i for i, j in enumerate(ARM_JOINTS) if j not in set(held)]
+    site = scene.info["fingertip_site"]
+
+    def closest(target: np.ndarray) -> float:
+        if not free:
+            data.qpos[qi] = q0
+            mujoco.mj_kinematics(model, data)
+            return float(np.linalg.norm(data.site(site).xpos - target))
+
+        def residual(z):
+            q = q0.copy()
+            q[free] = z
+            data.qpos[qi] = q
+            mujoco.mj_kinematics(model, data)
+            return data.site(site).xpos - target
+
+        start = np.clip(q0[free], ranges[free, 0], ranges[free, 1])
+        fit = scipy.optimize.least_squares(residual, start, bounds=(ranges[free, 0], ranges[free, 1]))
+        return float(np.linalg.norm(fit.fun))
+
+    return {int(n): {"hover_mm": closest(key_press_point(scene, n, depth_m=-HOVER_M)) * 1e3,
+                     "press_mm": closest(key_press_point(scene, n)) * 1e3} for n in notes}
+
+
 # -- a trial --------------------------------------------------------------------------------------
 
 @dataclass
 class TrialResult:
     """One trial: notes heard (imitating / exploring), success, counts, the per-step log.
 
+    ``success``: the note-ons heard while imitating (repeats merged) are the demonstrated ones;
+    ``demonstrated_in_order``: they contain the demonstrated ones in order, other notes allowed (a
+    neighbour sounded with the target fails ``success`` but not this).
     ``steps``: per imitation step the reference, the state the command was computed from (``x``), the
     state reached (``x_reached``), ``e_r``, ``e_p``, the command, the neighbours found and the
-    confidences. ``errors``: per step the vision error (Euclidean, normalised image units), the touch
+    confidences. ``placement``: per demonstrated note, the fingertip at first contact and at the hover
+    before it (:func:`fingertip_placement`, evaluation only). ``errors``: per step the vision error
+    (Euclidean, normalised image units), the touch
     error |p* - p| and the constrained joints' error (normalised, Euclidean; None without constraint).
     """
 
@@ -652,6 +794,8 @@ class TrialResult:
     steps: list[dict] = field(repr=False)
     errors: dict = field(repr=False)
     events: list[dict] = field(repr=False)
+    placement: list[dict] = field(repr=False, default_factory=list)
+    demonstrated_in_order: bool = False
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
 
@@ -665,10 +809,12 @@ class TrialResult:
 
     def to_json(self, with_steps: bool = True) -> dict:
         out = {k: getattr(self, k) for k in ("seed", "notes_played", "notes_exploring", "notes_demonstrated",
-                                             "success", "success_all_notes", "empty_searches", "n_steps",
+                                             "success", "success_all_notes", "demonstrated_in_order",
+                                             "empty_searches", "n_steps",
                                              "n_explorations", "n_columns_added", "duration_s")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
+        out["placement"] = self.placement
         if with_steps:
             out["steps"] = self.steps
             out["events"] = self.events
@@ -686,6 +832,12 @@ def _errors(steps: list[dict], n_constrained: int) -> dict:
         touch.append(float(abs(e[2])))
         prop.append(float(np.linalg.norm(e[3:])) if n_constrained else None)
     return {"vision": vis, "touch": touch, "proprio": prop}
+
+
+def _in_order(wanted: list[int], heard: list[int]) -> bool:
+    """True when ``wanted`` occurs in ``heard`` in order, other notes allowed between and around."""
+    it = iter(heard)
+    return all(any(n == h for h in it) for n in wanted)
 
 
 def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *, seed: int,
@@ -750,16 +902,18 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     def exploring(t):
         return any(a - _TOL_S <= t < b for a, b in imitator.explorations)
 
+    placement = fingertip_placement(scene, demo, imitator.steps, experience.joint_ranges, experience.image_size)
     played = merge_repeats([e.note for e in on if not exploring(e.t_s)])
     exploring_notes = [int(e.note) for e in on if exploring(e.t_s)]
     steps = imitator.steps
     return TrialResult(
         seed=int(seed), notes_played=played, notes_exploring=exploring_notes, notes_demonstrated=list(demo.notes),
         success=played == list(demo.notes), success_all_notes=merge_repeats([e.note for e in on]) == list(demo.notes),
+        demonstrated_in_order=_in_order(list(demo.notes), played),
         empty_searches=int(imitator.empty_searches), n_steps=len(steps), n_explorations=len(imitator.explorations),
         n_columns_added=int(imitator.n_columns_added), duration_s=float(run.now_s), steps=steps,
         errors=_errors(steps, len(joints)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
+        placement=placement, touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())
