@@ -52,9 +52,12 @@ import numpy as np
 from models import MODELS_DIR, model_path
 from sim.controllers import minimum_jerk
 from sim.render import camera_renderer
-from sim.scene import Scene, look_at_quat, mujoco_warnings
+from sim.run import Action as RunAction
+from sim.scene import Scene, look_at_quat
 from sim.sensor_models import KinectDepthModel, TactileCellModel
-from sim.streams import Corruption, StreamSpec
+from sim.sensors.camera import DepthSensor, RgbSensor
+from sim.sensors.tactile import TactileSensor
+from sim.streams import Corruption, StreamData, StreamSpec
 from sim.tactile import PADS, TactileReader
 
 __all__ = [
@@ -130,9 +133,15 @@ PAD_SUPPORT_MIN_REL = 0.5
 PAD_LOADED_N = 0.05            # a fingertip pad is loaded when its true taxel sum exceeds this ...
 PAD_LOADED_SHARE = 0.9         # ... in at least this share of the hold samples
 GRAVITY_M_S2 = 9.81
-#: the pads are scanned every 2 physics steps (250 Hz, the rate paper 001 samples its tactile glove at)
-TACTILE_UPDATE_STEPS = 2
-HOLD_CHECK_STEPS = 20          # the lift check samples the hold every 20 physics steps (40 ms)
+#: the pads are scanned at 250 Hz (the rate paper 001 samples its tactile glove at)
+SCAN_RATE_HZ = 250.0
+#: the hand's control loop acts on each pad scan: between two scans it has no new touch to react to
+CONTROL_RATE_HZ = 250.0
+#: control period of the hand loop, s
+CONTROL_DT_S = 1.0 / CONTROL_RATE_HZ
+#: the physics step the grasp scene runs at (models/bhand/bhand.xml), s
+PHYSICS_DT_S = 0.002
+HOLD_CHECK_S = 0.04            # the lift check samples the hold every 40 ms
 
 _OBJECT_FILES = {"objects10": "objects10.xml", "bottles5": "bottles5.xml", "dictionary15": "dictionary15.xml"}
 
@@ -405,6 +414,10 @@ def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, j
     palm.add_site(name="wrist", pos=[0, 0, -0.08], size=[0.005, 0, 0])
     spec.add_sensor(name="wrist_force", type=mujoco.mjtSensor.mjSENS_FORCE,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="wrist")
+    # the finger servos' efforts, as their motor controllers report them (sensors do not change the physics)
+    for joint in FINGER_JOINTS:
+        spec.add_sensor(name=_effort_sensor(joint), type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=joint)
 
     # object
     obj_spec = mujoco.MjSpec.from_file(str(object_file(object_name)))
@@ -467,34 +480,182 @@ def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, j
     geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == obj_id and model.geom_contype[g]]
     info["friction"] = float(np.mean(model.geom_friction[geoms, 0]))
     info["joints"] = [model.joint(j).name for j in range(model.njnt) if model.joint(j).name.startswith(HAND_PREFIX)]
-    return Scene("grasp", spec, model, info, streams=grasp_streams(info["joints"]))
+    return Scene("grasp", spec, model, info, streams=grasp_streams(info["joints"]), sensor_factory=grasp_sensor)
+
+
+FINGERS = ("f1", "f2", "f3")
+#: the finger joints the hand's controller reads, in the proprio stream's order (efforts follow it)
+FINGER_JOINTS = tuple(HAND_PREFIX + f"{f}_{k}" for k in ("flex", "dist") for f in FINGERS)
+#: the Kinect reading chain's settings a depth stream's options may carry (``KinectDepthModel`` fields)
+KINECT_OPTIONS = ("noise", "quantise", "min_m", "max_m", "edge_jump_m", "edge_dropout_prob", "dropout_prob")
+
+
+def _effort_sensor(joint: str) -> str:
+    return f"effort_{joint[len(HAND_PREFIX):]}"
 
 
 def grasp_streams(hand_joints: list[str]) -> dict[str, StreamSpec]:
     """The grasp scene's sensor streams for ``sim.run.Run`` (what the hand and the Kinect deliver).
 
     ``proprio``: hand joint encoders at 250 Hz (quantum 0.5 mrad, estimate for the BH8-280's motor
-    encoders seen through the gear train); ``tactile``: the pads at 250 Hz with the cell figures of
-    ``sim.sensor_models.TactileCellModel`` approximated by a ``Corruption`` (noise 0.01 N, counts of
-    5 mN, clipped at 0-5 N: 10 N/cm^2 on a 0.5 cm^2 finger cell); ``depth`` and ``rgb``: the Kinect at
-    15 Hz, 33 ms latency, 50 x 50 depth with the axial noise of a Kinect v1 at 0.6 m (1.3 mm,
-    Nguyen et al. 2012) and the 0.4-4 m range, 80 x 60 RGB; ``wrench``: the wrist force at 500 Hz
-    (noise 0.05 N, estimate for a 6-axis F/T sensor of the arm's size).
+    encoders seen through the gear train), the finger joints first (proximal, then distal), the
+    velocities the servo loops estimate (``derivatives = "simulator"``: the hand's motor controllers
+    differentiate at their own kHz loop, finer than the 2 ms physics step) and the six finger servos'
+    efforts (N m);
+    ``tactile``: the pads scanned at 250 Hz through the capacitive cells' reading chain
+    (``reading_chain = "cells"``: ``sim.sensor_models.TactileCellModel`` at BH8-280 figures, see
+    ``sim.sensors.tactile``); ``depth`` and ``rgb``: the Kinect at 15 Hz, 33 ms latency, 50 x 50 depth
+    through ``sim.sensor_models.KinectDepthModel`` (axial noise, disparity steps, edge dropout, the
+    0.4-4 m range) and 80 x 60 RGB with 3 counts of noise; ``wrench``: the wrist force at 500 Hz (noise
+    0.05 N, estimate for a 6-axis F/T sensor of the arm's size).
     """
+    from sim.sensors.tactile import CELL_OPTIONS
+
+    cells = TactileCellModel()
+    kinect = KinectDepthModel()
+    proprio_joints = list(FINGER_JOINTS) + [j for j in hand_joints if j not in FINGER_JOINTS]
     return {
         "proprio": StreamSpec("proprio", "proprio", rate_hz=250.0, delay_s=0.0,
-                              corruption=Corruption(quantum=5e-4), options={"joints": list(hand_joints)}),
-        "tactile": StreamSpec("tactile", "tactile", rate_hz=250.0, delay_s=0.0,
-                              corruption=Corruption(noise_std=0.01, quantum=0.005, saturation=(0.0, 5.0))),
+                              corruption=Corruption(quantum=5e-4),
+                              options={"joints": proprio_joints, "derivatives": "simulator",
+                                       "effort_sensors": [_effort_sensor(j) for j in FINGER_JOINTS]}),
+        "tactile": StreamSpec("tactile", "tactile", rate_hz=SCAN_RATE_HZ, delay_s=0.0,
+                              options={"reading_chain": "cells", "scan_rate_hz": SCAN_RATE_HZ,
+                                       **{k: float(getattr(cells, k)) for k in CELL_OPTIONS}}),
         "depth": StreamSpec("depth", "depth", rate_hz=CAMERA_RATE_HZ, delay_s=0.033,
-                            corruption=Corruption(noise_std=0.0013),
                             options={"camera": CAMERA_NAME, "width": DEPTH_SIZE_PX[1], "height": DEPTH_SIZE_PX[0],
-                                     "depth_range_m": [DEPTH_MIN_M, DEPTH_MAX_M]}),
-        "rgb": StreamSpec("rgb", "rgb", rate_hz=CAMERA_RATE_HZ, delay_s=0.033, corruption=Corruption(noise_std=3.0),
+                                     "depth_range_m": [DEPTH_MIN_M, DEPTH_MAX_M], "reading_chain": "kinect",
+                                     **{k: getattr(kinect, k) for k in KINECT_OPTIONS}}),
+        "rgb": StreamSpec("rgb", "rgb", rate_hz=CAMERA_RATE_HZ, delay_s=0.033,
+                          corruption=Corruption(noise_std=kinect.rgb_noise_std),
                           options={"camera": CAMERA_NAME, "width": RGB_SIZE_PX[1], "height": RGB_SIZE_PX[0]}),
         "wrench": StreamSpec("wrench", "wrench", rate_hz=500.0, delay_s=0.0, corruption=Corruption(noise_std=0.05),
                              options={"force_sensor": "wrist_force", "torque_sensor": None}),
     }
+
+
+@functools.lru_cache(maxsize=None)
+def _hand_joints() -> tuple[str, ...]:
+    """The hand's joint names as the grasp scene has them (prefixed, model order)."""
+    model = mujoco.MjModel.from_xml_path(str(model_path("bhand")))
+    return tuple(HAND_PREFIX + model.joint(j).name for j in range(model.njnt) if model.joint(j).name)
+
+
+def episode_streams(*, tactile_rate_hz: float = 25.0, camera: bool = True, overrides=(),
+                    base: dict[str, StreamSpec] | None = None) -> dict[str, StreamSpec]:
+    """The streams of a grasp episode: the scene's (``grasp_streams``), the tactile stream recording at
+    ``tactile_rate_hz`` (its pads still scanned at ``options["scan_rate_hz"]``), the cameras only with
+    ``camera``, then the ``STREAM.FIELD=VALUE`` overrides. A bad override raises
+    :class:`sim.errors.ConfigError` naming it."""
+    from dataclasses import replace
+
+    from sim.errors import ConfigError
+    from sim.sensors.tactile import cell_chain
+    from sim.streams import select_streams
+
+    specs = dict(grasp_streams(list(_hand_joints())) if base is None else base)
+    specs["tactile"] = replace(specs["tactile"], rate_hz=float(tactile_rate_hz))
+    disabled = () if camera else ("depth", "rgb")
+    try:
+        specs = select_streams({k: v for k, v in specs.items() if k not in disabled}, overrides)
+        tactile = specs.get("tactile")
+        if tactile is None:
+            raise ValueError("a grasp episode needs its tactile stream; it cannot be disabled")
+        for name in ("proprio", "wrench"):
+            if name not in specs:
+                raise ValueError(f"the grasp controller reads the {name} stream; it cannot be disabled")
+        scan = float(tactile.options.get("scan_rate_hz", tactile.rate_hz))
+        if not (scan > 0 and np.isfinite(scan)):
+            raise ValueError(f"tactile.scan_rate_hz must be a positive number, got {scan!r}")
+        if tactile.options.get("reading_chain") == "cells":
+            cell_chain(tactile, 0.5)
+        if "depth" in specs:
+            _kinect_model(specs["depth"])
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"grasp streams: {exc}") from None
+    return specs
+
+
+def _kinect_model(spec: StreamSpec) -> KinectDepthModel:
+    params = {k: spec.options[k] for k in KINECT_OPTIONS if k in spec.options}
+    try:
+        return KinectDepthModel(**params)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"stream {spec.name!r}: {exc}") from None
+
+
+# -- the scene's own sensors -------------------------------------------------------------------------
+
+class _Pausable:
+    """A camera stream that can stop rendering (``active = False``) once its frames are no longer kept."""
+
+    active = True
+
+    def _paused(self, chunk) -> StreamData:
+        instants = self.instants(chunk)[:0]
+        empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
+        return self.stream_data(instants, empty, empty.copy(), np.zeros(0, dtype=bool))
+
+
+class KinectDepthSensor(_Pausable, DepthSensor):
+    """The Kinect's depth stream: rendered z-depth (truth: 0 outside the 0.4-4 m range, where the
+    sensor measures nothing) read through :class:`sim.sensor_models.KinectDepthModel` frame by frame
+    (so a continued run draws the same noise as one long run)."""
+
+    def __init__(self, spec, scene, rng):
+        super().__init__(spec, scene, rng)
+        self.kinect = _kinect_model(spec)
+        self._kinect_rng = rng.spawn(1)[0]
+
+    def sample(self, chunk):
+        if not self.active:
+            return self._paused(chunk)
+        frames = super().sample(chunk)
+        truth = np.array(frames.truth, dtype=np.float32)
+        near, far = self.spec.options.get("depth_range_m", (DEPTH_MIN_M, DEPTH_MAX_M))
+        truth[(truth < near) | (truth > far)] = 0.0
+        value = np.empty_like(truth)
+        for k in range(len(truth)):
+            value[k] = self.kinect.depth(truth[k], self._kinect_rng)
+        if not self.spec.corruption.is_identity:
+            value, _ = self.corruption.apply(value, frames.t_s)
+            value = value.astype(np.float32)
+        return self.stream_data(frames.t_s, value, truth, frames.valid)
+
+
+class KinectRgbSensor(_Pausable, RgbSensor):
+    """The Kinect's colour stream (``sim.sensors.camera.RgbSensor``), pausable."""
+
+    def sample(self, chunk):
+        return self._paused(chunk) if not self.active else super().sample(chunk)
+
+
+class HandTactileSensor(TactileSensor):
+    """The pads' stream, keeping the physics state and controls of every scan, so that the episode can
+    compute its ground truth (contact forces on the links and the object) at the scanned instants."""
+
+    def __init__(self, spec, scene, rng):
+        super().__init__(spec, scene, rng)
+        self.states: list[np.ndarray] = []
+        self.ctrls: list[np.ndarray] = []
+
+    def sample(self, chunk):
+        part = super().sample(chunk)
+        if len(part):
+            self.states.append(chunk.state[self.last_rows])
+            self.ctrls.append(chunk.ctrl[self.last_rows])
+        return part
+
+
+def grasp_sensor(spec: StreamSpec, scene: Scene, rng: np.random.Generator):
+    """The grasp scene's sensors (``Scene.sensor_factory``): the Kinect's depth and colour, the pads."""
+    if spec.modality == "depth" and spec.options.get("reading_chain") == "kinect":
+        return KinectDepthSensor(spec, scene, rng)
+    if spec.modality == "rgb":
+        return KinectRgbSensor(spec, scene, rng)
+    if spec.modality == "tactile":
+        return HandTactileSensor(spec, scene, rng)
+    return None
 
 
 def object_extent(model: mujoco.MjModel, data: mujoco.MjData, body_id: int) -> tuple[np.ndarray, np.ndarray]:
@@ -600,6 +761,7 @@ class GraspPlan:
     tremor_phase_rad: float
     drift_phase_rad: float
     preshape_rad: float = 0.0
+    control_dt_s: float = CONTROL_DT_S   # the controller's tick period (its motor ramps step by it)
     #: (4, 3, 8) N: a cell counts as touched above this (3 noise deviations, and more than one count)
     cell_touch_n: np.ndarray = field(default_factory=lambda: np.full((len(PADS), 3, 8), CELL_TOUCH_N))
 
@@ -667,7 +829,8 @@ class GraspController:
             touched = free & ((pad[:3] > CONTACT_FORCE_N) | stalled)
             self.contact_q[touched] = obs.flex_pos_rad[touched]
             free &= ~touched
-            self.motor_rad[free] = np.minimum(self.motor_rad[free] + CLOSE_SPEED_RAD_S * CONTROL_DT_S, FLEX_MAX_RAD)
+            self.motor_rad[free] = np.minimum(self.motor_rad[free] + CLOSE_SPEED_RAD_S * plan.control_dt_s,
+                                              FLEX_MAX_RAD)
             flex, dist = bh8_transmission(self.motor_rad)
             self.flex_target[free], self.dist_target[free] = flex[free], dist[free]
             self._squeeze(obs)
@@ -697,16 +860,13 @@ class GraspController:
             self.grip_force_n = grip_n * (1 + tremor + drift)
             self._squeeze(obs)
         elif name == "release":
-            step = OPEN_SPEED_RAD_S * CONTROL_DT_S
+            step = OPEN_SPEED_RAD_S * plan.control_dt_s
             self.flex_target = np.maximum(self.flex_target - step, 0.0)
             self.dist_target = np.maximum(self.dist_target - step / 3.0, 0.0)
             if now_s - self.t_phase >= RELEASE_S:
                 return self._action(None, True)
         return self._action(mount)
 
-
-#: control period of the hand loop, s (every physics step of the 2 ms model)
-CONTROL_DT_S = 0.002
 
 
 # -- episode ----------------------------------------------------------------------------------------
@@ -791,26 +951,99 @@ def _cell_touch_threshold(model: TactileCellModel) -> np.ndarray:
     return np.maximum(np.maximum(3.0 * model.noise_std_n, CELL_TOUCH_N), 1.01 * quantum)
 
 
-def _tactile_chain(reader: TactileReader) -> TactileCellModel:
-    """The pads' reading chain at BH8-280 figures, with each cell's own area."""
-    return TactileCellModel(cell_area_cm2=reader.cell_area_cm2)
+class GraspPrimitive:
+    """The grasp controller in a run's loop (``sim.run.Controller``): every ``1 / rate_hz`` it builds a
+    :class:`HandObservation` from the streams the robot has (the newest tactile scan, the proprio
+    encoders and servo efforts, the wrist force turned into world axes with the pose the arm holds the
+    hand in) and its own last commands, asks :class:`GraspController`, and returns the servo targets
+    and the mount position as a ``sim.run.Action``.
+
+    ``stop_when(controller)``: the advance ends (``done``) at the first tick it holds, once, so the
+    episode can stop rendering frames it will not keep; ``finished`` tells the controller's own end.
+    The phase and the mount command of every tick are logged (``log_t_s``, ``log_phase``, ``log_mount_m``).
+    """
+
+    def __init__(self, controller: GraspController, model: mujoco.MjModel, data: mujoco.MjData, *,
+                 flex_act: np.ndarray, dist_act: np.ndarray, mocap_id: int, wrist_rot: np.ndarray,
+                 rate_hz: float = CONTROL_RATE_HZ, stop_when=None):
+        self.controller = controller
+        self.rate_hz = float(rate_hz)
+        self.flex_act, self.dist_act, self.mocap_id = flex_act, dist_act, int(mocap_id)
+        self.wrist_rot = np.asarray(wrist_rot, dtype=float).reshape(3, 3)
+        self._ctrl = data.ctrl.copy()
+        self._mocap = data.mocap_pos.copy()
+        self.stop_when = stop_when
+        self.stopped = False
+        self.finished = False
+        self.log_t_s: list[float] = []
+        self.log_phase: list[int] = []
+        self.log_mount_m: list[np.ndarray] = []
+
+    def observe(self, now_s: float, obs) -> HandObservation:
+        """The hand's observation at ``now_s`` from the run's streams (zeros before their first sample)."""
+        tactile = obs.latest("tactile")
+        tactile = np.zeros((len(PADS), 3, 8)) if tactile is None else tactile
+        proprio = obs.latest("proprio")
+        n = len(FINGER_JOINTS)
+        n_joints = (len(proprio) - n) // 3 if proprio is not None else n
+        proprio = np.zeros(3 * n_joints + n) if proprio is None else proprio
+        q, qd = proprio[:n_joints], proprio[n_joints:2 * n_joints]
+        effort = np.abs(proprio[3 * n_joints:3 * n_joints + n])
+        wrench = obs.latest("wrench")
+        wrist = self.wrist_rot @ (np.zeros(3) if wrench is None else wrench[:3])
+        return HandObservation(t_s=now_s, tactile_n=tactile, flex_pos_rad=q[0:3].copy(), flex_vel_rad_s=qd[0:3].copy(),
+                               flex_effort_nm=effort[0:3], dist_pos_rad=q[3:6].copy(), dist_vel_rad_s=qd[3:6].copy(),
+                               dist_effort_nm=effort[3:6], wrist_force_n=wrist,
+                               mount_pos_m=self._mocap[self.mocap_id].copy())
+
+    def act(self, now_s: float, obs) -> RunAction:
+        action = self.controller.act(now_s, self.observe(now_s, obs))
+        self.log_t_s.append(float(now_s))
+        self.log_phase.append(int(self.controller.phase))
+        if action.done:
+            self.finished = True
+            self.log_mount_m.append(self._mocap[self.mocap_id].copy())
+            return RunAction(done=True)
+        self._ctrl[self.flex_act] = action.flex_target_rad
+        self._ctrl[self.dist_act] = action.dist_target_rad
+        if action.mount_pos_m is not None:
+            self._mocap[self.mocap_id] = action.mount_pos_m
+        self.log_mount_m.append(self._mocap[self.mocap_id].copy())
+        stop = self.stop_when is not None and not self.stopped and bool(self.stop_when(self.controller))
+        self.stopped |= stop
+        return RunAction(ctrl=self._ctrl.copy(), mocap_pos=self._mocap.copy(), done=stop)
+
+
+def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Index of the last entry of sorted ``times`` at or before each ``t`` (0 before the first)."""
+    return np.clip(np.searchsorted(times, np.asarray(t) + 1e-9, side="right") - 1, 0, max(len(times) - 1, 0))
 
 
 def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tactile_rate_hz: float = 25.0,
                       window: str = "contact_to_lift", hold_s: float = 4.0, camera: bool = True,
                       recorder=None, corruption: Corruption | None = None,
                       depth_model: KinectDepthModel | None = None,
-                      tactile_model: TactileCellModel | None = None) -> GraspEpisode:
+                      tactile_model: TactileCellModel | None = None, stream_overrides=()) -> GraspEpisode:
     """Simulate one grasp of ``object_name`` and return its streams (see the module docstring).
 
-    ``seed`` fixes everything random in the episode (scene draw, perception error, tremor, sensor
-    noise); ``individual`` picks the grip style (``individual_profile``). The tactile reading comes from
-    ``tactile_model`` (default: ``TactileCellModel`` at BH8-280 figures), stepped at each 250 Hz scan so
-    the controller reacts to it; ``corruption`` (a ``sim.streams.Corruption``) instead corrupts the
-    sampled truth after the episode, and the controller then sees the truth. ``depth_model`` (default
-    ``KinectDepthModel()``) makes the depth and RGB readings. With ``recorder`` (``sim.recorder.Recorder``)
-    the hand, object and camera are logged in 3D, the pads as tensors, the frames and the phase.
+    The episode is a ``sim.run.Run`` of the grasp scene with :class:`GraspPrimitive` in the loop. Its
+    streams are :func:`episode_streams` (``tactile_rate_hz``: the rate the tactile frames are recorded
+    at; ``stream_overrides``: ``STREAM.FIELD=VALUE`` texts, e.g. ``"tactile.rate_hz=12.5"``). The
+    pads are scanned at ``tactile.scan_rate_hz`` (250 Hz) through their cells' reading chain, and the
+    controller reacts to each scan; a recorded tactile frame is the newest scan at its instant.
+    ``tactile_model`` (a ``TactileCellModel``) replaces the chain's figures; ``corruption`` (a
+    ``sim.streams.Corruption``) instead corrupts the recorded truth after the episode, and the
+    controller then sees the truth. ``depth_model`` (a ``KinectDepthModel``) replaces the Kinect
+    chain's figures. ``seed`` fixes everything random in the episode (scene draw, perception error,
+    tremor, sensor noise); ``individual`` picks the grip style (``individual_profile``). With
+    ``recorder`` (``sim.recorder.Recorder``) the hand, object and camera are logged in 3D, the pads as
+    tensors, the frames and the phase.
     """
+    from dataclasses import replace
+
+    from sim.run import Run
+    from sim.sensors.tactile import CELL_OPTIONS
+
     if window not in WINDOWS:
         raise ValueError(f"window must be one of {', '.join(WINDOWS)}, got {window!r}")
     if tactile_rate_hz <= 0 or hold_s <= 0:
@@ -822,26 +1055,39 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     model = scene.model
     data = scene.make_data(keyframe=None)
     dt = model.opt.timestep
-    if abs(dt - CONTROL_DT_S) > 1e-12:
-        raise ValueError(f"the grasp loop runs at the physics step {CONTROL_DT_S} s; the model has {dt} s")
+    if abs(dt - PHYSICS_DT_S) > 1e-12:
+        raise ValueError(f"the grasp episode runs at the physics step {PHYSICS_DT_S} s; the model has {dt} s")
+    specs = episode_streams(tactile_rate_hz=tactile_rate_hz, camera=camera or recorder is not None,
+                            overrides=stream_overrides, base=scene.streams)
+    tac_spec = specs["tactile"]
+    options = dict(tac_spec.options)
+    if tactile_model is not None:
+        options.update({"reading_chain": "cells", **{k: float(getattr(tactile_model, k)) for k in CELL_OPTIONS}})
+    if corruption is not None:
+        options.pop("reading_chain", None)
+    record_rate_hz = float(tac_spec.rate_hz)
+    scan_rate_hz = max(float(options.pop("scan_rate_hz", record_rate_hz)), record_rate_hz)
+    # the run scans the pads; the episode records the scans at the tactile stream's rate
+    specs["tactile"] = replace(tac_spec, rate_hz=scan_rate_hz, options=options)
+    if depth_model is not None and "depth" in specs:
+        kin = {k: getattr(depth_model, k) for k in KINECT_OPTIONS}
+        specs["depth"] = replace(specs["depth"], options={**specs["depth"].options, "reading_chain": "kinect", **kin})
+        specs["rgb"] = replace(specs["rgb"], corruption=replace(specs["rgb"].corruption,
+                                                                 noise_std=depth_model.rgb_noise_std))
     reader = TactileReader(model)
-    tac_model = tactile_model if tactile_model is not None else _tactile_chain(reader)
-    tac_stream = None if corruption is not None else tac_model.stream((len(PADS), 3, 8), tac_rng)
+    cells = TactileCellModel(cell_area_cm2=reader.cell_area_cm2,
+                             **{k: float(options[k]) for k in CELL_OPTIONS if k in options})
     obj_id = model.body(OBJECT_PREFIX + object_name).id
     obj_qadr = model.jnt_qposadr[model.joint(OBJECT_PREFIX + "free").id]
     mocap_id = model.body_mocapid[model.body("mount").id]
     carrier_qadr = model.jnt_qposadr[model.joint("carrier_free").id]
     carrier_vadr = model.jnt_dofadr[model.joint("carrier_free").id]
-    wrist_adr = model.sensor_adr[model.sensor("wrist_force").id]
     wrist_site = model.site("wrist").id
     palm_id = model.body(HAND_PREFIX + "palm").id
-    fingers = ("f1", "f2", "f3")
-    flex_act = np.array([model.actuator(HAND_PREFIX + f"{f}_flex").id for f in fingers])
-    dist_act = np.array([model.actuator(HAND_PREFIX + f"{f}_dist").id for f in fingers])
-    flex_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_flex").id] for f in fingers])
-    flex_v = np.array([model.jnt_dofadr[model.joint(HAND_PREFIX + f"{f}_flex").id] for f in fingers])
-    dist_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_dist").id] for f in fingers])
-    dist_v = np.array([model.jnt_dofadr[model.joint(HAND_PREFIX + f"{f}_dist").id] for f in fingers])
+    flex_act = np.array([model.actuator(HAND_PREFIX + f"{f}_flex").id for f in FINGERS])
+    dist_act = np.array([model.actuator(HAND_PREFIX + f"{f}_dist").id for f in FINGERS])
+    flex_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_flex").id] for f in FINGERS])
+    dist_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_dist").id] for f in FINGERS])
     hand_joints = [model.joint(j).name for j in range(model.njnt)
                    if model.joint(j).name.startswith(HAND_PREFIX)]
     hand_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in hand_joints])
@@ -869,130 +1115,110 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     pre_flex, pre_dist = bh8_transmission(np.full(3, PRESHAPE_RAD))
     data.qpos[flex_q], data.qpos[dist_q] = pre_flex, pre_dist
     data.ctrl[flex_act], data.ctrl[dist_act] = pre_flex, pre_dist
+    # the episode's clock starts with the approach (the object has settled)
+    data.time = 0.0
     mujoco.mj_forward(model, data)
     obj_z0 = float(data.qpos[obj_qadr + 2])
+    # the pose the arm holds the hand in: the wrist sensor's axes in the world (the arm's own kinematics)
+    wrist_rot = data.site_xmat[wrist_site].reshape(3, 3).copy()
 
     # grasp-to-grasp spread of the squeeze: torque control of a cable/worm drive repeats to about 10 %
     base_force = BASE_GRIP_FORCE_N * profile["grip_scale"] * float(np.exp(ctrl_rng.normal(0.0, GRIP_SPREAD_REL)))
     plan = GraspPlan(start_m=start, stop_m=stop, base_force_n=base_force, hold_s=hold_s,
                      flex_kp_nm_per_rad=model.actuator_gainprm[flex_act, 0].copy(),
                      dist_kp_nm_per_rad=model.actuator_gainprm[dist_act, 0].copy(), profile=profile,
-                     preshape_rad=PRESHAPE_RAD, cell_touch_n=_cell_touch_threshold(tac_model),
+                     preshape_rad=PRESHAPE_RAD, cell_touch_n=_cell_touch_threshold(cells),
                      tremor_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)),
-                     drift_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)))
+                     drift_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)), control_dt_s=1.0 / CONTROL_RATE_HZ)
     controller = GraspController(plan)
 
-    cam = KinectCamera(model) if (camera or (recorder is not None)) else None
-    cam_t, cam_depth, cam_rgb = [], [], []
-    next_cam_t = 0.0
-    rec = recorder
-    cam_path = None
-    if rec is not None:
-        rec.log_model(model, root="world")
-        cam_path = rec.log_camera(model, CAMERA_NAME, width_px=DEPTH_SIZE_PX[1], height_px=DEPTH_SIZE_PX[0])
-    total_s = SETTLE_S + APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
-    n_steps_max = int(total_s / dt)
+    def window_over(ctrl: GraspController) -> bool:
+        return not np.isnan(ctrl.lift_end_s if window == "contact_to_lift" else ctrl.hold_end_s)
 
-    # tactile samples are taken online, on the physics clock, at t_a + k / rate inside the window
-    samp_t, samp_tac, samp_read, samp_phase, samp_q, samp_link = [], [], [], [], [], []
-    hold_support, hold_pads = [], []
-    t_a = np.nan
-    n_taken = 0
-    first_contact_t = np.nan
-    hold_end = None   # (object position, palm position) when the hold ends
-    t0 = data.time
-    hold_step0 = 0
-    for step in range(n_steps_max):
-        t = data.time - t0
-        if step % TACTILE_UPDATE_STEPS == 0:   # the pads are scanned at 250 Hz; the reading holds between
-            tac = reader.read(data)
-            reading = tac_stream.read(tac) if tac_stream is not None else tac
-        if np.isnan(first_contact_t) and tac.sum() > CONTACT_FORCE_N:
-            first_contact_t = t
-        wrist_world = data.site_xmat[wrist_site].reshape(3, 3) @ data.sensordata[wrist_adr:wrist_adr + 3]
-        obs = HandObservation(t_s=t, tactile_n=reading, flex_pos_rad=data.qpos[flex_q].copy(),
-                              flex_vel_rad_s=data.qvel[flex_v].copy(),
-                              flex_effort_nm=np.abs(data.actuator_force[flex_act]),
-                              dist_pos_rad=data.qpos[dist_q].copy(), dist_vel_rad_s=data.qvel[dist_v].copy(),
-                              dist_effort_nm=np.abs(data.actuator_force[dist_act]),
-                              wrist_force_n=wrist_world, mount_pos_m=data.mocap_pos[mocap_id].copy())
-        action = controller.act(t, obs)
-        ph = controller.phase
+    keep_frames = "depth" in specs and recorder is None
+    primitive = GraspPrimitive(controller, model, data, flex_act=flex_act, dist_act=dist_act, mocap_id=mocap_id,
+                               wrist_rot=wrist_rot, stop_when=window_over if keep_frames else None)
+    total_s = APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
+    with Run(scene, specs, rng=tac_rng, data=data, keep_trace=False) as run:
+        run.advance(total_s, primitive)
+        if primitive.stopped and not primitive.finished:
+            # the frames after the window are not kept: stop rendering them
+            for name in ("depth", "rgb"):
+                if name in run.sensors:
+                    run.sensors[name].active = False
+            run.advance(total_s, primitive)
+        scans = run.samples("tactile")
+        frames = {name: run.samples(name) for name in ("depth", "rgb") if name in specs}
+        tac_sensor = run.sensors["tactile"]
+        episode_s = run.now_s
+        warnings_seen = run.warnings()
+    scan_t = scans.t_s
+    n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    states = np.concatenate(tac_sensor.states) if tac_sensor.states else np.zeros((0, n_state))
+    ctrls = np.concatenate(tac_sensor.ctrls) if tac_sensor.ctrls else np.zeros((0, model.nu))
+    tick_t = np.asarray(primitive.log_t_s)
+    tick_phase = np.asarray(primitive.log_phase, dtype=np.int64)
+    tick_mount = np.asarray(primitive.log_mount_m).reshape(-1, 3)
+    probe = mujoco.MjData(model)
 
-        # the window's sample schedule (sampling the state the controller just observed)
-        if np.isnan(t_a):
-            if window == "hold":
-                if ph == 3:
-                    t_a = t
-            elif not np.isnan(first_contact_t):
-                t_a = first_contact_t
-            elif ph >= 2:      # no contact at all: the window starts with the lift
-                t_a = t
-        if not np.isnan(t_a):
-            if window == "hold":
-                in_window = n_taken < int(round(hold_s * tactile_rate_hz))
-            elif window == "contact_to_lift":
-                in_window = np.isnan(controller.lift_end_s) or t <= controller.lift_end_s + 1e-9
-            else:
-                in_window = np.isnan(controller.hold_end_s) or t <= controller.hold_end_s + 1e-9
-            while in_window and t_a + n_taken / tactile_rate_hz <= t + 0.5 * dt and \
-                    (window != "hold" or n_taken < int(round(hold_s * tactile_rate_hz))):
-                samp_t.append(t)
-                samp_tac.append(reader.read(data))   # the truth at this very step, beside link_force_n
-                samp_read.append(reading)
-                samp_phase.append(ph)
-                samp_q.append(data.qpos[hand_qadr].copy())
-                samp_link.append(reader.link_normal_force(model, data))
-                n_taken += 1
-        # the lift check: pad support and fingertip loads through the hold, every 40 ms
-        if ph == 3 and (step - hold_step0) % HOLD_CHECK_STEPS == 0:
-            hold_support.append(_object_support(model, data, obj_id, reader.taxel_of_geom))
-            hold_pads.append(tac.reshape(len(PADS), -1).sum(axis=1))
-        elif ph < 3:
-            hold_step0 = step + 1
+    def at_scan(k: int, forward: bool = True) -> mujoco.MjData:
+        """The physics as it was at scan ``k`` (state, controls and mount command), forwarded."""
+        mujoco.mj_setState(model, probe, states[k], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        probe.ctrl[:] = ctrls[k]
+        probe.mocap_pos[:] = data.mocap_pos
+        probe.mocap_quat[:] = data.mocap_quat
+        if len(tick_t):
+            probe.mocap_pos[mocap_id] = tick_mount[_at(tick_t, scan_t[k])]
+        (mujoco.mj_forward if forward else mujoco.mj_kinematics)(model, probe)
+        return probe
 
-        window_over = not np.isnan(t_a) and not (np.isnan(controller.hold_end_s if window != "contact_to_lift"
-                                                          else controller.lift_end_s))
-        if window == "hold":
-            window_over = n_taken >= int(round(hold_s * tactile_rate_hz))
-        if cam is not None and t >= next_cam_t - 1e-9 and (rec is not None or not window_over):
-            depth, rgb = cam.grab(data)
-            cam_t.append(t)
-            cam_depth.append(depth)
-            cam_rgb.append(rgb)
-            next_cam_t += 1.0 / CAMERA_RATE_HZ
-            if rec is not None:
-                rec.set_time(t)
-                rec.log_bodies(model, data, root="world")
-                rec.log_depth("sensors/depth", depth)
-                if cam_path is not None:
-                    rec.log_depth(f"{cam_path}/depth", depth)   # drawn inside the 3D view
-                rec.log_scalars("sensors/tactile/pad_sum_n", reading.reshape(4, -1).sum(axis=1), names=list(PADS))
-                rec.log_image("sensors/rgb", rgb)
-                for p, pad in enumerate(PADS):
-                    rec.log_tensor(f"sensors/tactile/{pad}", reading[p])
-                rec.log_text("sensors/grasp/phase", PHASES[controller.phase])
-        if ph == 4 and hold_end is None:
-            hold_end = (data.xpos[obj_id].copy(), data.xpos[palm_id].copy())
-        if action.done:
-            break
-        data.ctrl[flex_act] = action.flex_target_rad
-        data.ctrl[dist_act] = action.dist_target_rad
-        if action.mount_pos_m is not None:
-            data.mocap_pos[mocap_id] = action.mount_pos_m
-        mujoco.mj_step(model, data)
-    if cam is not None:
-        cam.close()
-
-    tactile_t = np.asarray(samp_t, dtype=np.float64)
-    tactile_n = np.asarray(samp_tac, dtype=np.float64).reshape(-1, len(PADS), 3, 8)
-    phase = np.asarray(samp_phase, dtype=np.int64)
+    # the window: its instants t_a + n / rate, each recording the newest scan
+    pad_sums = scans.truth.reshape(len(scans), -1).sum(axis=1)
+    touched = np.flatnonzero(pad_sums > CONTACT_FORCE_N)
+    first_contact_t = float(scan_t[touched[0]]) if len(touched) else np.nan
+    lifting = np.flatnonzero(tick_phase >= PHASES.index("lift"))
+    lift_start_t = float(tick_t[lifting[0]]) if len(lifting) else np.nan
+    if window == "hold":
+        t_a = controller.lift_end_s
+    elif not np.isnan(first_contact_t) and not first_contact_t > lift_start_t:
+        t_a = first_contact_t
+    else:
+        t_a = lift_start_t
+    if np.isnan(t_a):
+        instants = np.zeros(0)
+    elif window == "hold":
+        instants = t_a + np.arange(int(round(hold_s * record_rate_hz))) / record_rate_hz
+    else:
+        end = controller.lift_end_s if window == "contact_to_lift" else controller.hold_end_s
+        end = episode_s if np.isnan(end) else end
+        # the window closes as the lift (the hold) ends: a frame at that very tick is the next phase's
+        n_frames = int(np.ceil((end - t_a) * record_rate_hz - 1e-6)) if end > t_a else 0
+        instants = t_a + np.arange(n_frames) / record_rate_hz
+    instants = instants[instants <= episode_s + 1e-9]
+    k_rec = _at(scan_t, instants) if len(scan_t) else np.zeros(0, dtype=int)
+    tactile_t = np.asarray(instants, dtype=np.float64)
+    tactile_n = np.asarray(scans.truth[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
+    phase = tick_phase[_at(tick_t, tactile_t)] if len(tick_t) else np.zeros(len(tactile_t), dtype=np.int64)
+    joint_pos = states[k_rec][:, 1 + hand_qadr] if len(k_rec) else np.zeros((0, len(hand_joints)))
+    link_force = np.array([reader.link_normal_force(model, at_scan(k)) for k in k_rec]).reshape(-1, len(PADS))
     if corruption is not None:
         reading_arr, valid = corruption.apply(tactile_n, tactile_t, noise_rng)
     else:
-        reading_arr = np.asarray(samp_read, dtype=np.float64).reshape(-1, len(PADS), 3, 8)
-        valid = np.ones(len(tactile_t), dtype=bool)
+        reading_arr = np.asarray(scans.value[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
+        valid = np.asarray(scans.valid[k_rec], dtype=bool)
 
+    # the lift check: pad support and fingertip loads through the hold, every 40 ms
+    hold_support, hold_pads = [], []
+    hold_end = None
+    if not np.isnan(controller.lift_end_s):
+        hold_stop = controller.hold_end_s if not np.isnan(controller.hold_end_s) else episode_s
+        checks = controller.lift_end_s + np.arange(0.0, hold_stop - controller.lift_end_s - 1e-9, HOLD_CHECK_S)
+        for k in _at(scan_t, checks):
+            hold_support.append(_object_support(model, at_scan(k), obj_id, reader.taxel_of_geom))
+            hold_pads.append(scans.truth[k].reshape(len(PADS), -1).sum(axis=1))
+    if not np.isnan(controller.hold_end_s):
+        end_state = at_scan(int(_at(scan_t, controller.hold_end_s)), forward=False)
+        hold_end = (end_state.xpos[obj_id].copy(), end_state.xpos[palm_id].copy())
     support = np.asarray(hold_support)
     pads_hold = np.asarray(hold_pads).reshape(-1, len(PADS))
     support_rel = float(support.mean() / weight_n) if len(support) else 0.0
@@ -1005,16 +1231,16 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         rose = bool(obj_pos_end[2] - obj_z0 > LIFT_SUCCESS_M and in_hand)
     lifted = bool(rose and support_rel >= PAD_SUPPORT_MIN_REL)
 
-    if cam is not None and camera and len(cam_t):
-        cam_t_arr = np.asarray(cam_t)
-        end_t = tactile_t[-1] if len(tactile_t) else cam_t_arr[-1]
-        keep = cam_t_arr <= end_t + 1e-9
-        camera_t = cam_t_arr[keep]
-        depth_true = np.asarray(cam_depth, dtype=np.float32)[keep]
-        rgb_true = np.asarray(cam_rgb, dtype=np.uint8)[keep]
-        dmodel = depth_model if depth_model is not None else KinectDepthModel()
-        depth_m = dmodel.depth(depth_true, noise_rng).astype(np.float32)
-        rgb = dmodel.rgb(rgb_true, noise_rng)
+    if recorder is not None:
+        _record_episode(recorder, model, frames, scans, tick_t, tick_phase, at_scan)
+    if camera and "depth" in frames and len(frames["depth"]):
+        depth, rgb_frames = frames["depth"], frames["rgb"]
+        end_t = tactile_t[-1] if len(tactile_t) else depth.t_s[-1]
+        keep = depth.t_s <= end_t + 1e-9
+        camera_t = np.asarray(depth.t_s[keep], dtype=np.float64)
+        depth_true = np.asarray(depth.truth[keep], dtype=np.float32)
+        depth_m = np.asarray(depth.value[keep], dtype=np.float32)
+        rgb = np.asarray(rgb_frames.value[:len(depth)][keep], dtype=np.uint8)
     else:
         camera_t = np.zeros(0)
         depth_true = depth_m = np.zeros((0, *DEPTH_SIZE_PX), dtype=np.float32)
@@ -1026,15 +1252,39 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         first_contact_s=float(first_contact_t), lift_end_s=float(controller.lift_end_s),
         hold_start_s=float(controller.lift_end_s), hold_end_s=float(controller.hold_end_s), hold_s=float(hold_s),
         contact_flex_rad=[float(v) for v in controller.contact_q], window=window,
-        tactile_rate_hz=float(tactile_rate_hz), rose_with_hand=rose, pad_support_rel=support_rel,
-        fingertips_loaded=fingertips_loaded,
-        reading_valid=valid, max_load_n=float(max(controller.load_log_n, default=0.0)), episode_s=float(data.time - t0),
-        mujoco_warnings=mujoco_warnings(data),
+        tactile_rate_hz=float(record_rate_hz), tactile_scan_rate_hz=float(scan_rate_hz), rose_with_hand=rose,
+        pad_support_rel=support_rel, fingertips_loaded=fingertips_loaded,
+        reading_valid=valid, max_load_n=float(max(controller.load_log_n, default=0.0)), episode_s=float(episode_s),
+        mujoco_warnings=warnings_seen,
     )
     return GraspEpisode(
         object_name=object_name, object_class=object_class(object_name), individual=int(individual),
         seed=int(seed), tactile_t_s=tactile_t, tactile_n=tactile_n, tactile_reading=reading_arr, phase=phase,
         camera_t_s=camera_t, depth_m=depth_m, rgb=rgb, joint_t_s=tactile_t,
-        joint_pos_rad=np.asarray(samp_q).reshape(len(tactile_t), len(hand_joints)),
+        joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(hand_joints)),
         joint_names=[n[len(HAND_PREFIX):] for n in hand_joints], lifted=lifted, info=info,
-        link_force_n=np.asarray(samp_link, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true)
+        link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true)
+
+
+def _record_episode(rec, model: mujoco.MjModel, frames: dict, scans: StreamData, tick_t: np.ndarray,
+                    tick_phase: np.ndarray, at_scan) -> None:
+    """Log the episode at each camera frame: bodies, depth (also inside the 3D view), RGB, the pads, the phase."""
+    rec.log_model(model, root="world")
+    cam_path = rec.log_camera(model, CAMERA_NAME, width_px=DEPTH_SIZE_PX[1], height_px=DEPTH_SIZE_PX[0])
+    depth, rgb = frames.get("depth"), frames.get("rgb")
+    if depth is None or not len(scans):
+        return
+    for i, t in enumerate(depth.t_s):
+        k = int(_at(scans.t_s, t))
+        reading = scans.value[k]
+        rec.set_time(float(t))
+        rec.log_bodies(model, at_scan(k, forward=False), root="world")
+        rec.log_depth("sensors/depth", depth.truth[i])
+        if cam_path is not None:
+            rec.log_depth(f"{cam_path}/depth", depth.truth[i])   # drawn inside the 3D view
+        rec.log_scalars("sensors/tactile/pad_sum_n", reading.reshape(4, -1).sum(axis=1), names=list(PADS))
+        if rgb is not None and i < len(rgb):
+            rec.log_image("sensors/rgb", rgb.truth[i])
+        for p, pad in enumerate(PADS):
+            rec.log_tensor(f"sensors/tactile/{pad}", reading[p])
+        rec.log_text("sensors/grasp/phase", PHASES[int(tick_phase[_at(tick_t, t)])] if len(tick_t) else PHASES[0])

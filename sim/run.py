@@ -204,12 +204,19 @@ class Run:
     stream leaves the others unchanged). ``data``: start from this state (default: the scene's
     ``home`` key). ``recorder``: body poses are logged at ``record_rate_hz``. ``keep_trace``: keep the
     physics-rate truth (time, qpos, qvel, qacc, ctrl, sensordata) for :meth:`result`.
+    ``sensor_factory(spec, scene, rng)``: builds a stream's sensor (a scene's own reading chain, e.g.
+    the grasp scene's Kinect; default: the scene's ``sensor_factory``); it may return ``None`` for the
+    default :func:`sim.sensors.make_sensor`.
+    ``python_steps_below``: chunks shorter than this many steps (a closed loop's ticks) are stepped
+    with ``mj_step`` from Python, which gives the same states and sensor readings as
+    ``mujoco.rollout`` without its per-call set-up cost.
     """
 
     def __init__(self, scene: Scene, streams: dict[str, StreamSpec] | None = None, *,
                  rng: np.random.Generator, data: mujoco.MjData | None = None, recorder=None,
                  record_rate_hz: float = 30.0, chunk_s: float = 0.5, keep_trace: bool = True,
-                 check_stability: bool = True, max_joint_speed: float = MAX_JOINT_SPEED):
+                 check_stability: bool = True, max_joint_speed: float = MAX_JOINT_SPEED,
+                 sensor_factory: Callable[..., Sensor | None] | None = None, python_steps_below: int = 16):
         self.scene = scene
         self.model = scene.model
         self.specs = dict(scene.streams if streams is None else streams)
@@ -218,7 +225,10 @@ class Run:
         self.chunk_steps = max(1, int(round(chunk_s / self.dt_s)))
         names = sorted(self.specs)
         children = dict(zip(names, rng.spawn(len(names)))) if names else {}
-        self.sensors = {name: make_sensor(self.specs[name], scene, children[name]) for name in self.specs}
+        factory = sensor_factory if sensor_factory is not None else getattr(scene, "sensor_factory", None)
+        self.sensors = {name: self._make_sensor(factory, self.specs[name], children[name])
+                        for name in self.specs}
+        self.python_steps_below = int(python_steps_below)
         self._buffers = {name: _SampleBuffer(name) for name in self.specs}
         self.recorder = recorder if (recorder is not None and getattr(recorder, "enabled", True)) else None
         self.record_rate_hz = float(record_rate_hz)
@@ -239,6 +249,10 @@ class Run:
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
         if nm:
             self._control_spec |= int(mujoco.mjtState.mjSTATE_MOCAP_POS) | int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+
+    def _make_sensor(self, factory, spec: StreamSpec, rng: np.random.Generator) -> Sensor:
+        sensor = factory(spec, self.scene, rng) if factory is not None else None
+        return make_sensor(spec, self.scene, rng) if sensor is None else sensor
 
     # -- clock -----------------------------------------------------------------------------------
     @property
@@ -335,9 +349,13 @@ class Run:
         model = self.model
         t = (self._step + np.arange(n)) * self.dt_s
         controls = self._controls(t, commands, applied_wrench)
-        states, sensordata = rollout.rollout(model, self.data, self._state[None], controls[None],
-                                             control_spec=self._control_spec, initial_warmstart=self._warmstart[None])
-        states, sensordata = states[0], sensordata[0]
+        if n < self.python_steps_below:
+            states, sensordata = self._step_python(controls)
+        else:
+            states, sensordata = rollout.rollout(model, self.data, self._state[None], controls[None],
+                                                 control_spec=self._control_spec,
+                                                 initial_warmstart=self._warmstart[None])
+            states, sensordata = states[0], sensordata[0]
         pre = np.vstack([self._state[None], states[:-1]])
         nq, nv = model.nq, model.nv
         qacc = (states[:, 1 + nq:1 + nq + nv] - pre[:, 1 + nq:1 + nq + nv]) / self.dt_s
@@ -357,6 +375,21 @@ class Run:
         self._state = states[-1].copy()
         self._warmstart = self.data.qacc_warmstart.copy()
         self._step += n
+
+    def _step_python(self, controls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What ``rollout.rollout`` returns for these controls, stepped one ``mj_step`` at a time."""
+        m, d = self.model, self.data
+        n = controls.shape[0]
+        mujoco.mj_setState(m, d, self._state, _STATE)
+        d.qacc_warmstart[:] = self._warmstart
+        states = np.empty((n, self._state.size))
+        sensordata = np.empty((n, m.nsensordata))
+        for i in range(n):
+            mujoco.mj_setState(m, d, controls[i], self._control_spec)
+            mujoco.mj_step(m, d)
+            mujoco.mj_getState(m, d, states[i], _STATE)
+            sensordata[i] = d.sensordata
+        return states, sensordata
 
     # -- checks ----------------------------------------------------------------------------------
     def _check_physics(self, t: np.ndarray, states: np.ndarray) -> None:

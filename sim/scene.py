@@ -2,7 +2,9 @@
 
 A scene owns its sensors' stream specifications the way a dm_control composer entity owns its
 observables: ``scene.streams`` maps a stream name to its :class:`sim.streams.StreamSpec` (modality,
-rate, latency, corruption). Builders live beside the models they compose (``sim.arm_scene``,
+rate, latency, corruption). A scene whose sensors need their own reading chains (the grasp scene's
+Kinect) names them in ``sensor_factory(spec, scene, rng) -> Sensor | None``, which ``sim.run.Run``
+asks before the default sensor of each modality. Builders live beside the models they compose (``sim.arm_scene``,
 ``sim.grasp``, ``sim.keyboard``); ``sim.scenes`` is the registry.
 """
 
@@ -11,7 +13,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable
+from typing import Callable, Iterable
 
 import mujoco
 import numpy as np
@@ -31,6 +33,7 @@ class Scene:
     model: mujoco.MjModel
     info: dict = field(default_factory=dict)
     streams: dict[str, StreamSpec] = field(default_factory=dict)
+    sensor_factory: Callable | None = None
 
     def stream_specs(self, overrides: Iterable[str] = (), disabled: Iterable[str] = ()) -> dict[str, StreamSpec]:
         """The scene's streams with ``STREAM.FIELD=VALUE`` overrides applied and some streams turned off.

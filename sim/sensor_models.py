@@ -166,6 +166,30 @@ class TactileCellStream:
         self.half_width_n = model.hysteresis_rel * self.full_scale_n
         self.state = np.zeros(cells)    # the pad starts unloaded
 
+    def read_series(self, force_n: np.ndarray) -> np.ndarray:
+        """Readings (T, cells) of the forces ``force_n`` (T, cells): bit for bit ``read`` of each in turn
+        (the noise is drawn in the same order), with only the play operator stepped sample by sample."""
+        x = np.asarray(force_n, dtype=np.float64) * self.gain
+        played = np.empty_like(x)
+        state = self.state
+        for k in range(x.shape[0]):
+            state = np.minimum(np.maximum(state, x[k] - self.half_width_n), x[k] + self.half_width_n)
+            played[k] = state
+        self.state = state
+        y = played + self.rng.standard_normal(x.shape) * self.model.noise_std_n
+        y = np.minimum(np.maximum(y, 0.0), self.full_scale_n)
+        if self._quantised:
+            y = np.round(y / self.quantum_n) * self.quantum_n
+        y[:, self.dead] = 0.0
+        return y
+
+    @property
+    def _quantised(self) -> bool:
+        flag = getattr(self, "_quantised_flag", None)
+        if flag is None:
+            flag = self._quantised_flag = bool(np.any(self.quantum_n > 0))
+        return flag
+
     def read(self, force_n: np.ndarray) -> np.ndarray:
         """One reading (cells) in N of the true forces ``force_n`` (cells)."""
         x = np.asarray(force_n, dtype=np.float64) * self.gain

@@ -2,7 +2,14 @@
 
 ``TactileSensor`` uses :class:`sim.tactile.TactileReader` (the taxel caps' contact sensors and the
 spread kernel) on the sensor readings of each sampled step; value = (4, 3, 8) taxel forces in N, pads
-``sim.tactile.PADS``. ``TouchSensor`` reads a list of skin taxels (the arm's hand in the keyboard
+``sim.tactile.PADS``. With ``options["reading_chain"] = "cells"`` the value is the reading of the pads'
+capacitive cells (:class:`sim.sensor_models.TactileCellModel`: per-cell gain spread and dead cells drawn
+once per sensor, white noise, hysteresis, saturation at full scale, quantisation), with the fields of
+that model as options (``gain_spread_rel``, ``noise_std_n``, ``hysteresis_rel``, ``dead_cell_prob``,
+``full_scale_n_per_cm2``, ``resolution_n_per_cm2``) and each cell's own area; the chain's state (the
+hysteresis of every cell, its noise generator) is carried from sample to sample and chunk to chunk, so
+a continued run reads what one long run reads. The stream's ``Corruption`` then applies on top of it
+(identity by default). ``TouchSensor`` reads a list of skin taxels (the arm's hand in the keyboard
 scene) and binarises them, as paper 002 does (eqs. 11-13).
 """
 
@@ -12,7 +19,7 @@ import numpy as np
 
 from .base import PhysicsChunk, Sensor
 
-__all__ = ["TactileSensor", "TouchSensor"]
+__all__ = ["TactileSensor", "TouchSensor", "CELL_OPTIONS", "cell_chain"]
 
 
 class TactileSensor(Sensor):
@@ -28,6 +35,15 @@ class TactileSensor(Sensor):
         self.reader = TactileReader(scene.model, **kwargs)
         self.shape = self.reader.sensor_adr.shape
         self.channels = list(PADS)
+        self.cells = None
+        self._plain = spec.corruption.is_identity
+        #: rows of the last chunk that the last samples read (for subclasses that keep more of the state)
+        self.last_rows = np.zeros(0, dtype=np.int64)
+        chain = spec.options.get("reading_chain")
+        if chain == "cells":
+            self.cells = cell_chain(spec, self.reader.cell_area_cm2).stream(self.value_shape, rng.spawn(1)[0])
+        elif chain is not None:
+            raise ValueError(f"stream {spec.name!r}: reading_chain must be 'cells' or absent, got {chain!r}")
 
     @property
     def value_shape(self) -> tuple[int, ...]:
@@ -35,11 +51,34 @@ class TactileSensor(Sensor):
 
     def sample(self, chunk: PhysicsChunk):
         instants = self.instants(chunk)
-        raw = self.reader.taxels_from_sensordata(chunk.sensordata[self.step_index(chunk, instants)])
+        self.last_rows = self.step_index(chunk, instants)
+        raw = self.reader.taxels_from_sensordata(chunk.sensordata[self.last_rows])
         spread = raw @ self.reader._kernel_t
         truth = spread.reshape((len(instants), self.shape[0]) + tuple(self.reader.centres_m.shape[1:3]))
-        value, valid = self.corruption.apply(truth, instants)
+        if self.cells is None:
+            value, valid = self.corruption.apply(truth, instants)
+            return self.stream_data(instants, value, np.asarray(truth), valid)
+        reading = self.cells.read_series(truth)
+        if self._plain:
+            return self.stream_data(instants, reading, np.asarray(truth), np.ones(len(instants), dtype=bool))
+        value, valid = self.corruption.apply(reading, instants)
         return self.stream_data(instants, value, np.asarray(truth), valid)
+
+
+#: the options of ``reading_chain = "cells"`` and their defaults (``TactileCellModel``'s BH8-280 figures)
+CELL_OPTIONS = ("full_scale_n_per_cm2", "resolution_n_per_cm2", "gain_spread_rel", "noise_std_n", "hysteresis_rel",
+                "dead_cell_prob")
+
+
+def cell_chain(spec, cell_area_cm2: np.ndarray):
+    """The :class:`sim.sensor_models.TactileCellModel` a tactile stream's options describe."""
+    from ..sensor_models import TactileCellModel
+
+    params = {k: float(spec.options[k]) for k in CELL_OPTIONS if k in spec.options}
+    try:
+        return TactileCellModel(cell_area_cm2=cell_area_cm2, **params)
+    except ValueError as exc:
+        raise ValueError(f"stream {spec.name!r}: {exc}") from None
 
 
 class TouchSensor(Sensor):
