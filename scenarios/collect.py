@@ -5,12 +5,17 @@ or full, tactile, like BDH-5) and ``dictionary15`` (paper 001: 15 objects x indi
 250 Hz). Episodes are compressed numpy files with a JSON manifest in ``--dir`` (default
 ``data/DATASET``, or ``data/DATASET-quick`` with ``--quick``); an interrupted collection resumes where
 it stopped; ``--repair`` collects corrupt or missing episodes again. The dataset's seed is
-``--data-seed`` (default 0), apart from the run's ``--seed``. The summary reports grasp success per
-class and the collection time.
+``--data-seed`` (default 0), apart from the run's ``--seed``. ``--stream STREAM.FIELD=VALUE`` changes
+the episodes' sensor streams (``tactile.rate_hz=12.5``: tactile frames at 12.5 Hz); the manifest records
+the streams, and data collected with overrides lives in its own directory (``data/DATASET-quick.tactile.rate_hz=12.5``,
+see :func:`dataset_dir`), where ``recognize`` and ``match`` given the same ``--stream`` find it. The summary
+reports grasp success per class and the collection time.
 """
 
 from __future__ import annotations
 
+import hashlib
+import re
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -22,7 +27,7 @@ from .base import RunContext
 
 
 def default_config() -> dict:
-    return {"dataset": "objects10", "quick": False, "dir": None, "repair": False}
+    return {"dataset": "objects10", "quick": False, "dir": None, "repair": False, "stream_overrides": []}
 
 
 def quick_config() -> dict:
@@ -45,17 +50,28 @@ def config_from_args(config: dict, args) -> dict:
     return config
 
 
-def dataset_dir(data_dir: Path, name: str, quick: bool) -> Path:
-    """Where a dataset lives by default: ``data_dir/name`` (``name-quick`` for the quick size)."""
-    return Path(data_dir) / (name + ("-quick" if quick else ""))
+def dataset_dir(data_dir: Path, name: str, quick: bool, streams=()) -> Path:
+    """Where a dataset lives by default: ``data_dir/name`` (``name-quick`` for the quick size), with the
+    ``STREAM.FIELD=VALUE`` stream overrides it was collected with appended (``.tactile.rate_hz=12.5``;
+    a long list by its hash), so data made with other sensor streams gets a directory of its own."""
+    key = name + ("-quick" if quick else "")
+    streams = [str(s).strip() for s in streams]
+    if streams:
+        text = "+".join(streams)
+        if len(text) > 80 or not re.fullmatch(r"[A-Za-z0-9_.,=+\-]+", text):
+            text = "streams-" + hashlib.sha256("\n".join(streams).encode("utf-8")).hexdigest()[:12]
+        key += "." + text
+    return Path(data_dir) / key
 
 
 def run(config: dict, ctx: RunContext) -> dict:
     name = config["dataset"]
-    directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"])
+    streams = list(config["stream_overrides"])
+    directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"], streams)
     started = time.perf_counter()
     manifest = collect(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
-                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"])
+                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"],
+                       streams=streams)
     elapsed_s = time.perf_counter() - started
     rec = ctx.recorder
     if rec.enabled and rec.world_bounds_m is not None:  # episodes were recorded (not all resumed from disk)
@@ -74,7 +90,10 @@ def run(config: dict, ctx: RunContext) -> dict:
     failed = [c for c, (ok, n) in per_class.items() if ok < n]
     if failed:
         notes.append(f"grasps that did not lift the object are kept on disk and flagged: {', '.join(sorted(failed))}")
+    tactile = manifest.config.get("streams", {}).get("tactile", {})
     return {"dataset": name, "directory": str(directory), "n_episodes": len(manifest.episodes),
+            "n_tactile_frames": sum(int(e["n_tactile_frames"]) for e in manifest.episodes),
+            "tactile_rate_hz": tactile.get("rate_hz"),
             "n_failed": manifest.n_failed, "complete": manifest.complete, "collect_time_s": elapsed_s,
             "success_by_class": {c: {"lifted": ok, "episodes": n} for c, (ok, n) in per_class.items()},
             "table": {"title": f"{name}: {len(manifest.episodes)} episodes in {directory} ({elapsed_s:.1f} s)",

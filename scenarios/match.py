@@ -51,6 +51,7 @@ def default_config() -> dict:
     return {
         "dataset": "dictionary15",
         "dataset_quick": False,    # the tiny version of the dataset (fewer individuals)
+        "stream_overrides": [],    # --stream STREAM.FIELD=VALUE: the grasp episodes' sensor streams
         "object": "book",          # the unknown (an object name of the dataset, or its index)
         "individual": -1,          # the held-out individual (-1: the last)
         "M": 20,                   # samples per round (the paper uses 10 and 20)
@@ -231,8 +232,10 @@ def run(config: dict, ctx: RunContext) -> dict:
     if unknown_methods:
         raise ValueError(f"unknown methods {unknown_methods}; valid: {', '.join(ONLINE + OFFLINE)}")
     quick = bool(config["dataset_quick"])
-    directory = dataset_dir(ctx.data_dir, config["dataset"], quick)
-    dataset = ensure(config["dataset"], directory, quick=quick, seed=ctx.data_seed, progress=ctx.progress)
+    streams = list(config["stream_overrides"])
+    directory = dataset_dir(ctx.data_dir, config["dataset"], quick, streams)
+    dataset = ensure(config["dataset"], directory, quick=quick, seed=ctx.data_seed, progress=ctx.progress,
+                     streams=streams)
     arrays = dictionary_arrays(dataset, channels=config["channels"])
     names = arrays["object_names"]
     I = arrays["pressure"].shape[1]

@@ -43,6 +43,7 @@ def default_config() -> dict:
     return {
         "dataset": "objects10",
         "dataset_quick": False,
+        "stream_overrides": [],   # --stream STREAM.FIELD=VALUE: the grasp episodes' sensor streams
         "learners": list(LEARNERS),
         "epochs": 20,
         "train_fraction": 0.65,
@@ -150,7 +151,9 @@ def run(config: dict, ctx: RunContext) -> dict:
     if unknown:
         raise ValueError(f"unknown learners {unknown}; valid: {', '.join(LEARNERS)}")
     name = config["dataset"]
-    dataset = ensure(name, dataset_dir(ctx.data_dir, name, config["dataset_quick"]), quick=config["dataset_quick"],
+    streams = list(config["stream_overrides"])
+    dataset = ensure(name, dataset_dir(ctx.data_dir, name, config["dataset_quick"], streams),
+                     quick=config["dataset_quick"], streams=streams,
                      seed=ctx.data_seed, progress=ctx.progress)
     X, y, cue_dims, cue_names, seq = recognition_cues(dataset, name)
     if config["frame_stride"] > 1:

@@ -104,8 +104,11 @@ LOCK_NAME = ".lock"
 #: bumped when the on-disk layout changes, so old directories are reported instead of misread
 #: (2: the manifest carries ``content_sha256``; 3: per-frame ``link_force_n``, the normal contact force on
 #: each pad's link from mj_contactForce, and the true depth frames ``depth_true_m`` beside the Kinect
-#: reading; bottles5 records first contact to the end of an 8.2-18 s hold)
-FORMAT_VERSION = 3
+#: reading; bottles5 records first contact to the end of an 8.2-18 s hold; 4: the config records the
+#: episode's sensor streams (``streams``: rate, latency, corruption and options of each, after the
+#: ``stream_overrides`` it was asked for), the tactile frames are the pads' 250 Hz scans through the cell
+#: chain recorded at the tactile stream's rate, the camera frames the depth/RGB streams')
+FORMAT_VERSION = 4
 
 # The dataset definitions. Sizes are the papers' (paper 000 section 4.1: BDH-KDC-10 has 50 sequences
 # of 10 classes, BDH-5 has 10 grasps of each of 5 bottles x empty/full at 25 Hz; paper 001 section III:
@@ -183,11 +186,14 @@ def _spec(name: str) -> dict[str, Any]:
     return DATASETS[name]
 
 
-def dataset_config(name: str, quick: bool = False, seed: int = 0) -> dict[str, Any]:
+def dataset_config(name: str, quick: bool = False, seed: int = 0, streams: Iterable[str] = ()) -> dict[str, Any]:
     """The full, JSON-serialisable config of dataset ``name`` at the given size and seed.
 
     It includes the resolved list of object instances (from ``sim.grasp.DATASET_OBJECTS``), so a
-    change of the object set is detected as a config mismatch, like any other change.
+    change of the object set is detected as a config mismatch, like any other change, and the sensor
+    streams of its episodes (``streams``: every stream's spec after the ``STREAM.FIELD=VALUE``
+    overrides ``streams``, recorded as ``stream_overrides``), so data made with other streams is
+    never taken for this data.
     """
     spec = _spec(name)
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -206,9 +212,27 @@ def dataset_config(name: str, quick: bool = False, seed: int = 0) -> dict[str, A
         "seed": int(seed),
         "objects": [str(o) for o in grasp.DATASET_OBJECTS[key]],
         "phase_names": [str(p) for p in grasp.PHASES],
+        "stream_overrides": [str(o).strip() for o in streams],
     })
+    try:
+        specs = grasp.episode_streams(tactile_rate_hz=float(config["tactile_rate_hz"]), camera=bool(config["camera"]),
+                                      overrides=config["stream_overrides"])
+    except ValueError as exc:
+        if isinstance(exc, errors.TestbedError):
+            raise
+        raise errors.ConfigError(f"dataset {name!r}: {exc}") from None
+    config["streams"] = {n: _spec_json(spec) for n, spec in sorted(specs.items())}
     # JSON round trip so the comparison with a manifest read from disk is like with like
     return json.loads(json.dumps(config, sort_keys=True))
+
+
+def _spec_json(spec: Any) -> dict[str, Any]:
+    """A stream spec as the manifest records it: rate (Hz), latency (s), corruption fields, options."""
+    from dataclasses import fields as dc_fields
+
+    corruption = {f.name: _jsonable(getattr(spec.corruption, f.name)) for f in dc_fields(spec.corruption)}
+    return {"modality": spec.modality, "rate_hz": float(spec.rate_hz), "delay_s": float(spec.delay_s),
+            "enabled": bool(spec.enabled), "corruption": corruption, "options": _jsonable(dict(spec.options))}
 
 
 def _object_labels(config: dict[str, Any]) -> list[str]:
@@ -368,7 +392,8 @@ def read_manifest(directory: str | os.PathLike) -> Manifest | None:
         doc = json.loads(path.read_text(encoding="utf-8"))
         if doc.get("format_version") != FORMAT_VERSION:
             raise DatasetConfigError(
-                f"{path}: format version {doc.get('format_version')!r}, this testbed reads {FORMAT_VERSION}; "
+                f"{path}: format version {doc.get('format_version')!r}, this testbed reads {FORMAT_VERSION} "
+                f"(version 4 records the episodes' sensor streams and samples them from the run's streams); "
                 f"collect the dataset again in an empty directory")
         recorded = doc.get("content_sha256")
         if recorded != _content_sha256(doc):
@@ -494,12 +519,22 @@ def _file_name(entry: dict) -> str:
 def _check_config(directory: Path, manifest: Manifest, config: dict[str, Any]) -> None:
     if manifest.config == config:
         return
-    keys = sorted(set(manifest.config) | set(config))
-    diffs = [f"{k}: on disk {manifest.config.get(k, '<absent>')!r}, requested {config.get(k, '<absent>')!r}"
-             for k in keys if manifest.config.get(k) != config.get(k)]
+    diffs = _differences(manifest.config, config)
     raise DatasetConfigError(
         f"{directory} holds dataset {manifest.dataset!r} collected with another config ("
         + "; ".join(diffs) + "); use another directory or remove this one to collect it again")
+
+
+def _differences(on_disk: Any, requested: Any, prefix: str = "") -> list[str]:
+    """``key: on disk X, requested Y`` for every leaf that differs (nested keys joined by dots)."""
+    if isinstance(on_disk, dict) and isinstance(requested, dict):
+        out: list[str] = []
+        for k in sorted(set(on_disk) | set(requested)):
+            a, b = on_disk.get(k, "<absent>"), requested.get(k, "<absent>")
+            if a != b:
+                out += _differences(a, b, f"{prefix}{k}.")
+        return out
+    return [f"{prefix.rstrip('.')}: on disk {on_disk!r}, requested {requested!r}"]
 
 
 def _verify_entry(directory: Path, entry: dict) -> str | None:
@@ -588,7 +623,7 @@ def writing_lock(directory: str | os.PathLike):
 
 def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, seed: int = 0,
             progress: Callable[..., Iterable] | None = None, recorder: Any = None,
-            repair: bool = False) -> Manifest:
+            repair: bool = False, streams: Iterable[str] = ()) -> Manifest:
     """Collect dataset ``name`` into ``directory``, resuming where an earlier run stopped.
 
     Episodes already in the manifest whose file matches its sha256 are skipped. A manifest written
@@ -599,9 +634,10 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
     ``recorder`` is handed to every episode (``sim.recorder.Recorder``; ``None`` records nothing).
     A manifest edited after it was written raises :class:`DatasetFileError` unless ``repair``: then
     it is dropped and every episode is collected again. The directory is locked while it is written
-    (:func:`writing_lock`). Returns the final manifest.
+    (:func:`writing_lock`). ``streams``: ``STREAM.FIELD=VALUE`` overrides of the episodes' sensor
+    streams (see :func:`dataset_config`). Returns the final manifest.
     """
-    config = dataset_config(name, quick=quick, seed=seed)
+    config = dataset_config(name, quick=quick, seed=seed, streams=streams)
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise DatasetError(f"dataset directory {directory} is a file")
@@ -658,7 +694,8 @@ def _collect(name: str, directory: Path, config: dict[str, Any], *, quick: bool,
         episode = grasp.run_grasp_episode(
             entry["object"], seed=ep_seed, individual=entry["individual"],
             tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
-            hold_s=_episode_hold_s(config, ep_seed), camera=bool(config["camera"]), recorder=recorder)
+            hold_s=_episode_hold_s(config, ep_seed), camera=bool(config["camera"]), recorder=recorder,
+            stream_overrides=list(config["stream_overrides"]))
         if str(episode.object_name) != entry["object"]:
             raise DatasetError(f"episode {entry['index']}: asked to grasp {entry['object']!r}, "
                                f"the episode reports {episode.object_name!r}")
@@ -839,18 +876,21 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
 
 
 def ensure(name: str, directory: str | os.PathLike, quick: bool = False, seed: int = 0,
-           progress: Callable[..., Iterable] | None = None, recorder: Any = None) -> GraspDataset:
+           progress: Callable[..., Iterable] | None = None, recorder: Any = None,
+           streams: Iterable[str] = ()) -> GraspDataset:
     """Load dataset ``name`` from ``directory``, collecting (or finishing) it first when needed.
 
     A directory whose manifest was written with another config (size, seed, objects, ...) raises
-    :class:`DatasetConfigError` listing the differences; a corrupt or missing episode file raises
-    :class:`DatasetFileError` naming it.
+    :class:`DatasetConfigError` listing the differences (other sensor streams included: data made
+    with ``tactile.rate_hz=25`` is never handed out for ``tactile.rate_hz=12.5``); a corrupt or
+    missing episode file raises :class:`DatasetFileError` naming it.
     """
     directory = Path(directory)
-    config = dataset_config(name, quick=quick, seed=seed)
+    streams = list(streams)
+    config = dataset_config(name, quick=quick, seed=seed, streams=streams)
     manifest = read_manifest(directory)
     if manifest is not None:
         _check_config(directory, manifest, config)
     if manifest is None or not manifest.complete:
-        collect(name, directory, quick=quick, seed=seed, progress=progress, recorder=recorder)
+        collect(name, directory, quick=quick, seed=seed, progress=progress, recorder=recorder, streams=streams)
     return load(name, directory)

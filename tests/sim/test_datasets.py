@@ -68,12 +68,22 @@ class FakeGrasp:
     def object_class(name: str) -> str:
         return fake_class(name)
 
+    @staticmethod
+    def episode_streams(*, tactile_rate_hz=25.0, camera=True, overrides=()):
+        from sim.streams import StreamSpec, select_streams
+
+        specs = {"tactile": StreamSpec("tactile", "tactile", rate_hz=tactile_rate_hz)}
+        if camera:
+            specs["depth"] = StreamSpec("depth", "depth", rate_hz=15.0, options={"camera": "kinect"})
+        return select_streams(specs, overrides)
+
     def run_grasp_episode(self, object_name, *, seed, individual=0, tactile_rate_hz=25.0,
-                          window="contact_to_lift", hold_s=4.0, camera=True, recorder=None):
+                          window="contact_to_lift", hold_s=4.0, camera=True, recorder=None, stream_overrides=()):
         if self.fail_after is not None and len(self.calls) >= self.fail_after:
             raise RuntimeError("simulated crash inside the episode generator")
         self.calls.append((object_name, individual, seed))
-        return make_episode(object_name, seed=seed, individual=individual, rate_hz=tactile_rate_hz,
+        rate_hz = self.episode_streams(tactile_rate_hz=tactile_rate_hz, overrides=stream_overrides)["tactile"].rate_hz
+        return make_episode(object_name, seed=seed, individual=individual, rate_hz=rate_hz,
                             window=window, hold_s=hold_s, camera=camera)
 
 
@@ -397,3 +407,39 @@ def test_the_lock_is_released_when_collection_fails(fake, tmp_path):
     with pytest.raises(RuntimeError):
         datasets.collect("bottles5", tmp_path, quick=True, seed=0)
     assert not (tmp_path / datasets.LOCK_NAME).exists()
+
+
+# -- the episodes' sensor streams ----------------------------------------------------------------------------
+
+def test_manifest_records_the_streams_and_other_streams_are_refused_by_name(fake, tmp_path):
+    m = datasets.collect("objects10", tmp_path / "d", quick=True, seed=0, streams=["tactile.rate_hz=12.5"])
+    assert m.config["stream_overrides"] == ["tactile.rate_hz=12.5"]
+    assert m.config["streams"]["tactile"]["rate_hz"] == 12.5
+    on_disk = datasets.read_manifest(tmp_path / "d")
+    assert on_disk.config["streams"] == m.config["streams"]
+    # the episodes were made with the overridden stream
+    assert all(e["n_tactile_frames"] >= 4 for e in m.episodes)
+    for streams in ([], ["tactile.rate_hz=25"]):
+        with pytest.raises(datasets.DatasetConfigError, match=r"streams\.tactile\.rate_hz: on disk 12\.5, requested 25"):
+            datasets.ensure("objects10", tmp_path / "d", quick=True, seed=0, streams=streams)
+    # the same streams reuse the data, nothing is simulated again
+    calls = len(fake.calls)
+    ds = datasets.ensure("objects10", tmp_path / "d", quick=True, seed=0, streams=["tactile.rate_hz=12.5"])
+    assert len(fake.calls) == calls and ds.n_episodes > 0
+
+
+def test_an_unknown_stream_is_a_config_error_naming_the_valid_ones(fake, tmp_path):
+    with pytest.raises(datasets.errors.ConfigError, match="unknown stream 'depth'.*tactile"):
+        datasets.collect("bottles5", tmp_path / "b", quick=True, streams=["depth.rate_hz=5"])
+    assert not (tmp_path / "b" / datasets.MANIFEST_NAME).exists()
+
+
+def test_data_of_an_older_format_names_the_version_and_what_to_do(fake, tmp_path):
+    datasets.collect("bottles5", tmp_path / "old", quick=True, seed=0)
+    path = tmp_path / "old" / datasets.MANIFEST_NAME
+    doc = json.loads(path.read_text())
+    doc["format_version"] = 3
+    path.write_text(json.dumps(doc))
+    with pytest.raises(datasets.DatasetConfigError, match="format version 3, this testbed reads 4.*collect the dataset "
+                                                          "again in an empty directory"):
+        datasets.load("bottles5", tmp_path / "old")
