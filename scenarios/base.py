@@ -26,6 +26,7 @@ import numpy as np
 
 from sim.atomic import atomic_write
 from sim.errors import ConfigError
+from sim.keyvalue import split_assignment
 
 from .limits import RELATIONS, Limit, check_stream_override, limits_for
 
@@ -221,11 +222,8 @@ def apply_config_overrides(config: dict, assignments: Iterable[str], scenario: s
     limits = limits_for(scenario)
     out = copy.deepcopy(config)
     for text in assignments:
-        if "=" not in text:
-            raise ConfigError(f"--set {text!r} must look like KEY=VALUE (nested keys with dots)")
-        key, raw = text.split("=", 1)
-        key = key.strip()
-        parts = key.split(".")
+        parts, raw = split_assignment(text, what="--set", form="KEY=VALUE (nested keys with dots)", error=ConfigError)
+        key = ".".join(parts)
         node = out
         for i, part in enumerate(parts):
             if not isinstance(node, dict) or part not in node:

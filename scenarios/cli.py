@@ -20,6 +20,7 @@ from pathlib import Path
 
 from sim.atomic import check_output_dir, check_output_path, remove_stale_temporaries
 from sim.errors import ConfigError, OutputError, TestbedError
+from sim.keyvalue import split_assignment
 
 from .base import (RunContext, apply_config_overrides, check_config, describe_config, format_table, merge_config,
                    write_json_atomic)
@@ -192,9 +193,8 @@ def _write_scene(args: argparse.Namespace) -> int:
     check_output_path(args.xml, "--xml")
     overrides: dict = {}
     for text in args.set:
-        key, sep, raw = text.partition("=")
-        if not sep:
-            raise ConfigError(f"--set {text!r} must look like KEY=VALUE")
+        parts, raw = split_assignment(text, what="--set", form="KEY=VALUE", error=ConfigError)
+        key = ".".join(parts)
         try:
             overrides[key] = json.loads(raw)
         except json.JSONDecodeError:

@@ -328,25 +328,16 @@ _CORRUPTION_FIELDS = {f.name for f in fields(Corruption)}
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
-    """Split ``"stream.field=value"`` into (stream, field, parsed value)."""
-    if "=" not in text or "." not in text.split("=", 1)[0]:
-        raise ValueError(f"stream override {text!r} must look like STREAM.FIELD=VALUE, e.g. wrench.rate_hz=500")
-    key, raw = text.split("=", 1)
-    stream, name = key.split(".", 1)
-    raw = raw.strip()
-    value: Any
-    if raw.lower() in ("true", "false"):
-        value = raw.lower() == "true"
-    elif raw.lower() in ("none", "null"):
-        value = None
-    else:
-        try:
-            value = [float(v) for v in raw.split(",")] if "," in raw else float(raw)
-        except ValueError:
-            value = raw
+    """Split ``"stream.field=value"`` into (stream, field, parsed value) (``sim.keyvalue``, as ``--set``)."""
+    from .keyvalue import literal, split_assignment
+
+    parts, raw = split_assignment(text, what="stream override", min_parts=2,
+                                  form="STREAM.FIELD=VALUE, e.g. wrench.rate_hz=500")
+    stream, name = parts[0], ".".join(parts[1:])
+    value = literal(raw)
     if isinstance(value, list) and name == "saturation":
         value = tuple(value)
-    return stream.strip(), name.strip(), value
+    return stream, name, value
 
 
 def apply_overrides(specs: dict[str, StreamSpec], overrides: Iterable[str]) -> dict[str, StreamSpec]:

@@ -73,7 +73,11 @@ CONFIG_CASES = {
     "stream window zero": (["identify", "--stream", "proprio.window=0"], ["proprio.window", ">= 1"]),
     "stream enabled not a bool": (["babble", "--stream", "depth.enabled=maybe"], ["depth.enabled", "true or false"]),
     "stream without a field": (["babble", "--stream", "wrench=3"], ["STREAM.FIELD=VALUE"]),
-    "stream on a scenario without streams": (["recognize", "--stream", "wrench.rate_hz=10"], ["no sensor streams"]),
+    "stream unknown to the grasp episodes": (["recognize", "--stream", "bogus.rate_hz=10"],
+                                             ["bogus", "unknown stream", "tactile"]),
+    "grasp stream field unknown": (["collect", "bottles5", "--quick", "--stream", "tactile.colour=red"],
+                                   ["tactile.colour", "unknown field"]),
+    "grasp cell chain negative": (["match", "--stream", "tactile.gain_spread_rel=-1"], ["gain_spread_rel", ">= 0"]),
     "negative seed": (["babble", "--seed", "-1"], ["--seed", ">= 0"]),
     "negative data seed": (["recognize", "--data-seed", "-2"], ["--data-seed", ">= 0"]),
 }

@@ -1,0 +1,44 @@
+"""``KEY=VALUE`` assignments of the command line: one parser for ``--set`` and ``--stream``.
+
+``split_assignment`` splits the text at its first ``=`` into the dotted key's parts and the raw value
+text, and says what the text must look like when it does not (``min_parts``: how many dotted parts
+the key needs, 2 for ``STREAM.FIELD``). What the value means is the caller's: ``--set`` coerces the
+raw text to the type of the value it replaces (``scenarios.base.coerce_value``), ``--stream`` reads it
+with :func:`literal` (``true``/``false``, ``none``/``null``, a number, comma-separated numbers, else
+the text itself).
+
+>>> split_assignment("wrench.rate_hz=500", what="stream override", form="STREAM.FIELD=VALUE", min_parts=2)
+(['wrench', 'rate_hz'], '500')
+>>> literal("1,2"), literal("true"), literal("abc")
+([1.0, 2.0], True, 'abc')
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["split_assignment", "literal"]
+
+
+def split_assignment(text: str, *, what: str, form: str, min_parts: int = 1,
+                     error: type[Exception] = ValueError) -> tuple[list[str], str]:
+    """``(key parts, raw value)`` of ``"a.b.c=value"``; ``error(f"{what} {text!r} must look like {form}")``
+    when there is no ``=`` or the key has fewer than ``min_parts`` dotted parts."""
+    key, sep, raw = text.partition("=")
+    parts = key.split(".")
+    if not sep or len(parts) < min_parts:
+        raise error(f"{what} {text!r} must look like {form}")
+    return [p.strip() for p in parts], raw
+
+
+def literal(raw: str) -> Any:
+    """The value a ``--stream`` text stands for: a boolean, ``None``, a float, a list of floats, or the text."""
+    raw = raw.strip()
+    if raw.lower() in ("true", "false"):
+        return raw.lower() == "true"
+    if raw.lower() in ("none", "null"):
+        return None
+    try:
+        return [float(v) for v in raw.split(",")] if "," in raw else float(raw)
+    except ValueError:
+        return raw
