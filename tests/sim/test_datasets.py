@@ -420,7 +420,8 @@ def test_manifest_records_the_streams_and_other_streams_are_refused_by_name(fake
     # the episodes were made with the overridden stream
     assert all(e["n_tactile_frames"] >= 4 for e in m.episodes)
     for streams in ([], ["tactile.rate_hz=25"]):
-        with pytest.raises(datasets.DatasetConfigError, match=r"streams\.tactile\.rate_hz: on disk 12\.5, requested 25"):
+        with pytest.raises(datasets.DatasetConfigError,
+                           match=r"streams\.tactile\.rate_hz: on disk 12\.5, requested 25"):
             datasets.ensure("objects10", tmp_path / "d", quick=True, seed=0, streams=streams)
     # the same streams reuse the data, nothing is simulated again
     calls = len(fake.calls)
