@@ -1,8 +1,12 @@
 """testbed collect: a quick dataset from the CLI, with its success table and a recording of episodes."""
 
 import json
+from pathlib import Path
+
+import pytest
 
 from scenarios.cli import main
+from sim.datasets import read_manifest
 from sim.recorder import read_recording
 
 
@@ -22,3 +26,22 @@ def test_collect_quick_bottles_from_the_cli(tmp_path):
     assert main(["collect", "bottles5", "--quick", "--dir", str(tmp_path / "bottles"), "--no-record",
                  "--json", str(out), "--no-progress"]) == 0
     assert json.loads(out.read_text())["n_episodes"] == 20
+
+
+@pytest.mark.slow
+def test_tactile_rate_from_the_stream_spec_halves_the_frames(tmp_path):
+    """``--stream tactile.rate_hz=12.5`` records half the tactile frames of the default 25 Hz (+-1 per
+    episode), into a directory of its own whose manifest records the stream."""
+    data = tmp_path / "data"
+    base = ["collect", "objects10", "--quick", "--data-dir", str(data), "--no-record", "--no-progress"]
+    assert main(base + ["--json", str(tmp_path / "a.json")]) == 0
+    assert main(base + ["--stream", "tactile.rate_hz=12.5", "--json", str(tmp_path / "b.json")]) == 0
+    a, b = (json.loads((tmp_path / f).read_text()) for f in ("a.json", "b.json"))
+    assert a["tactile_rate_hz"] == 25.0 and b["tactile_rate_hz"] == 12.5
+    assert Path(a["directory"]) != Path(b["directory"])
+    full = read_manifest(a["directory"]).episodes
+    half = read_manifest(b["directory"]).episodes
+    assert len(full) == len(half) == 20
+    for e25, e12 in zip(full, half):
+        assert abs(e12["n_tactile_frames"] - e25["n_tactile_frames"] / 2) <= 1, (e25, e12)
+    assert read_manifest(b["directory"]).config["streams"]["tactile"]["rate_hz"] == 12.5

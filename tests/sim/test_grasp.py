@@ -321,3 +321,119 @@ def test_grasp_scene_declares_its_streams_for_the_run_engine():
     # the object stands on the table and the hand hangs in the air: the pads read nothing true
     assert np.all(tactile.truth == 0.0)
     assert len(run.samples("proprio")) == 25 and len(run.samples("wrench")) == 50
+
+
+def _chunks(model, sensordata, t0_s, splits):
+    """PhysicsChunks of the sensordata rows, cut at ``splits`` (row indices)."""
+    from sim.sensors import PhysicsChunk
+    dt = model.opt.timestep
+    n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    edges = [0, *splits, len(sensordata)]
+    for a, b in zip(edges, edges[1:]):
+        t = t0_s + np.arange(a, b) * dt
+        yield PhysicsChunk(model, t, t0_s + b * dt, np.zeros((b - a, n_state)), sensordata[a:b],
+                           np.zeros((b - a, model.nu)), np.zeros((b - a, model.nv)))
+
+
+def test_tactile_cell_chain_continues_across_chunks_bit_for_bit():
+    """The pads' reading chain (gains, dead cells, noise, hysteresis) is the tactile stream's sensor: cut
+    anywhere, the readings are those of one long chunk, and they are the chain read sample by sample."""
+    from dataclasses import replace
+
+    from sim.sensor_models import TactileCellModel
+    from sim.sensors.tactile import TactileSensor
+    from sim.tactile import TactileReader
+    scene = build_grasp_scene(np.random.default_rng(0), "can_1")
+    m = scene.model
+    spec = scene.streams["tactile"]
+    spec = replace(spec, options={**spec.options, "dead_cell_prob": 0.1, "hysteresis_rel": 0.05})
+    reader = TactileReader(m)
+    rng = np.random.default_rng(7)
+    sensordata = np.zeros((300, m.nsensordata))
+    # a load that rises and falls (hysteresis) on the normal-force slots of every taxel
+    load = 2.0 * np.sin(np.linspace(0, 3 * np.pi, 300))[:, None] ** 2 * rng.random(reader.normal_idx[..., 0].size)
+    sensordata[:, reader.normal_idx[..., 0].ravel()] = load
+    runs = []
+    for splits in ([], [1, 2, 77, 150, 151], list(range(3, 300, 7))):
+        sensor = TactileSensor(spec, scene, np.random.default_rng(11))
+        parts = [sensor.sample(c) for c in _chunks(m, sensordata, 0.0, splits)]
+        runs.append(np.concatenate([p.value for p in parts]))
+        truth = np.concatenate([p.truth for p in parts])
+    assert runs[0].shape == (150, 4, 3, 8)        # 250 Hz over 0.6 s
+    np.testing.assert_array_equal(runs[0], runs[1])
+    np.testing.assert_array_equal(runs[0], runs[2])
+    # the same numbers as the cell model read one sample at a time, from the sensor's own generator
+    chain = TactileCellModel(cell_area_cm2=reader.cell_area_cm2, dead_cell_prob=0.1, hysteresis_rel=0.05)
+    gen = np.random.default_rng(11)
+    gen.spawn(3)   # the sensor's Corruption takes the first three children
+    cells = chain.stream((4, 3, 8), gen.spawn(1)[0])
+    np.testing.assert_array_equal(runs[0], np.array([cells.read(x) for x in truth]))
+    assert np.any(runs[0] != truth) and np.any(cells.dead)
+
+
+def test_grasp_primitive_acts_on_the_streams_it_is_given():
+    """``GraspPrimitive`` builds the hand's observation from the run's streams only: a palm load in the
+    tactile stream ends the approach, whatever the simulator holds."""
+    from sim.grasp import FINGER_JOINTS, GraspPrimitive
+    scene = build_grasp_scene(np.random.default_rng(0), "can_1")
+    m = scene.model
+    data = scene.make_data(keyframe=None)
+    plan = GraspPlan(start_m=np.zeros(3), stop_m=np.array([0.1, 0, 0]), base_force_n=4.0, hold_s=1.0,
+                     flex_kp_nm_per_rad=np.full(3, 8.0), dist_kp_nm_per_rad=np.full(3, 4.0),
+                     profile=grasp.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0)
+    flex = np.array([m.actuator(f"hand/{f}_flex").id for f in ("f1", "f2", "f3")])
+    dist = np.array([m.actuator(f"hand/{f}_dist").id for f in ("f1", "f2", "f3")])
+    prim = GraspPrimitive(GraspController(plan), m, data, flex_act=flex, dist_act=dist,
+                          mocap_id=m.body_mocapid[m.body("mount").id], wrist_rot=np.eye(3))
+
+    class Obs:
+        def __init__(self, values):
+            self.values = values
+
+        def latest(self, name):
+            return self.values.get(name)
+
+    n_joints = len(scene.streams["proprio"].options["joints"])
+    proprio = np.zeros(3 * n_joints + len(FINGER_JOINTS))
+    proprio[:6] = 0.5                                  # joint encoders: flex then distal
+    quiet = {"tactile": np.zeros((4, 3, 8)), "proprio": proprio, "wrench": np.array([0.0, 0.0, -3.0])}
+    a = prim.act(0.2, Obs(quiet))
+    assert prim.controller.phase == 0 and 0 < a.mocap_pos[prim.mocap_id, 0] < 0.1
+    touch = dict(quiet, tactile=quiet["tactile"].copy())
+    touch["tactile"][3, 1, 4] = 0.5                    # the palm pad reads a load
+    a = prim.act(0.204, Obs(touch))
+    assert prim.controller.phase == PHASES.index("close")
+    np.testing.assert_array_equal(prim.controller.tare_n, [0.0, 0.0, -3.0])
+    # the servo targets go to the hand's actuators of the action, the other actuators keep theirs
+    assert a.ctrl.shape == (m.nu,) and a.ctrl[m.actuator("hand/spread").id] == data.ctrl[m.actuator("hand/spread").id]
+    # before any sample has arrived the hand reads nothing (and does not fail)
+    fresh = GraspPrimitive(GraspController(plan), m, data, flex_act=flex, dist_act=dist,
+                           mocap_id=m.body_mocapid[m.body("mount").id], wrist_rot=np.eye(3))
+    assert fresh.act(0.0, Obs({})).done is False
+
+
+def test_episode_streams_take_overrides_and_refuse_bad_ones():
+    from sim.errors import ConfigError
+    from sim.grasp import episode_streams
+    specs = episode_streams(tactile_rate_hz=25.0, overrides=["tactile.rate_hz=12.5", "tactile.hysteresis_rel=0"])
+    assert specs["tactile"].rate_hz == 12.5 and specs["tactile"].options["scan_rate_hz"] == 250.0
+    assert specs["tactile"].options["hysteresis_rel"] == 0
+    assert set(episode_streams(camera=False)) == {"proprio", "tactile", "wrench"}
+    with pytest.raises(ConfigError, match="unknown stream 'depth'"):
+        episode_streams(camera=False, overrides=["depth.rate_hz=5"])
+    with pytest.raises(ConfigError, match="dead_cell_prob"):
+        episode_streams(overrides=["tactile.dead_cell_prob=1.5"])
+    with pytest.raises(ConfigError, match="cannot be disabled"):
+        episode_streams(overrides=["proprio.enabled=false"])
+
+
+def test_tactile_frames_follow_the_stream_rate_and_the_scan_feeds_the_controller():
+    """Recording the tactile stream at 12.5 Hz instead of 25 Hz halves its frames and leaves the grasp
+    alone (the controller reacts to the 250 Hz scan either way)."""
+    a = run_grasp_episode("box_0", seed=3, camera=False, hold_s=0.3)
+    b = run_grasp_episode("box_0", seed=3, camera=False, hold_s=0.3, stream_overrides=["tactile.rate_hz=12.5"])
+    np.testing.assert_allclose(np.diff(b.tactile_t_s), 1 / 12.5, atol=1e-9)
+    assert abs(len(b.tactile_t_s) - len(a.tactile_t_s) / 2) <= 1
+    # the same scans: every second 25 Hz frame is a 12.5 Hz frame
+    np.testing.assert_array_equal(b.tactile_reading, a.tactile_reading[::2][:len(b.tactile_t_s)])
+    assert a.info["lift_end_s"] == b.info["lift_end_s"] and a.lifted == b.lifted
