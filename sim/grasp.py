@@ -23,8 +23,11 @@ release. Finger 3 squeezes with twice the torque of fingers 1 and 2, which it op
 squeeze follows the grip-load coupling of human and robot grasping (the grip force rises with the load
 felt at the wrist). Each simulated "individual" (paper 001: "person A generally grasping objects more
 firmly than person B, or person A experiencing more hand tremors") has a grip-strength factor, a tremor
-and a slow drift. ``run_grasp_episode`` drives the controller from a loop that builds the observations
-each control tick (every physics step, 500 Hz; the pads are scanned at 250 Hz).
+and a slow drift. ``run_grasp_episode`` runs the grasp scene in a ``sim.run.Run`` with the controller in
+the loop (``GraspPrimitive``, 250 Hz, one tick per pad scan): the hand observes the scene's streams
+(``grasp_streams``: the pads scanned at 250 Hz through their cells' reading chain, the finger encoders
+and servo efforts, the wrist force), never the simulator; the episode records the tactile stream at its
+``rate_hz`` (the newest scan at each instant) and keeps the Kinect's depth and RGB frames.
 
 Windows (what the tactile arrays of an episode cover):
 * ``"contact_to_lift"``: from the first contact until the lift ends (paper 000, section 4.1, 25 Hz);
