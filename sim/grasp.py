@@ -634,8 +634,9 @@ class KinectRgbSensor(_Pausable, RgbSensor):
 
 
 class HandTactileSensor(TactileSensor):
-    """The pads' stream, keeping the physics state and controls of every scan, so that the episode can
-    compute its ground truth (contact forces on the links and the object) at the scanned instants."""
+    """The pads' stream, keeping the physics state and controls of every scan (``options["keep_states"]``),
+    so that the episode can compute its ground truth (contact forces on the links and the object) at the
+    scanned instants."""
 
     def __init__(self, spec, scene, rng):
         super().__init__(spec, scene, rng)
@@ -656,7 +657,7 @@ def grasp_sensor(spec: StreamSpec, scene: Scene, rng: np.random.Generator):
         return KinectDepthSensor(spec, scene, rng)
     if spec.modality == "rgb":
         return KinectRgbSensor(spec, scene, rng)
-    if spec.modality == "tactile":
+    if spec.modality == "tactile" and spec.options.get("keep_states"):
         return HandTactileSensor(spec, scene, rng)
     return None
 
@@ -1068,6 +1069,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         options.update({"reading_chain": "cells", **{k: float(getattr(tactile_model, k)) for k in CELL_OPTIONS}})
     if corruption is not None:
         options.pop("reading_chain", None)
+    options["keep_states"] = True
     record_rate_hz = float(tac_spec.rate_hz)
     scan_rate_hz = max(float(options.pop("scan_rate_hz", record_rate_hz)), record_rate_hz)
     # the run scans the pads; the episode records the scans at the tactile stream's rate
