@@ -234,3 +234,26 @@ def test_controller_receives_note_events_only_after_their_latency():
     assert heard[-1] == 1 and heard[0] == 0
     with pytest.raises(KeyError, match="no events"):
         run.observations().events("proprio")
+
+
+@pytest.mark.parametrize("scene_name", ["identify", "keyboard", "grasp"])
+def test_short_chunks_stepped_from_python_equal_rollout_bit_for_bit(scene_name):
+    """A closed loop's short chunks are stepped with mj_step from Python: the same states, sensor
+    readings and samples as ``mujoco.rollout`` over one long chunk."""
+    from sim.scenes import build_scene
+    scene = build_scene(scene_name, np.random.default_rng(0))
+    specs = scene.stream_specs(disabled=[n for n, s in scene.streams.items()
+                                         if s.modality in ("depth", "rgb", "vision")])
+    ctrl = scene.make_data().ctrl + 0.2
+
+    def run(**kwargs):
+        r = Run(scene, specs, rng=np.random.default_rng(1), **kwargs)
+        return r.advance(0.3, commands=lambda t: np.tile(ctrl, (len(t), 1)))
+
+    rolled = run(chunk_s=0.5, python_steps_below=0)
+    stepped = run(chunk_s=0.006)
+    assert stepped.chunk_steps < stepped.python_steps_below
+    for key, value in rolled.trace().items():
+        np.testing.assert_array_equal(stepped.trace()[key], value, err_msg=key)
+    for name in specs:
+        np.testing.assert_array_equal(stepped.samples(name).value, rolled.samples(name).value, err_msg=name)
