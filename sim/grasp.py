@@ -590,14 +590,25 @@ def _kinect_model(spec: StreamSpec) -> KinectDepthModel:
 # -- the scene's own sensors -------------------------------------------------------------------------
 
 class _Pausable:
-    """A camera stream that can stop rendering (``active = False``) once its frames are no longer kept."""
+    """A camera stream that can stop rendering (``active = False``) once its frames are no longer kept,
+    and that returns at once from a chunk (a control tick) without a frame of its own."""
 
     active = True
+    _given: np.ndarray | None = None
 
-    def _paused(self, chunk) -> StreamData:
-        instants = self.instants(chunk)[:0]
-        empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
-        return self.stream_data(instants, empty, empty.copy(), np.zeros(0, dtype=bool))
+    def instants(self, chunk) -> np.ndarray:
+        return self._given if self._given is not None else super().instants(chunk)
+
+    def _frames_of(self, chunk, sample) -> StreamData:
+        instants = super().instants(chunk)
+        if not len(instants) or not self.active:
+            empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
+            return self.stream_data(instants[:0], empty, empty.copy(), np.zeros(0, dtype=bool))
+        self._given = instants
+        try:
+            return sample(chunk)
+        finally:
+            self._given = None
 
 
 class KinectDepthSensor(_Pausable, DepthSensor):
@@ -611,8 +622,9 @@ class KinectDepthSensor(_Pausable, DepthSensor):
         self._kinect_rng = rng.spawn(1)[0]
 
     def sample(self, chunk):
-        if not self.active:
-            return self._paused(chunk)
+        return self._frames_of(chunk, self._read)
+
+    def _read(self, chunk) -> StreamData:
         frames = super().sample(chunk)
         truth = np.array(frames.truth, dtype=np.float32)
         near, far = self.spec.options.get("depth_range_m", (DEPTH_MIN_M, DEPTH_MAX_M))
@@ -630,7 +642,7 @@ class KinectRgbSensor(_Pausable, RgbSensor):
     """The Kinect's colour stream (``sim.sensors.camera.RgbSensor``), pausable."""
 
     def sample(self, chunk):
-        return self._paused(chunk) if not self.active else super().sample(chunk)
+        return self._frames_of(chunk, super().sample)
 
 
 class HandTactileSensor(TactileSensor):
