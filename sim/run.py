@@ -204,12 +204,19 @@ class Run:
     stream leaves the others unchanged). ``data``: start from this state (default: the scene's
     ``home`` key). ``recorder``: body poses are logged at ``record_rate_hz``. ``keep_trace``: keep the
     physics-rate truth (time, qpos, qvel, qacc, ctrl, sensordata) for :meth:`result`.
+    ``sensor_factory(spec, scene, rng)``: builds a stream's sensor (a scene's own reading chain, e.g.
+    the grasp scene's Kinect; default: the scene's ``sensor_factory``); it may return ``None`` for the
+    default :func:`sim.sensors.make_sensor`.
+    ``python_steps_below``: chunks shorter than this many steps (a closed loop's ticks) are stepped
+    with ``mj_step`` from Python, which gives the same states and sensor readings as
+    ``mujoco.rollout`` without its per-call set-up cost.
     """
 
     def __init__(self, scene: Scene, streams: dict[str, StreamSpec] | None = None, *,
                  rng: np.random.Generator, data: mujoco.MjData | None = None, recorder=None,
                  record_rate_hz: float = 30.0, chunk_s: float = 0.5, keep_trace: bool = True,
-                 check_stability: bool = True, max_joint_speed: float = MAX_JOINT_SPEED):
+                 check_stability: bool = True, max_joint_speed: float = MAX_JOINT_SPEED,
+                 sensor_factory: Callable[..., Sensor | None] | None = None, python_steps_below: int = 16):
         self.scene = scene
         self.model = scene.model
         self.specs = dict(scene.streams if streams is None else streams)
@@ -218,7 +225,10 @@ class Run:
         self.chunk_steps = max(1, int(round(chunk_s / self.dt_s)))
         names = sorted(self.specs)
         children = dict(zip(names, rng.spawn(len(names)))) if names else {}
-        self.sensors = {name: make_sensor(self.specs[name], scene, children[name]) for name in self.specs}
+        factory = sensor_factory if sensor_factory is not None else getattr(scene, "sensor_factory", None)
+        self.sensors = {name: self._make_sensor(factory, self.specs[name], children[name])
+                        for name in self.specs}
+        self.python_steps_below = int(python_steps_below)
         self._buffers = {name: _SampleBuffer(name) for name in self.specs}
         self.recorder = recorder if (recorder is not None and getattr(recorder, "enabled", True)) else None
         self.record_rate_hz = float(record_rate_hz)
@@ -240,6 +250,10 @@ class Run:
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
         if nm:
             self._control_spec |= int(mujoco.mjtState.mjSTATE_MOCAP_POS) | int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+
+    def _make_sensor(self, factory, spec: StreamSpec, rng: np.random.Generator) -> Sensor:
+        sensor = factory(spec, self.scene, rng) if factory is not None else None
+        return make_sensor(spec, self.scene, rng) if sensor is None else sensor
 
     # -- clock -----------------------------------------------------------------------------------
     @property
@@ -345,16 +359,19 @@ class Run:
         xfrc = applied_wrench is not None or bool(self.data.xfrc_applied.any())
         controls = self._controls(t, commands, applied_wrench, xfrc)
         spec = self._control_spec if xfrc else self._control_spec & ~int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
-        # row 0: the state the chunk starts from; rows 1..n: the states the rollout reaches (written in
+        # row 0: the state the chunk starts from; rows 1..n: the states the steps reach (written in
         # place, so the states each step started from are a view, not a stacked copy)
         track = np.empty((n + 1, self._state.shape[0]))
         track[0] = self._state
-        sensordata = np.empty((n, model.nsensordata))
-        if self._rollout is None:
-            self._rollout = rollout.Rollout(nthread=0)
-        self._rollout.rollout([model], [self.data], self._state[None], controls[None], control_spec=spec,
-                              skip_checks=True, nstep=n, initial_warmstart=self._warmstart[None],
-                              state=track[1:][None], sensordata=sensordata[None])
+        if n < self.python_steps_below:
+            sensordata = self._step_python(controls, spec, track[1:])
+        else:
+            sensordata = np.empty((n, model.nsensordata))
+            if self._rollout is None:
+                self._rollout = rollout.Rollout(nthread=0)
+            self._rollout.rollout([model], [self.data], self._state[None], controls[None], control_spec=spec,
+                                  skip_checks=True, nstep=n, initial_warmstart=self._warmstart[None],
+                                  state=track[1:][None], sensordata=sensordata[None])
         states, pre = track[1:], track[:-1]
         nq, nv = model.nq, model.nv
         qacc = np.diff(track[:, 1 + nq:1 + nq + nv], axis=0) / self.dt_s
@@ -374,6 +391,21 @@ class Run:
         self._state = states[-1].copy()
         self._warmstart = self.data.qacc_warmstart.copy()
         self._step += n
+
+    def _step_python(self, controls: np.ndarray, spec: int, states: np.ndarray) -> np.ndarray:
+        """What the rollout computes for these controls, stepped one ``mj_step`` at a time: the states
+        are written into ``states`` (n, nstate); the sensor data are returned."""
+        m, d = self.model, self.data
+        n = controls.shape[0]
+        mujoco.mj_setState(m, d, self._state, _STATE)
+        d.qacc_warmstart[:] = self._warmstart
+        sensordata = np.empty((n, m.nsensordata))
+        for i in range(n):
+            mujoco.mj_setState(m, d, controls[i], spec)
+            mujoco.mj_step(m, d)
+            mujoco.mj_getState(m, d, states[i], _STATE)
+            sensordata[i] = d.sensordata
+        return sensordata
 
     # -- checks ----------------------------------------------------------------------------------
     def _check_physics(self, t: np.ndarray, states: np.ndarray) -> None:

@@ -308,3 +308,26 @@ def test_run_physics_is_a_plain_mj_step_loop_of_the_same_commands():
         np.testing.assert_array_equal(tr["sensordata"], np.array(sensordata))
         np.testing.assert_array_equal(tr["qacc"], np.diff(np.array(qvel), axis=0) / model.opt.timestep)
         np.testing.assert_array_equal(run.data.qpos, data.qpos)
+
+
+@pytest.mark.parametrize("scene_name", ["identify", "keyboard", "grasp"])
+def test_short_chunks_stepped_from_python_equal_rollout_bit_for_bit(scene_name):
+    """A closed loop's short chunks are stepped with mj_step from Python: the same states, sensor
+    readings and samples as ``mujoco.rollout`` over one long chunk."""
+    from sim.scenes import build_scene
+    scene = build_scene(scene_name, np.random.default_rng(0))
+    specs = scene.stream_specs(disabled=[n for n, s in scene.streams.items()
+                                         if s.modality in ("depth", "rgb", "vision")])
+    ctrl = scene.make_data().ctrl + 0.2
+
+    def run(**kwargs):
+        r = Run(scene, specs, rng=np.random.default_rng(1), **kwargs)
+        return r.advance(0.3, commands=lambda t: np.tile(ctrl, (len(t), 1)))
+
+    rolled = run(chunk_s=0.5, python_steps_below=0)
+    stepped = run(chunk_s=0.006)
+    assert stepped.chunk_steps < stepped.python_steps_below
+    for key, value in rolled.trace().items():
+        np.testing.assert_array_equal(stepped.trace()[key], value, err_msg=key)
+    for name in specs:
+        np.testing.assert_array_equal(stepped.samples(name).value, rolled.samples(name).value, err_msg=name)
