@@ -10,8 +10,10 @@ Three checks, each computed from the files on disk (the dataset is collected fir
   links would teach a tactile learner nothing).
 - **Single cues.** A nearest-neighbour classifier on one cue alone, scored across instances: every grasp
   is classified from the grasps of the *other* instances of all classes (leave one instance out), so a
-  cue that only recognises a particular object, not its class, scores low. Colour alone (``rgb_hue``)
-  should stay near chance; if one cue gives the class, a learner's score means little.
+  cue that only recognises a particular object, not its class, scores low. Where every class is one
+  object (``dictionary15``), the grasps of the other grip styles ("individuals") are used instead.
+  Across instances, colour alone (``rgb_hue``) should stay near chance; if one cue gives the class, a
+  learner's score means little.
 
 The last table row reports chance (1 / classes).
 """
@@ -112,6 +114,14 @@ def leave_instance_out_nn(features: np.ndarray, labels: np.ndarray, instances: n
     return float(np.mean(labels[usable][nearest] == labels[usable]))
 
 
+def held_out_groups(ds) -> tuple[np.ndarray, str]:
+    """What a grasp is held out by: its object instance, or (one object per class) its grip style."""
+    labels, objects = np.asarray(ds.labels), np.asarray(ds.objects)
+    if all(len(set(objects[labels == c])) < 2 for c in np.unique(labels)):
+        return np.asarray(ds.individuals), "individual"
+    return objects, "instance"
+
+
 def single_cue_baselines(ds) -> dict[str, float]:
     """Leave-instance-out nearest-neighbour accuracy of each single cue, per grasp.
 
@@ -119,7 +129,7 @@ def single_cue_baselines(ds) -> dict[str, float]:
     its peak total grip force and the finger joint angles at the end of the window (the hand's aperture,
     a size cue)."""
     labels = np.asarray(ds.labels)
-    instances = np.asarray(ds.objects)
+    instances, _ = held_out_groups(ds)
     offsets = ds.episode_offsets
     per_episode_taxels = np.stack([raw_taxels(ds.episode_tactile(e)).mean(axis=0) for e in range(ds.n_episodes)])
     total = ds.tactile.reshape(ds.n_frames, -1).sum(axis=1)
@@ -155,14 +165,18 @@ def run(config: dict, ctx) -> dict:
                              tail_fraction=config["tail_fraction"])
     lifted = ds.lifted.astype(bool)
     kept = np.flatnonzero(lifted)
-    baselines = single_cue_baselines(_subset(ds, kept)) if kept.size else {}
+    subset = _subset(ds, kept)
+    baselines = single_cue_baselines(subset) if kept.size else {}
+    grouping = held_out_groups(subset)[1] if kept.size else "instance"
     chance = 1.0 / len(ds.class_names)
     rows = [["taxel sum within {:.0%} of link force".format(config["rel_tol"]), taxels.get("within_tol"),
              ">= 0.99", f"{taxels['loaded_frames']} loaded pad frames"],
             ["lifted grasps with every fingertip loaded", tips["share"], ">= 0.95",
              f"{tips['all_fingertips_loaded']} of {tips['lifted']}"]]
     for cue, acc in baselines.items():
-        rows.append([f"1-NN across instances: {cue}", acc, "<= 0.5" if cue.startswith("rgb_hue") else "",
+        # colour must not name the class of an unseen object; across grip styles it is the same object
+        asked = "<= 0.5" if cue.startswith("rgb_hue") and grouping == "instance" else ""
+        rows.append([f"1-NN across {grouping}s: {cue}", acc, asked,
                      f"{kept.size} lifted grasps"])
     rows.append(["chance", chance, "", f"{len(ds.class_names)} classes"])
     if taxels.get("within_tol") is not None and taxels["within_tol"] < 0.99:
@@ -172,13 +186,13 @@ def run(config: dict, ctx) -> dict:
                      f"at the end of their window: episodes {tips['episodes_with_empty_pad']}")
     strong = {cue: acc for cue, acc in baselines.items() if acc > 0.5}
     if strong:
-        notes.append("single cues that name the class in more than half the grasps of unseen instances: "
+        notes.append(f"single cues that name the class in more than half the grasps of unseen {grouping}s: "
                      + ", ".join(f"{cue} {acc:.2f}" for cue, acc in strong.items())
                      + "; a learner's score is worth what it adds to these")
     _record(ctx.recorder, ds, baselines)
     return {"dataset": name, "directory": str(directory), "n_episodes": ds.n_episodes,
             "n_lifted": int(lifted.sum()), "taxel_sums": taxels, "fingertips": tips,
-            "single_cue_accuracy": baselines, "chance": chance,
+            "single_cue_accuracy": baselines, "held_out_by": grouping, "chance": chance,
             "table": {"title": f"audit of {name} ({ds.n_episodes} grasps, {int(lifted.sum())} lifted)",
                       "columns": ["check", "value", "asked", "over"], "rows": rows},
             "notes": notes}
@@ -221,7 +235,8 @@ def _subset(ds, episodes: np.ndarray):
     sub_offsets = np.concatenate([[0], np.cumsum(lengths)])
     tactile = ds.tactile[frames]
     return SimpleNamespace(
-        labels=ds.labels[episodes], objects=ds.objects[episodes], episode_offsets=sub_offsets,
+        labels=ds.labels[episodes], objects=ds.objects[episodes], individuals=ds.individuals[episodes],
+        episode_offsets=sub_offsets,
         n_episodes=len(episodes), n_frames=len(frames), tactile=tactile,
         episode_tactile=lambda e: tactile[sub_offsets[e]:sub_offsets[e + 1]],
         joint_pos_rad=[ds.joint_pos_rad[e] for e in episodes],

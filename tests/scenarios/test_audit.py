@@ -81,3 +81,18 @@ def test_audit_quick_objects10_from_the_cli(tmp_path):
     assert results["taxel_sums"]["within_tol"] >= 0.99
     assert results["fingertips"]["share"] >= 0.95
     assert results["single_cue_accuracy"]["rgb_hue"] <= 0.5
+
+
+def test_one_object_per_class_is_held_out_by_grip_style():
+    from types import SimpleNamespace
+
+    from scenarios.audit import held_out_groups
+
+    dictionary = SimpleNamespace(labels=np.array([0, 0, 1, 1]), objects=np.array([0, 0, 1, 1]),
+                                 individuals=np.array([0, 1, 0, 1]))
+    groups, by = held_out_groups(dictionary)
+    assert by == "individual" and groups.tolist() == [0, 1, 0, 1]
+    instances = SimpleNamespace(labels=np.array([0, 0, 1, 1]), objects=np.array([0, 1, 2, 3]),
+                                individuals=np.zeros(4, int))
+    groups, by = held_out_groups(instances)
+    assert by == "instance" and groups.tolist() == [0, 1, 2, 3]
