@@ -139,22 +139,28 @@ def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: in
                       n_out: int) -> tuple[np.ndarray, np.ndarray]:
     """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18.
 
-    With ``U_ijh = go_ij V_jh sh_ih`` the hidden-layer Jacobian row of residual (i, j) is
-    ``U_ij. (x) x1_i`` (Kronecker product), so the hidden-hidden block is
-    ``sum_i (U_i^T U_i) (x) (x1_i x1_i^T)``: a (nu^2 x l) by (l x (n+1)^2) matrix product (on the upper
-    triangles of both symmetric factors, 4 times fewer flops) instead of the (l m)-row Gram matrix,
-    and the full Jacobian is never stored. The hidden-output blocks are
-    ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
+    The Jacobian of eq 1.19 is analytic: with ``go_ij = 1 - O_ij^2`` and ``sh_ih = 1 - H_ih^2`` the
+    hidden-layer row of residual (i, j) is ``U_ij. (x) x1_i`` (Kronecker product), ``U_ijh = go_ij V_jh sh_ih``,
+    and the output row is ``go_ij [h_i; 1]`` in the block of output j. ``A`` is built from these factors
+    by matrix products over the samples, never storing the (l m) x W Jacobian:
+
+    * hidden-hidden: ``sum_i (U_i^T U_i) (x) (x1_i x1_i^T)`` on the upper triangles of both symmetric
+      factors. ``(U_i^T U_i)_hg = sh_ih sh_ig sum_j go_ij^2 V_jh V_jg``, so for each hidden unit h the
+      row block g >= h is one product (l x m) (m x (nu - h)), two scalings and one product
+      ((nu - h) x l) (l x (n+1)(n+2)/2); nothing of size l x nu^2 is formed.
+    * hidden-output: ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
+    * output-output: block diagonal, ``[h; 1]^T diag(go_.j^2) [h; 1]`` for output j.
     """
     l, n1 = X1.shape
     W, V = _unpack(w, n1 - 1, n_hidden, n_out)
+    Vh = V[:, :-1]
     kh = n1 * n_hidden
     nv = n_hidden + 1
     A = np.zeros((len(w), len(w)))
     g = np.zeros(len(w))
-    flat_h, pos_h = _sym_index(n_hidden)
     flat_k, pos_k = _sym_index(n1)
-    hh_sym = np.zeros((len(flat_h), len(flat_k)))
+    starts = np.concatenate([[0], np.cumsum(np.arange(n_hidden, 0, -1))])  # row h's block in hh_sym
+    hh_sym = np.zeros((starts[-1], len(flat_k)))
     gh = np.zeros((n_hidden, n1))
     ho = np.zeros((kh, n_out * nv))
     for start in range(0, l, JACOBIAN_CHUNK):
@@ -166,28 +172,94 @@ def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: in
         E = T[start:start + JACOBIAN_CHUNK] - O
         go = 1.0 - O * O  # d tanh / dz at the outputs, (c, m)
         sh = 1.0 - H * H  # d tanh / da at the hidden units, (c, nu)
-        # d O_ij / d W_hk = U_ijh x1_ik
-        U = go[:, :, None] * V[None, :, :-1] * sh[:, None, :]  # (c, m, nu)
-        P = (U.transpose(0, 2, 1) @ U).reshape(c, n_hidden * n_hidden)[:, flat_h]
+        go2 = go * go
         Q = (x1[:, :, None] * x1[:, None, :]).reshape(c, n1 * n1)[:, flat_k]
-        hh_sym += P.T @ Q
-        gh += np.einsum("ijh,ij->ih", U, E).T @ x1
-        Jo = go[:, :, None] * H1[:, None, :]  # d O_ij / d V_j, (c, m, nu+1)
+        for h in range(n_hidden):
+            P = go2 @ (Vh[:, h:h + 1] * Vh[:, h:])  # sum_j go_ij^2 V_jh V_jg, g >= h
+            P *= sh[:, h:h + 1]
+            P *= sh[:, h:]
+            hh_sym[starts[h]:starts[h + 1]] += P.T @ Q
+        gh += (sh * ((go * E) @ Vh)).T @ x1  # sum_ij U_ijh E_ij x1_ik
         S = (sh[:, :, None] * x1[:, None, :]).reshape(c, kh)
-        ho += S.T @ (go[:, :, None] * Jo).reshape(c, n_out * nv)
+        Z = (go2[:, :, None] * H1[:, None, :]).reshape(c, n_out * nv)
+        ho += S.T @ Z
         for j in range(n_out):
             o = kh + j * nv
-            A[o:o + nv, o:o + nv] += Jo[:, j].T @ Jo[:, j]
-            g[o:o + nv] += Jo[:, j].T @ E[:, j]
-    # hh4[(h, g), (k, l)] -> A[(h, k), (g, l)]
+            A[o:o + nv, o:o + nv] += H1.T @ (go2[:, j:j + 1] * H1)
+            g[o:o + nv] += H1.T @ (go[:, j] * E[:, j])
+    # hh_sym[(h, g), (k, l)] -> A[(h, k), (g, l)] and its mirror
+    iu = np.triu_indices(n_hidden)
+    pos_h = np.empty((n_hidden, n_hidden), dtype=np.intp)
+    pos_h[iu] = np.arange(len(iu[0]))
+    pos_h[iu[1], iu[0]] = pos_h[iu]
     hh4 = hh_sym[pos_h[:, :, None, None], pos_k[None, None, :, :]]
     A[:kh, :kh] = hh4.transpose(0, 2, 1, 3).reshape(kh, kh)
     # ho[(h, k), (j, h')] carries every factor but V_jh
-    v_rows = np.repeat(V[:, :-1].T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
+    v_rows = np.repeat(Vh.T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
     A[:kh, kh:] = (ho.reshape(kh, n_out, nv) * v_rows[:, :, None]).reshape(kh, n_out * nv)
     A[kh:, :kh] = A[:kh, kh:].T
     g[:kh] = gh.ravel()
     return A, g
+
+
+class _ResidualSystem:
+    """The LM step of eq 1.18 in residual space, for fewer residuals (l m) than weights (W).
+
+    By the push-through identity ``(J^T J + c I)^-1 J^T = J^T (J J^T + c I)^-1``, so a step needs the
+    (l m) x (l m) kernel ``K = J J^T`` and one Cholesky factorisation of that size per tried damping
+    value instead of one of size W. With the Jacobian rows of :func:`_normal_equations`,
+
+        K[(i, j), (i', j')] = (U_ij . U_i'j') (x1_i . x1_i') + [j = j'] go_ij go_i'j ([h_i; 1] . [h_i'; 1]),
+
+    which costs (l m)^2 nu, and ``J^T a`` is two small products; the Jacobian itself is never formed.
+    With weight decay, ``(J^T J + c I)^-1 w = (w - J^T (K + c I)^-1 J w) / c``.
+    """
+
+    def __init__(self, w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int):
+        l, n1 = X1.shape
+        W, V = _unpack(w, n1 - 1, n_hidden, n_out)
+        Z = X1 @ W.T
+        H = np.tanh(Z)
+        H1 = np.hstack([H, np.ones((l, 1))])
+        Zo = H1 @ V.T
+        O = np.tanh(Zo)
+        self.E = T - O
+        self.go = 1.0 - O * O
+        self.U = self.go[:, :, None] * V[None, :, :-1] * (1.0 - H * H)[:, None, :]  # (l, m, nu)
+        self.X1, self.H1, self.w = X1, H1, w
+        Uf = self.U.reshape(l * n_out, n_hidden)
+        K = Uf @ Uf.T
+        K *= np.repeat(np.repeat(X1 @ X1.T, n_out, axis=0), n_out, axis=1)
+        HH = H1 @ H1.T
+        for j in range(n_out):
+            K[j::n_out, j::n_out] += self.go[:, j, None] * HH * self.go[None, :, j]
+        self.K = K
+        self._Jw = None
+        self._pre = (Z, Zo)
+
+    def jt(self, a: np.ndarray) -> np.ndarray:
+        """``J^T a`` for ``a`` (l, m) indexed like the residuals."""
+        hidden = np.einsum("ij,ijh->ih", a, self.U).T @ self.X1
+        return np.concatenate([hidden.ravel(), ((self.go * a).T @ self.H1).ravel()])
+
+    def jw(self) -> np.ndarray:
+        """``J w`` (l, m), for the weight-decay term."""
+        if self._Jw is None:
+            Z, Zo = self._pre
+            self._Jw = np.einsum("ijh,ih->ij", self.U, Z) + self.go * Zo
+        return self._Jw
+
+    def step(self, c: float, lam: float) -> np.ndarray:
+        """``(J^T J + c I)^-1 (J^T eps - lam w)``; raises LinAlgError if ``K + c I`` is not positive definite."""
+        M = self.K.copy()
+        M.flat[::M.shape[0] + 1] += c
+        factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+        rhs = self.E if lam == 0.0 else self.E + (lam / c) * self.jw()
+        a = scipy.linalg.cho_solve(factor, rhs.ravel(), check_finite=False).reshape(self.E.shape)
+        out = self.jt(a)
+        if lam != 0.0:
+            out -= (lam / c) * self.w
+        return out
 
 
 def _sse(w: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int) -> float:
@@ -225,24 +297,36 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
         result.val_mse.append(best_val)
     mu = mu_init
     fails = 0
-    eye = np.eye(len(w))
+    # fewer residuals than weights: the step is solved in residual space (same step, smaller system)
+    in_residual_space = n_res < len(w)
     for epoch in range(1, max_epochs + 1):
         if result.train_mse[-1] <= goal_mse:
             result.stop_reason = "goal"
             break
-        A, g = _normal_equations(w, X1, T, n_hidden, n_out)
+        if in_residual_space:
+            system = _ResidualSystem(w, X1, T, n_hidden, n_out)
+            g = system.jt(system.E)
+        else:
+            A, g = _normal_equations(w, X1, T, n_hidden, n_out)
         g -= lam * w  # descent direction of the decayed cost
         if float(np.linalg.norm(g)) < min_grad:
             result.stop_reason = "min_grad"
             break
         stepped = False
         while mu <= mu_max:
+            # J and J^T J (or J J^T) stay the same for every damping value tried in this epoch
             try:
-                factor = scipy.linalg.cho_factor(A + (mu + lam) * eye, lower=True, check_finite=False)
+                if in_residual_space:
+                    step = system.step(mu + lam, lam)
+                else:
+                    M = A.copy()
+                    M.flat[::len(w) + 1] += mu + lam
+                    factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+                    step = scipy.linalg.cho_solve(factor, g, check_finite=False)
             except np.linalg.LinAlgError:
                 mu *= mu_inc
                 continue
-            w_new = w + scipy.linalg.cho_solve(factor, g, check_finite=False)
+            w_new = w + step
             phi_new = cost(w_new)
             if phi_new < phi:
                 w, phi = w_new, phi_new
