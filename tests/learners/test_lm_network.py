@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from learners.lm_network import (LMNetwork, _normal_equations, levenberg_marquardt, n_network_params,
-                                 network_forward, nguyen_widrow_init)
+import learners.lm_network as lm_network
+from learners.lm_network import (LMNetwork, _normal_equations, _ResidualSystem, levenberg_marquardt,
+                                 n_network_params, network_forward, nguyen_widrow_init)
 
 
 def _teacher(n, n_in, n_hidden, n_out, seed):
@@ -40,6 +41,55 @@ def test_analytic_jacobian_products_match_finite_differences():
     E = (T - network_forward(w, X, 4, 2)[1]).ravel()
     np.testing.assert_allclose(A, J.T @ J, atol=1e-8)
     np.testing.assert_allclose(g, J.T @ E, atol=1e-8)
+
+
+def test_normal_equations_summed_over_several_sample_chunks(monkeypatch):
+    X, T = _teacher(29, 3, 5, 2, 21)
+    w = nguyen_widrow_init(3, 5, 2, 4)
+    X1 = np.hstack([X, np.ones((len(X), 1))])
+    whole = _normal_equations(w, X1, T, 5, 2)
+    monkeypatch.setattr(lm_network, "JACOBIAN_CHUNK", 4)  # 8 chunks, the last one short
+    A, g = _normal_equations(w, X1, T, 5, 2)
+    J = _numeric_jacobian(w, X, 5, 2)
+    np.testing.assert_allclose(A, J.T @ J, atol=1e-8)
+    np.testing.assert_allclose(A, whole[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(g, whole[1], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("lam", [0.0, 0.3])
+def test_residual_space_step_equals_the_normal_equation_step(lam):
+    # 6 samples x 2 outputs = 12 residuals, 3 inputs and 7 hidden units = 44 weights
+    X, T = _teacher(6, 3, 2, 2, 5)
+    w = nguyen_widrow_init(3, 7, 2, 6)
+    X1 = np.hstack([X, np.ones((len(X), 1))])
+    system = _ResidualSystem(w, X1, T, 7, 2)
+    J = _numeric_jacobian(w, X, 7, 2)  # d mu / d w: the step is w + (J^T J + c I)^-1 (J^T E - lam w)
+    E = (T - network_forward(w, X, 7, 2)[1]).ravel()
+    np.testing.assert_allclose(system.K, J @ J.T, atol=1e-8)
+    np.testing.assert_allclose(system.jt(system.E), J.T @ E, atol=1e-8)
+    for mu in (1e-3, 1.0, 100.0):
+        ref = np.linalg.solve(J.T @ J + (mu + lam) * np.eye(len(w)), J.T @ E - lam * w)
+        np.testing.assert_allclose(system.step(mu + lam, lam), ref, rtol=1e-6, atol=1e-9)
+
+
+def test_training_with_fewer_residuals_than_weights_follows_eq_1_18():
+    # 8 residuals, 26 weights: the epochs are solved in residual space; each must be the eq 1.18 step
+    X, T = _teacher(4, 2, 2, 2, 8)
+    w0 = nguyen_widrow_init(2, 6, 2, 9)
+    res = levenberg_marquardt(w0, X, T, 6, max_epochs=3, mu_init=0.5)
+    w, mu = w0.copy(), 0.5
+    for _ in range(res.n_epochs):
+        J = _numeric_jacobian(w, X, 6, 2)
+        eps = (T - network_forward(w, X, 6, 2)[1]).ravel()
+        while True:
+            w1 = w + np.linalg.solve(J.T @ J + mu * np.eye(len(w)), J.T @ eps)
+            if np.sum((T - network_forward(w1, X, 6, 2)[1]) ** 2) < np.sum(eps**2):
+                break
+            mu *= 10.0
+        w, mu = w1, mu * 0.1
+    assert res.n_epochs == 3
+    np.testing.assert_allclose(res.w, w, rtol=1e-6, atol=1e-8)
+    assert res.mu == pytest.approx(mu)
 
 
 def test_one_epoch_is_the_levenberg_marquardt_step_of_eq_1_18():
