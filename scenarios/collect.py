@@ -6,19 +6,24 @@ or full, tactile, like BDH-5) and ``dictionary15`` (paper 001: 15 objects x indi
 ``data/DATASET``, or ``data/DATASET-quick`` with ``--quick``); an interrupted collection resumes where
 it stopped; ``--repair`` collects corrupt or missing episodes again. The dataset's seed is
 ``--data-seed`` (default 0), apart from the run's ``--seed``. The summary reports grasp success per
-class and the collection time.
+class and the collection time. With ``--workers N`` the episodes run in a process pool of N workers
+and are written in order as they finish; every episode's seed comes from the plan, so the dataset is
+the same, byte for byte, for any N. Recording the episodes needs one worker (``--no-record`` otherwise).
 """
 
 from __future__ import annotations
 
+import functools
 import time
 from collections import defaultdict
 from pathlib import Path
 
 from sim.datasets import DATASETS, collect
+from sim.errors import ConfigError
 from sim.recorder import blueprint_for, model_bounds
 
 from .base import RunContext
+from .parallel import check_workers, parallel_imap
 
 
 def default_config() -> dict:
@@ -53,9 +58,15 @@ def dataset_dir(data_dir: Path, name: str, quick: bool) -> Path:
 def run(config: dict, ctx: RunContext) -> dict:
     name = config["dataset"]
     directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"])
+    workers = check_workers(getattr(ctx, "workers", 1), "collect --workers")
+    if workers > 1 and ctx.recorder.enabled:
+        raise ConfigError(f"collect --workers {workers}: episodes run in other processes can not be recorded; "
+                          "pass --no-record, or --workers 1 to record the episodes")
+    episode_map = functools.partial(parallel_imap, workers=workers) if workers > 1 else None
     started = time.perf_counter()
     manifest = collect(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
-                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"])
+                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"],
+                       episode_map=episode_map)
     elapsed_s = time.perf_counter() - started
     rec = ctx.recorder
     if rec.enabled and rec.world_bounds_m is not None:  # episodes were recorded (not all resumed from disk)

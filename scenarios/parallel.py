@@ -27,9 +27,9 @@ import contextlib
 import multiprocessing
 import os
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
-__all__ = ["parallel_map", "draw_seeds", "check_workers", "blas_thread_counts", "BLAS_ENV_VARS"]
+__all__ = ["parallel_map", "parallel_imap", "draw_seeds", "check_workers", "blas_thread_counts", "BLAS_ENV_VARS"]
 
 #: environment variables that set the thread count of the BLAS/OpenMP libraries numpy and scipy load
 BLAS_ENV_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
@@ -151,6 +151,49 @@ def parallel_map(fn: Callable, items: Iterable, workers: int = 1, *, shared: Any
     finally:
         if bar is not None:
             bar.close()
+
+
+def parallel_imap(fn: Callable, items: Iterable, workers: int = 1, *, shared: Any = _NOTHING,
+                  window: int | None = None) -> Iterator:
+    """Like :func:`parallel_map`, but yields each result as soon as it and every earlier one are done.
+
+    Results come in the items' order, so a caller that saves each one as it arrives (a dataset that
+    writes its manifest after every episode) keeps what a serial run would have kept when it stops
+    early. With ``workers=1`` every item is computed in this process when its result is asked for.
+    At most ``window`` items (default ``2 * workers``) are handed out ahead of the oldest unfinished
+    one, which bounds the results held back. Leaving the loop early (an exception, ``break``) cancels
+    the items not started and waits for the running ones.
+    """
+    workers = check_workers(workers, "parallel_imap")
+    items = list(items)
+    call = (lambda item: fn(item)) if shared is _NOTHING else (lambda item: fn(shared, item))
+    if workers == 1 or len(items) <= 1:
+        for item in items:
+            yield call(item)
+        return
+    ahead = max(1, int(window) if window is not None else 2 * workers)
+    context = multiprocessing.get_context("spawn")
+    with _single_threaded_env():
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context,
+                                   initializer=_init_worker,
+                                   initargs=(shared is not _NOTHING, None if shared is _NOTHING else shared))
+    futures: dict = {}
+    try:
+        submitted = 0
+        for i in range(len(items)):
+            while submitted < len(items) and submitted < i + ahead:
+                futures[submitted] = pool.submit(_call, fn, items[submitted])
+                submitted += 1
+            future = futures.pop(i)
+            error = future.exception()
+            if error is not None:
+                error.add_note(f"in parallel_imap item {i}: {_describe(items[i])}")
+                raise error
+            yield future.result()
+    finally:
+        for future in futures.values():
+            future.cancel()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _describe(item: Any) -> str:

@@ -61,6 +61,7 @@ import contextlib
 import copy
 import hashlib
 import importlib
+import io
 import json
 import logging
 import os
@@ -588,7 +589,7 @@ def writing_lock(directory: str | os.PathLike):
 
 def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, seed: int = 0,
             progress: Callable[..., Iterable] | None = None, recorder: Any = None,
-            repair: bool = False) -> Manifest:
+            repair: bool = False, episode_map: Callable[[Callable, list], Iterable] | None = None) -> Manifest:
     """Collect dataset ``name`` into ``directory``, resuming where an earlier run stopped.
 
     Episodes already in the manifest whose file matches its sha256 are skipped. A manifest written
@@ -599,7 +600,11 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
     ``recorder`` is handed to every episode (``sim.recorder.Recorder``; ``None`` records nothing).
     A manifest edited after it was written raises :class:`DatasetFileError` unless ``repair``: then
     it is dropped and every episode is collected again. The directory is locked while it is written
-    (:func:`writing_lock`). Returns the final manifest.
+    (:func:`writing_lock`). ``episode_map(fn, jobs)`` runs the episodes: it must yield ``fn(job)`` for
+    every job in order, as each becomes available (``scenarios.parallel.parallel_imap`` runs them in a
+    process pool); the default runs them here one after the other. Every episode's seed is fixed by
+    the plan, so the files do not depend on how the episodes were run. A recorder needs them run here.
+    Returns the final manifest.
     """
     config = dataset_config(name, quick=quick, seed=seed)
     directory = Path(directory)
@@ -608,16 +613,48 @@ def collect(name: str, directory: str | os.PathLike, *, quick: bool = False, see
     directory.mkdir(parents=True, exist_ok=True)
     with writing_lock(directory):
         return _collect(name, directory, config, quick=quick, seed=seed, progress=progress, recorder=recorder,
-                        repair=repair)
+                        repair=repair, episode_map=episode_map)
+
+
+def _episode_file(job: tuple) -> tuple[bytes, dict]:
+    """Run one planned episode and compress its file: ``(npz bytes, manifest fields of the episode)``.
+
+    ``job`` is ``(entry, episode seed, config, class name, recorder)``; module level, so that a
+    process pool can run it.
+    """
+    entry, ep_seed, config, cls, recorder = job
+    grasp = _grasp_module()
+    recording = recorder is not None and getattr(recorder, "enabled", False)
+    if recording:
+        # episodes each start at t = 0: lay them one after the other on the recording's timeline
+        recorder.set_time(0.0)
+        recorder.log_text("dataset/episodes", f"episode {entry['index']}: {entry['object']}, "
+                                              f"individual {entry['individual']}")
+    episode = grasp.run_grasp_episode(
+        entry["object"], seed=ep_seed, individual=entry["individual"],
+        tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
+        hold_s=_episode_hold_s(config, ep_seed), camera=bool(config["camera"]), recorder=recorder)
+    if str(episode.object_name) != entry["object"]:
+        raise DatasetError(f"episode {entry['index']}: asked to grasp {entry['object']!r}, "
+                           f"the episode reports {episode.object_name!r}")
+    if recording:
+        recorder.time_offset_s = recorder.time_s + 1.0  # the next episode starts 1 s after this one ended
+    arrays = _episode_arrays(episode, entry, entry["label"], cls, ep_seed, config)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    fields = {"object_class": str(episode.object_class), "lifted": bool(episode.lifted),
+              "n_tactile_frames": int(arrays["tactile_t_s"].shape[0]),
+              "n_camera_frames": int(arrays["camera_t_s"].shape[0])}
+    return buffer.getvalue(), fields
 
 
 def _collect(name: str, directory: Path, config: dict[str, Any], *, quick: bool, seed: int,
-             progress: Callable[..., Iterable] | None, recorder: Any, repair: bool) -> Manifest:
+             progress: Callable[..., Iterable] | None, recorder: Any, repair: bool,
+             episode_map: Callable[[Callable, list], Iterable] | None = None) -> Manifest:
     _remove_stale_temporaries(directory)
     plan = _episode_plan(config)
     seeds = episode_seeds(name, seed, len(plan))
     class_names = _class_names(config)
-    grasp = _grasp_module()
 
     try:
         manifest = read_manifest(directory)
@@ -645,38 +682,29 @@ def _collect(name: str, directory: Path, config: dict[str, Any], *, quick: bool,
     pending = [entry for entry in plan if entry["index"] not in done]
     if pending:
         log.info("dataset %s: %d of %d episodes to collect in %s", name, len(pending), len(plan), directory)
-    iterator: Iterable = pending
+    recording = recorder is not None and getattr(recorder, "enabled", False)
+    if episode_map is None:
+        def episode_map(fn, items):
+            return (fn(item) for item in items)
+    elif recording:
+        raise errors.ConfigError("collecting episodes in other processes can not record them: run with one "
+                                 "worker to record the episodes, or without a recording")
+    jobs = [(entry, seeds[entry["index"]], config, class_names[entry["label"]], recorder if recording else None)
+            for entry in pending]
+    results: Iterable = episode_map(_episode_file, jobs)
     if progress is not None:
-        iterator = progress(pending, total=len(pending), desc=f"collect {name}")
-    for entry in iterator:
-        ep_seed = seeds[entry["index"]]
-        if recorder is not None and getattr(recorder, "enabled", False):
-            # episodes each start at t = 0: lay them one after the other on the recording's timeline
-            recorder.set_time(0.0)
-            recorder.log_text("dataset/episodes", f"episode {entry['index']}: {entry['object']}, "
-                                                  f"individual {entry['individual']}")
-        episode = grasp.run_grasp_episode(
-            entry["object"], seed=ep_seed, individual=entry["individual"],
-            tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
-            hold_s=_episode_hold_s(config, ep_seed), camera=bool(config["camera"]), recorder=recorder)
-        if str(episode.object_name) != entry["object"]:
-            raise DatasetError(f"episode {entry['index']}: asked to grasp {entry['object']!r}, "
-                               f"the episode reports {episode.object_name!r}")
-        label = entry["label"]
-        cls = class_names[label]
-        if recorder is not None and getattr(recorder, "enabled", False):
-            recorder.time_offset_s = recorder.time_s + 1.0  # the next episode starts 1 s after this one ended
-        arrays = _episode_arrays(episode, entry, label, cls, ep_seed, config)
+        results = progress(results, total=len(pending), desc=f"collect {name}")
+    for entry, (data, fields) in zip(pending, results):
         file_name = _file_name(entry)
         path = directory / file_name
-        atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))  # noqa: B023 (called at once)
+        atomic_write(path, lambda fh: fh.write(data))  # noqa: B023 (called at once)
         manifest.episodes.append({
             "index": entry["index"], "file": file_name, "object": entry["object"],
-            "object_id": entry["object_id"], "object_class": str(episode.object_class),
-            "class": cls, "label": label,
-            "individual": entry["individual"], "grasp": entry["grasp"], "seed": ep_seed,
-            "lifted": bool(episode.lifted), "n_tactile_frames": int(arrays["tactile_t_s"].shape[0]),
-            "n_camera_frames": int(arrays["camera_t_s"].shape[0]), "sha256": _sha256(path),
+            "object_id": entry["object_id"], "object_class": fields["object_class"],
+            "class": class_names[entry["label"]], "label": entry["label"],
+            "individual": entry["individual"], "grasp": entry["grasp"], "seed": seeds[entry["index"]],
+            "lifted": fields["lifted"], "n_tactile_frames": fields["n_tactile_frames"],
+            "n_camera_frames": fields["n_camera_frames"], "sha256": _sha256(path),
         })
         manifest.episodes.sort(key=lambda e: e["index"])
         _write_manifest(directory, manifest)

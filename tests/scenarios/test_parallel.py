@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from scenarios.parallel import blas_thread_counts, check_workers, draw_seeds, parallel_map
+from scenarios.parallel import blas_thread_counts, check_workers, draw_seeds, parallel_imap, parallel_map
 
 
 def _square_after(item):
@@ -40,6 +40,22 @@ def test_two_workers_keep_the_items_order_share_data_and_give_one_blas_thread_ea
     counts = parallel_map(blas_thread_counts, [0, 1], workers=2)
     assert all(c and set(c) == {1} for c in counts), counts
     assert os.environ["OPENBLAS_NUM_THREADS"] == "2"  # the parent's setting is left as it was
+
+
+def test_ordered_iterator_yields_each_result_in_order_as_it_is_ready():
+    # the first item finishes last: nothing is yielded before it, then the rest in order
+    items = [(1, 0.8), (2, 0.0), (3, 0.0), (4, 0.0), (5, 0.0)]
+    assert list(parallel_imap(_square_after, items, workers=2, window=2)) == [1, 4, 9, 16, 25]
+    assert list(parallel_imap(_offset, [1, 2, 3], workers=2, shared={"offset": 10})) == [11, 12, 13]
+    assert list(parallel_imap(_offset, [1, 2], workers=1, shared={"offset": 1})) == [2, 3]
+    # one worker computes an item only when its result is asked for
+    seen = []
+    lazy = parallel_imap(seen.append, [1, 2, 3], workers=1)
+    next(lazy)
+    assert seen == [1]
+    with pytest.raises(ValueError, match="item 3 is bad") as info:
+        list(parallel_imap(_fail_on_three, [1, 2, 3, 4], workers=2))
+    assert any("parallel_imap item 2" in note for note in info.value.__notes__)
 
 
 def test_seeds_drawn_up_front_give_the_same_results_with_any_number_of_workers():

@@ -123,6 +123,16 @@ def test_same_seed_identical_bytes_and_other_seed_differs(fake, tmp_path):
     assert {e["file"]: e["sha256"] for e in m.episodes} == {k: a[k] for k in episode_files}
 
 
+def test_episodes_run_out_of_order_give_the_same_files(fake, tmp_path):
+    # an episode map that runs the episodes last first (as a pool may finish them) but yields them in order
+    def backwards(fn, jobs):
+        return iter([fn(job) for job in reversed(jobs)][::-1])
+
+    datasets.collect("bottles5", tmp_path / "serial", quick=True, seed=2)
+    datasets.collect("bottles5", tmp_path / "mapped", quick=True, seed=2, episode_map=backwards)
+    assert digests(tmp_path / "mapped") == digests(tmp_path / "serial")
+
+
 def test_episode_seeds_follow_seedsequence_spawn():
     seeds = datasets.episode_seeds("objects10", 3, 5)
     root = np.random.SeedSequence([3, __import__("zlib").crc32(b"objects10")])
