@@ -30,15 +30,23 @@ Choices the paper leaves open, made here:
   the weights of the best validation epoch are kept. The hidden size (default 5, 20, 50, 100, 150, the
   paper's list) with the lowest validation error is selected.
 
-Cost. ``J^T J`` is assembled block by block, never storing the (l m) x W Jacobian: the output
-weights of axis ``j`` only touch the residuals of axis ``j`` (block-diagonal output blocks), and the
-hidden-hidden block is a sum of Kronecker products (see ``_normal_equations``), so one epoch costs
-about ``l (nu (n+1))^2 / 2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
-tried damping value. Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's
-``trainlm`` allows 1000); with early stopping most runs end well before. Measured at n = 5000
-(4000 fitted, 1000 validation, 12 inputs, 6 outputs, one BLAS thread on a shared 2-core x86
-machine): nu = 5: 1.4 s (49 epochs), 20: 13 s (200), 50: 33 s (200), 100: 24 s (33), 150: 111 s (66,
-1.7 s per epoch); the full size sweep is the sum.
+Cost. The Jacobian is analytic (eq 1.19) and never stored as an (l m) x W matrix; every epoch builds
+one linear system from it by matrix products over all samples, and the damping values tried in that
+epoch reuse it (only the diagonal changes, one Cholesky factorisation per value):
+
+* l m >= W (more residuals than weights): the normal equations ``J^T J`` (W x W), assembled block by
+  block (see ``_normal_equations``), about ``l (nu (n+1))^2 / 4 + 2 l m nu^2 (n+1)`` flops, plus one
+  factorisation of size W per damping value;
+* l m < W (small training sets, large networks): the same step in residual space (``_ResidualSystem``,
+  the push-through identity), an (l m) x (l m) system built in about ``(l m)^2 nu`` flops. Without it a
+  network of 150 hidden units on 12 inputs factorised a 2856 x 2856 matrix per damping value even when
+  trained on 16 samples.
+
+Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's ``trainlm`` allows 1000); with
+early stopping most runs end well before. Measured on the identification data (PVA: 12 inputs, 6
+outputs; one BLAS thread, CPU seconds on a shared 2-core x86 machine at load about 10; the whole size
+sweep 5, 20, 50, 100, 150): 20 samples 6.0 s before the residual-space step, 0.03 s with it; 200
+samples 11.7 s and 2.3 s; 2000 samples see the scenario's notes.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
