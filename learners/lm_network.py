@@ -144,7 +144,7 @@ def _sym_index(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
-                      n_out: int) -> tuple[np.ndarray, np.ndarray]:
+                      n_out: int, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18.
 
     The Jacobian of eq 1.19 is analytic: with ``go_ij = 1 - O_ij^2`` and ``sh_ih = 1 - H_ih^2`` the
@@ -158,13 +158,19 @@ def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: in
       ((nu - h) x l) (l x (n+1)(n+2)/2); nothing of size l x nu^2 is formed.
     * hidden-output: ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
     * output-output: block diagonal, ``[h; 1]^T diag(go_.j^2) [h; 1]`` for output j.
+
+    ``out``: a W x W array to hold ``A`` (overwritten), so that training does not allocate one per epoch.
     """
     l, n1 = X1.shape
     W, V = _unpack(w, n1 - 1, n_hidden, n_out)
     Vh = V[:, :-1]
     kh = n1 * n_hidden
     nv = n_hidden + 1
-    A = np.zeros((len(w), len(w)))
+    if out is None:
+        A = np.zeros((len(w), len(w)))
+    else:
+        A = out
+        A.fill(0.0)
     g = np.zeros(len(w))
     flat_k, pos_k = _sym_index(n1)
     starts = np.concatenate([[0], np.cumsum(np.arange(n_hidden, 0, -1))])  # row h's block in hh_sym
@@ -307,6 +313,7 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
     fails = 0
     # fewer residuals than weights: the step is solved in residual space (same step, smaller system)
     in_residual_space = n_res < len(w)
+    A_buf = M_buf = None
     for epoch in range(1, max_epochs + 1):
         if result.train_mse[-1] <= goal_mse:
             result.stop_reason = "goal"
@@ -315,7 +322,9 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
             system = _ResidualSystem(w, X1, T, n_hidden, n_out)
             g = system.jt(system.E)
         else:
-            A, g = _normal_equations(w, X1, T, n_hidden, n_out)
+            if A_buf is None:  # fresh W x W arrays every epoch cost page faults comparable to the products
+                A_buf, M_buf = np.empty((len(w), len(w))), np.empty((len(w), len(w)))
+            A, g = _normal_equations(w, X1, T, n_hidden, n_out, out=A_buf)
         g -= lam * w  # descent direction of the decayed cost
         if float(np.linalg.norm(g)) < min_grad:
             result.stop_reason = "min_grad"
@@ -327,9 +336,9 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
                 if in_residual_space:
                     step = system.step(mu + lam, lam)
                 else:
-                    M = A.copy()
-                    M.flat[::len(w) + 1] += mu + lam
-                    factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+                    np.copyto(M_buf, A)
+                    M_buf.flat[::len(w) + 1] += mu + lam
+                    factor = scipy.linalg.cho_factor(M_buf, lower=True, overwrite_a=True, check_finite=False)
                     step = scipy.linalg.cho_solve(factor, g, check_finite=False)
             except np.linalg.LinAlgError:
                 mu *= mu_inc
