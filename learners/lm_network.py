@@ -45,8 +45,10 @@ epoch reuse it (only the diagonal changes, one Cholesky factorisation per value)
 Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's ``trainlm`` allows 1000); with
 early stopping most runs end well before. Measured on the identification data (PVA: 12 inputs, 6
 outputs; one BLAS thread, CPU seconds on a shared 2-core x86 machine at load about 10; the whole size
-sweep 5, 20, 50, 100, 150): 20 samples 6.0 s before the residual-space step, 0.03 s with it; 200
-samples 11.7 s and 2.3 s; 2000 samples see the scenario's notes.
+sweep 5, 20, 50, 100, 150, at most 100 epochs): 20 samples 6.0 s before the residual-space step, 0.03
+s with it; 200 samples 11.7 s and 2.3 s; 2000 samples (normal equations, nu = 50, 100 and 150 all run
+the 100 epochs) 211 s and 191 s. At 2000 samples and nu = 150 an epoch costs about 0.55 s for the
+normal equations and 0.34 s per factorisation, two factorisations per epoch on average.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
