@@ -30,15 +30,25 @@ Choices the paper leaves open, made here:
   the weights of the best validation epoch are kept. The hidden size (default 5, 20, 50, 100, 150, the
   paper's list) with the lowest validation error is selected.
 
-Cost. ``J^T J`` is assembled block by block, never storing the (l m) x W Jacobian: the output
-weights of axis ``j`` only touch the residuals of axis ``j`` (block-diagonal output blocks), and the
-hidden-hidden block is a sum of Kronecker products (see ``_normal_equations``), so one epoch costs
-about ``l (nu (n+1))^2 / 2 + 2 l m nu^2 (n+1)`` flops plus one Cholesky factorisation of size W per
-tried damping value. Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's
-``trainlm`` allows 1000); with early stopping most runs end well before. Measured at n = 5000
-(4000 fitted, 1000 validation, 12 inputs, 6 outputs, one BLAS thread on a shared 2-core x86
-machine): nu = 5: 1.4 s (49 epochs), 20: 13 s (200), 50: 33 s (200), 100: 24 s (33), 150: 111 s (66,
-1.7 s per epoch); the full size sweep is the sum.
+Cost. The Jacobian is analytic (eq 1.19) and never stored as an (l m) x W matrix; every epoch builds
+one linear system from it by matrix products over all samples, and the damping values tried in that
+epoch reuse it (only the diagonal changes, one Cholesky factorisation per value):
+
+* l m >= W (more residuals than weights): the normal equations ``J^T J`` (W x W), assembled block by
+  block (see ``_normal_equations``), about ``l (nu (n+1))^2 / 4 + 2 l m nu^2 (n+1)`` flops, plus one
+  factorisation of size W per damping value;
+* l m < W (small training sets, large networks): the same step in residual space (``_ResidualSystem``,
+  the push-through identity), an (l m) x (l m) system built in about ``(l m)^2 nu`` flops. Without it a
+  network of 150 hidden units on 12 inputs factorised a 2856 x 2856 matrix per damping value even when
+  trained on 16 samples.
+
+Training runs at most ``max_epochs`` = 200 epochs by default (Matlab's ``trainlm`` allows 1000); with
+early stopping most runs end well before. Measured on the identification data (PVA: 12 inputs, 6
+outputs; one BLAS thread, CPU seconds on a shared 2-core x86 machine at load about 10; the whole size
+sweep 5, 20, 50, 100, 150, at most 100 epochs): 20 samples 6.0 s before the residual-space step, 0.03
+s with it; 200 samples 11.7 s and 2.3 s; 2000 samples (normal equations, nu = 50, 100 and 150 all run
+the 100 epochs) 211 s and 191 s. At 2000 samples and nu = 150 an epoch costs about 0.55 s for the
+normal equations and 0.34 s per factorisation, two factorisations per epoch on average.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
@@ -136,25 +146,37 @@ def _sym_index(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
-                      n_out: int) -> tuple[np.ndarray, np.ndarray]:
+                      n_out: int, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``A = J^T J`` and ``g = -J^T eps`` (= Jo^T E with Jo the output Jacobian) for eq 1.18.
 
-    With ``U_ijh = go_ij V_jh sh_ih`` the hidden-layer Jacobian row of residual (i, j) is
-    ``U_ij. (x) x1_i`` (Kronecker product), so the hidden-hidden block is
-    ``sum_i (U_i^T U_i) (x) (x1_i x1_i^T)``: a (nu^2 x l) by (l x (n+1)^2) matrix product (on the upper
-    triangles of both symmetric factors, 4 times fewer flops) instead of the (l m)-row Gram matrix,
-    and the full Jacobian is never stored. The hidden-output blocks are
-    ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
+    The Jacobian of eq 1.19 is analytic: with ``go_ij = 1 - O_ij^2`` and ``sh_ih = 1 - H_ih^2`` the
+    hidden-layer row of residual (i, j) is ``U_ij. (x) x1_i`` (Kronecker product), ``U_ijh = go_ij V_jh sh_ih``,
+    and the output row is ``go_ij [h_i; 1]`` in the block of output j. ``A`` is built from these factors
+    by matrix products over the samples, never storing the (l m) x W Jacobian:
+
+    * hidden-hidden: ``sum_i (U_i^T U_i) (x) (x1_i x1_i^T)`` on the upper triangles of both symmetric
+      factors. ``(U_i^T U_i)_hg = sh_ih sh_ig sum_j go_ij^2 V_jh V_jg``, so for each hidden unit h the
+      row block g >= h is one product (l x m) (m x (nu - h)), two scalings and one product
+      ((nu - h) x l) (l x (n+1)(n+2)/2); nothing of size l x nu^2 is formed.
+    * hidden-output: ``V_jh sum_i go_ij^2 (sh_ih x1_ik) [h_i; 1]``, one matrix product for all outputs.
+    * output-output: block diagonal, ``[h; 1]^T diag(go_.j^2) [h; 1]`` for output j.
+
+    ``out``: a W x W array to hold ``A`` (overwritten), so that training does not allocate one per epoch.
     """
     l, n1 = X1.shape
     W, V = _unpack(w, n1 - 1, n_hidden, n_out)
+    Vh = V[:, :-1]
     kh = n1 * n_hidden
     nv = n_hidden + 1
-    A = np.zeros((len(w), len(w)))
+    if out is None:
+        A = np.zeros((len(w), len(w)))
+    else:
+        A = out
+        A.fill(0.0)
     g = np.zeros(len(w))
-    flat_h, pos_h = _sym_index(n_hidden)
     flat_k, pos_k = _sym_index(n1)
-    hh_sym = np.zeros((len(flat_h), len(flat_k)))
+    starts = np.concatenate([[0], np.cumsum(np.arange(n_hidden, 0, -1))])  # row h's block in hh_sym
+    hh_sym = np.zeros((starts[-1], len(flat_k)))
     gh = np.zeros((n_hidden, n1))
     ho = np.zeros((kh, n_out * nv))
     for start in range(0, l, JACOBIAN_CHUNK):
@@ -166,28 +188,94 @@ def _normal_equations(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: in
         E = T[start:start + JACOBIAN_CHUNK] - O
         go = 1.0 - O * O  # d tanh / dz at the outputs, (c, m)
         sh = 1.0 - H * H  # d tanh / da at the hidden units, (c, nu)
-        # d O_ij / d W_hk = U_ijh x1_ik
-        U = go[:, :, None] * V[None, :, :-1] * sh[:, None, :]  # (c, m, nu)
-        P = (U.transpose(0, 2, 1) @ U).reshape(c, n_hidden * n_hidden)[:, flat_h]
+        go2 = go * go
         Q = (x1[:, :, None] * x1[:, None, :]).reshape(c, n1 * n1)[:, flat_k]
-        hh_sym += P.T @ Q
-        gh += np.einsum("ijh,ij->ih", U, E).T @ x1
-        Jo = go[:, :, None] * H1[:, None, :]  # d O_ij / d V_j, (c, m, nu+1)
+        for h in range(n_hidden):
+            P = go2 @ (Vh[:, h:h + 1] * Vh[:, h:])  # sum_j go_ij^2 V_jh V_jg, g >= h
+            P *= sh[:, h:h + 1]
+            P *= sh[:, h:]
+            hh_sym[starts[h]:starts[h + 1]] += P.T @ Q
+        gh += (sh * ((go * E) @ Vh)).T @ x1  # sum_ij U_ijh E_ij x1_ik
         S = (sh[:, :, None] * x1[:, None, :]).reshape(c, kh)
-        ho += S.T @ (go[:, :, None] * Jo).reshape(c, n_out * nv)
+        Z = (go2[:, :, None] * H1[:, None, :]).reshape(c, n_out * nv)
+        ho += S.T @ Z
         for j in range(n_out):
             o = kh + j * nv
-            A[o:o + nv, o:o + nv] += Jo[:, j].T @ Jo[:, j]
-            g[o:o + nv] += Jo[:, j].T @ E[:, j]
-    # hh4[(h, g), (k, l)] -> A[(h, k), (g, l)]
+            A[o:o + nv, o:o + nv] += H1.T @ (go2[:, j:j + 1] * H1)
+            g[o:o + nv] += H1.T @ (go[:, j] * E[:, j])
+    # hh_sym[(h, g), (k, l)] -> A[(h, k), (g, l)] and its mirror
+    iu = np.triu_indices(n_hidden)
+    pos_h = np.empty((n_hidden, n_hidden), dtype=np.intp)
+    pos_h[iu] = np.arange(len(iu[0]))
+    pos_h[iu[1], iu[0]] = pos_h[iu]
     hh4 = hh_sym[pos_h[:, :, None, None], pos_k[None, None, :, :]]
     A[:kh, :kh] = hh4.transpose(0, 2, 1, 3).reshape(kh, kh)
     # ho[(h, k), (j, h')] carries every factor but V_jh
-    v_rows = np.repeat(V[:, :-1].T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
+    v_rows = np.repeat(Vh.T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
     A[:kh, kh:] = (ho.reshape(kh, n_out, nv) * v_rows[:, :, None]).reshape(kh, n_out * nv)
     A[kh:, :kh] = A[:kh, kh:].T
     g[:kh] = gh.ravel()
     return A, g
+
+
+class _ResidualSystem:
+    """The LM step of eq 1.18 in residual space, for fewer residuals (l m) than weights (W).
+
+    By the push-through identity ``(J^T J + c I)^-1 J^T = J^T (J J^T + c I)^-1``, so a step needs the
+    (l m) x (l m) kernel ``K = J J^T`` and one Cholesky factorisation of that size per tried damping
+    value instead of one of size W. With the Jacobian rows of :func:`_normal_equations`,
+
+        K[(i, j), (i', j')] = (U_ij . U_i'j') (x1_i . x1_i') + [j = j'] go_ij go_i'j ([h_i; 1] . [h_i'; 1]),
+
+    which costs (l m)^2 nu, and ``J^T a`` is two small products; the Jacobian itself is never formed.
+    With weight decay, ``(J^T J + c I)^-1 w = (w - J^T (K + c I)^-1 J w) / c``.
+    """
+
+    def __init__(self, w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int):
+        l, n1 = X1.shape
+        W, V = _unpack(w, n1 - 1, n_hidden, n_out)
+        Z = X1 @ W.T
+        H = np.tanh(Z)
+        H1 = np.hstack([H, np.ones((l, 1))])
+        Zo = H1 @ V.T
+        O = np.tanh(Zo)
+        self.E = T - O
+        self.go = 1.0 - O * O
+        self.U = self.go[:, :, None] * V[None, :, :-1] * (1.0 - H * H)[:, None, :]  # (l, m, nu)
+        self.X1, self.H1, self.w = X1, H1, w
+        Uf = self.U.reshape(l * n_out, n_hidden)
+        K = Uf @ Uf.T
+        K *= np.repeat(np.repeat(X1 @ X1.T, n_out, axis=0), n_out, axis=1)
+        HH = H1 @ H1.T
+        for j in range(n_out):
+            K[j::n_out, j::n_out] += self.go[:, j, None] * HH * self.go[None, :, j]
+        self.K = K
+        self._Jw = None
+        self._pre = (Z, Zo)
+
+    def jt(self, a: np.ndarray) -> np.ndarray:
+        """``J^T a`` for ``a`` (l, m) indexed like the residuals."""
+        hidden = np.einsum("ij,ijh->ih", a, self.U).T @ self.X1
+        return np.concatenate([hidden.ravel(), ((self.go * a).T @ self.H1).ravel()])
+
+    def jw(self) -> np.ndarray:
+        """``J w`` (l, m), for the weight-decay term."""
+        if self._Jw is None:
+            Z, Zo = self._pre
+            self._Jw = np.einsum("ijh,ih->ij", self.U, Z) + self.go * Zo
+        return self._Jw
+
+    def step(self, c: float, lam: float) -> np.ndarray:
+        """``(J^T J + c I)^-1 (J^T eps - lam w)``; raises LinAlgError if ``K + c I`` is not positive definite."""
+        M = self.K.copy()
+        M.flat[::M.shape[0] + 1] += c
+        factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+        rhs = self.E if lam == 0.0 else self.E + (lam / c) * self.jw()
+        a = scipy.linalg.cho_solve(factor, rhs.ravel(), check_finite=False).reshape(self.E.shape)
+        out = self.jt(a)
+        if lam != 0.0:
+            out -= (lam / c) * self.w
+        return out
 
 
 def _sse(w: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int) -> float:
@@ -225,24 +313,39 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
         result.val_mse.append(best_val)
     mu = mu_init
     fails = 0
-    eye = np.eye(len(w))
+    # fewer residuals than weights: the step is solved in residual space (same step, smaller system)
+    in_residual_space = n_res < len(w)
+    A_buf = M_buf = None
     for epoch in range(1, max_epochs + 1):
         if result.train_mse[-1] <= goal_mse:
             result.stop_reason = "goal"
             break
-        A, g = _normal_equations(w, X1, T, n_hidden, n_out)
+        if in_residual_space:
+            system = _ResidualSystem(w, X1, T, n_hidden, n_out)
+            g = system.jt(system.E)
+        else:
+            if A_buf is None:  # fresh W x W arrays every epoch cost page faults comparable to the products
+                A_buf, M_buf = np.empty((len(w), len(w))), np.empty((len(w), len(w)))
+            A, g = _normal_equations(w, X1, T, n_hidden, n_out, out=A_buf)
         g -= lam * w  # descent direction of the decayed cost
         if float(np.linalg.norm(g)) < min_grad:
             result.stop_reason = "min_grad"
             break
         stepped = False
         while mu <= mu_max:
+            # J and J^T J (or J J^T) stay the same for every damping value tried in this epoch
             try:
-                factor = scipy.linalg.cho_factor(A + (mu + lam) * eye, lower=True, check_finite=False)
+                if in_residual_space:
+                    step = system.step(mu + lam, lam)
+                else:
+                    np.copyto(M_buf, A)
+                    M_buf.flat[::len(w) + 1] += mu + lam
+                    factor = scipy.linalg.cho_factor(M_buf, lower=True, overwrite_a=True, check_finite=False)
+                    step = scipy.linalg.cho_solve(factor, g, check_finite=False)
             except np.linalg.LinAlgError:
                 mu *= mu_inc
                 continue
-            w_new = w + scipy.linalg.cho_solve(factor, g, check_finite=False)
+            w_new = w + step
             phi_new = cost(w_new)
             if phi_new < phi:
                 w, phi = w_new, phi_new

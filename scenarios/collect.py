@@ -8,12 +8,16 @@ it stopped; ``--repair`` collects corrupt or missing episodes again. The dataset
 ``--data-seed`` (default 0), apart from the run's ``--seed``. ``--stream STREAM.FIELD=VALUE`` changes
 the episodes' sensor streams (``tactile.rate_hz=12.5``: tactile frames at 12.5 Hz); the manifest records
 the streams, and data collected with overrides lives in its own directory (``data/DATASET-quick.tactile.rate_hz=12.5``,
-see :func:`dataset_dir`), where ``recognize`` and ``match`` given the same ``--stream`` find it. The summary
-reports grasp success per class and the collection time.
+see :func:`dataset_dir`), where ``recognize`` and ``match`` given the same ``--stream`` find it.
+The summary reports grasp success per class and the collection time. With ``--workers N`` the episodes
+run in a process pool of N workers and are written in order as they finish; every episode's seed comes
+from the plan, so the dataset is the same, byte for byte, for any N. Recording the episodes needs one
+worker (``--no-record`` otherwise).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import re
 import time
@@ -21,9 +25,11 @@ from collections import defaultdict
 from pathlib import Path
 
 from sim.datasets import DATASETS, collect
+from sim.errors import ConfigError
 from sim.recorder import blueprint_for, model_bounds
 
 from .base import RunContext
+from .parallel import check_workers, parallel_imap
 
 
 def default_config() -> dict:
@@ -68,10 +74,15 @@ def run(config: dict, ctx: RunContext) -> dict:
     name = config["dataset"]
     streams = list(config["stream_overrides"])
     directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"], streams)
+    workers = check_workers(getattr(ctx, "workers", 1), "collect --workers")
+    if workers > 1 and ctx.recorder.enabled:
+        raise ConfigError(f"collect --workers {workers}: episodes run in other processes can not be recorded; "
+                          "pass --no-record, or --workers 1 to record the episodes")
+    episode_map = functools.partial(parallel_imap, workers=workers) if workers > 1 else None
     started = time.perf_counter()
     manifest = collect(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
                        recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"],
-                       streams=streams)
+                       streams=streams, episode_map=episode_map)
     elapsed_s = time.perf_counter() - started
     rec = ctx.recorder
     if rec.enabled and rec.world_bounds_m is not None:  # episodes were recorded (not all resumed from disk)

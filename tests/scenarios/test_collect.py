@@ -1,5 +1,6 @@
 """testbed collect: a quick dataset from the CLI, with its success table and a recording of episodes."""
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -45,3 +46,18 @@ def test_tactile_rate_from_the_stream_spec_halves_the_frames(tmp_path):
     for e25, e12 in zip(full, half):
         assert abs(e12["n_tactile_frames"] - e25["n_tactile_frames"] / 2) <= 1, (e25, e12)
     assert read_manifest(b["directory"]).config["streams"]["tactile"]["rate_hz"] == 12.5
+
+
+@pytest.mark.slow
+def test_collect_with_two_workers_writes_the_same_dataset_as_one(tmp_path):
+    def digests(directory):
+        return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(directory.iterdir())}
+
+    for workers in (1, 2):
+        assert main(["collect", "bottles5", "--quick", "--dir", str(tmp_path / f"w{workers}"), "--no-record",
+                     "--no-progress", "--workers", str(workers), "--json", str(tmp_path / f"w{workers}.json")]) == 0
+    one, two = digests(tmp_path / "w1"), digests(tmp_path / "w2")
+    assert len(one) == 20 + 1 and one == two  # every episode file and the manifest
+    # a recording needs the episodes in this process
+    assert main(["collect", "bottles5", "--quick", "--dir", str(tmp_path / "rec"), "--workers", "2",
+                 "--out", str(tmp_path / "c.rrd"), "--no-progress"]) != 0
