@@ -25,7 +25,6 @@ from collections import defaultdict
 from pathlib import Path
 
 from sim.datasets import DATASETS, collect
-from sim.errors import ConfigError
 from sim.recorder import blueprint_for, model_bounds
 
 from .base import RunContext
@@ -75,13 +74,15 @@ def run(config: dict, ctx: RunContext) -> dict:
     streams = list(config["stream_overrides"])
     directory = Path(config["dir"]) if config["dir"] else dataset_dir(ctx.data_dir, name, config["quick"], streams)
     workers = check_workers(getattr(ctx, "workers", 1), "collect --workers")
-    if workers > 1 and ctx.recorder.enabled:
-        raise ConfigError(f"collect --workers {workers}: episodes run in other processes can not be recorded; "
-                          "pass --no-record, or --workers 1 to record the episodes")
+    # episodes simulated in other processes cannot log to this recording: it then holds the summary only
+    record_episodes = ctx.recorder.enabled and workers == 1
+    if ctx.recorder.enabled and not record_episodes:
+        ctx.log.warning("collect --workers %d: the episodes run in other processes and are not recorded; the "
+                        "recording holds the per-episode summary (--workers 1 records them)", workers)
     episode_map = functools.partial(parallel_imap, workers=workers) if workers > 1 else None
     started = time.perf_counter()
     manifest = collect(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
-                       recorder=ctx.recorder if ctx.recorder.enabled else None, repair=config["repair"],
+                       recorder=ctx.recorder if record_episodes else None, repair=config["repair"],
                        streams=streams, episode_map=episode_map)
     elapsed_s = time.perf_counter() - started
     rec = ctx.recorder
@@ -96,6 +97,8 @@ def run(config: dict, ctx: RunContext) -> dict:
     for episode in manifest.episodes:
         per_class[episode["class"]][0] += int(bool(episode["lifted"]))
         per_class[episode["class"]][1] += 1
+    if rec.enabled and rec.world_bounds_m is None:
+        _record_summary(rec, manifest.episodes)
     rows = [[c, ok, n, ok / n if n else None] for c, (ok, n) in sorted(per_class.items())]
     notes = []
     failed = [c for c, (ok, n) in per_class.items() if ok < n]
@@ -110,3 +113,22 @@ def run(config: dict, ctx: RunContext) -> dict:
             "table": {"title": f"{name}: {len(manifest.episodes)} episodes in {directory} ({elapsed_s:.1f} s)",
                       "columns": ["class", "lifted", "episodes", "success"], "rows": rows},
             "notes": notes}
+
+
+def _record_summary(rec, episodes: list[dict]) -> None:
+    """Without recorded episodes: whether each episode lifted and its tactile frames, on the ``samples``
+    timeline by episode index (and one text line per episode on ``sim_time``)."""
+    rec.set_time(0.0)
+    for e in episodes:
+        rec.log_text("dataset/episodes", f"episode {e['index']}: {e['object']}, individual {e['individual']}, "
+                                         f"{'lifted' if e['lifted'] else 'not lifted'}, "
+                                         f"{e['n_tactile_frames']} tactile frames")
+    index = [e["index"] for e in episodes]
+    rec.log_series("dataset/lifted", index, [float(bool(e["lifted"])) for e in episodes], names=["lifted"],
+                   timeline="samples")
+    rec.log_series("dataset/tactile_frames", index, [e["n_tactile_frames"] for e in episodes],
+                   names=["tactile frames"], timeline="samples")
+    rec.send_blueprint(blueprint_for(
+        plots=[{"name": "lifted (1) per episode", "paths": ["dataset/lifted"]},
+               {"name": "tactile frames per episode", "paths": ["dataset/tactile_frames"]}],
+        images=(), world=None, timeline="samples"))

@@ -58,6 +58,8 @@ def test_collect_with_two_workers_writes_the_same_dataset_as_one(tmp_path):
                      "--no-progress", "--workers", str(workers), "--json", str(tmp_path / f"w{workers}.json")]) == 0
     one, two = digests(tmp_path / "w1"), digests(tmp_path / "w2")
     assert len(one) == 20 + 1 and one == two  # every episode file and the manifest
-    # a recording needs the episodes in this process
-    assert main(["collect", "bottles5", "--quick", "--dir", str(tmp_path / "rec"), "--workers", "2",
-                 "--out", str(tmp_path / "c.rrd"), "--no-progress"]) != 0
+    # episodes in other processes are not recorded: the recording holds the per-episode summary
+    assert main(["collect", "bottles5", "--quick", "--dir", str(tmp_path / "w2"), "--workers", "2",
+                 "--out", str(tmp_path / "c.rrd"), "--no-progress"]) == 0
+    log = read_recording(tmp_path / "c.rrd")
+    assert len(log["dataset/lifted"].series("samples")[0]) == 20
