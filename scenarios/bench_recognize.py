@@ -287,6 +287,29 @@ def _time_learners(X: np.ndarray, y: np.ndarray, names: list[str], factories: di
     return per
 
 
+def _time_epochs(X: np.ndarray, y: np.ndarray, names: list[str], factories: dict, epochs: int) -> dict:
+    """Table 2's protocol: CPU ms per training sample over ``epochs`` passes of ``learn_one`` (a fresh
+    learner each), so learners whose stores keep growing pay for it in the later passes."""
+    out = {}
+    for name in names:
+        learner = factories[name]()
+        c0 = time.process_time()
+        for _ in range(epochs):
+            for i in range(X.shape[0]):
+                learner.learn_one(X[i], y[i])
+        out[name] = 1e3 * (time.process_time() - c0) / (epochs * X.shape[0])
+    return out
+
+
+def _epochs_table(clean: dict, noisy: dict, epochs: int, n: int) -> dict:
+    rows = [[k, round(v, 4), round(noisy[k], 4) if k in noisy else None,
+             round(PAPER_MS_PER_SAMPLE[k] * 20 * 4856 / 1e3, 1)] for k, v in clean.items()]
+    return {"title": f"Training cost as in Table 2: CPU ms per sample over {epochs} epochs of learn_one "
+                     f"({n} frames)",
+            "columns": ["learner", "clean ms", "20% label noise ms", "paper s for 20 epochs (BDH-KDC-10)"],
+            "rows": rows}
+
+
 def _before_after(per: dict, per_noisy: dict) -> dict:
     """OM-ELM with per-cue kernel rows (before) against stacked rows (after), and whether predictions agree."""
     rows = []
@@ -317,7 +340,7 @@ def _table(per: dict, title: str) -> dict:
 
 def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
               learners: list[str] | None = None, progress: Callable | None = None,
-              label_noise: float | None = None) -> dict:
+              label_noise: float | None = None, epochs: int | None = None) -> dict:
     """Time every learner's per-sample update and prediction on the synthetic objects10-scale stream.
 
     ``n_samples`` defaults to 4856 (BDH-KDC-10's training set), 400 with ``quick``. A second run on the
@@ -328,8 +351,12 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
     (kernel rows, inside both),
     ``total_excl_kernel_ms``, ``final_aer``, ``stored_samples``, ``paper_ms``, ``paper_over_ours`` =
     paper ms / our total ms), ``table``, ``extra_tables``, ``notes`` and the configuration.
+    ``epochs`` (default 20, Table 2's protocol, and 5 with ``quick``; 0 skips it) times ``learn_one``
+    over that many passes of the stream for every learner but OS-ELM, clean and noisy
+    (``train_ms_per_sample``).
     """
     n = int(n_samples if n_samples is not None else (400 if quick else 4856))
+    epochs = int(epochs if epochs is not None else (5 if quick else 20))
     noise = 0.2 if label_noise is None else float(label_noise)
     if not 0.0 <= noise < 1.0:
         raise ValueError(f"run_bench: label_noise must lie in [0, 1), got {label_noise!r}")
@@ -358,6 +385,10 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
             y_noisy = y.copy()
             y_noisy[flip] = rng.integers(0, 10, int(flip.sum()))
             per_noisy = _time_learners(X, y_noisy, noisy_names, factories, progress, limits)
+        epoch_names = [k for k in names if k not in ("OS-ELM", OM_ELM_REFERENCE)]
+        train_clean = _time_epochs(X, y, epoch_names, factories, epochs) if epochs > 0 else {}
+        train_noisy = (_time_epochs(X, y_noisy, epoch_names, factories, epochs)
+                       if epochs > 0 and per_noisy else {})
     before_after = _before_after(per, per_noisy)
     for table in (per, per_noisy):
         table.pop(OM_ELM_REFERENCE, None)
@@ -369,8 +400,9 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
         "paper ms = Table 2 (BDH-KDC-10) seconds for 20 epochs / (20 x 4856 frames), Matlab 2014a on a 2.3 GHz "
         f"Core i7; the paper's OM-ELM range over four data sets is {PAPER_RANGE_MS[0]}-{PAPER_RANGE_MS[1]} ms; "
         "paper/ours divides it by our update + predict time.",
-        "Our times are one progressive-validation pass; the paper's include 20 passes, where OM-2, OMCL and "
-        "OMKC keep adding supports, so their later passes cost more than the first.",
+        "The per-sample tables time one progressive-validation pass (predict, then learn); the paper's Table 2 "
+        f"times 20 training passes, where OM-2, OMCL and OMKC keep adding supports, so their later passes cost "
+        f"more than the first: the 'Training cost as in Table 2' table trains each learner over {epochs} passes.",
         "Kernel rows are inside our times (mostly in predict: learning reuses the row); the paper excluded "
         "kernel pre-computation.",
         "stored = samples kept over all cues (supports; OM-ELM's hidden-neuron centres after its switch), "
@@ -393,6 +425,15 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
                          f"{table['OM-ELM']['final_aer']:.3f}; the paper finds OM-ELM and OM-2 close on "
                          "BDH-KDC-10 (Fig 5a).")
     extra = []
+    if train_clean:
+        extra.append(_epochs_table(train_clean, train_noisy, epochs, n))
+        for label, table in (("clean", train_clean), ("label noise", train_noisy)):
+            if "OM-ELM" in table:
+                cheaper = [k for k in table if table[k] < table["OM-ELM"]]
+                notes.append(f"Training over {epochs} epochs ({label}): OM-ELM {table['OM-ELM']:.3g} ms per sample, "
+                             + ("the cheapest (paper: OM-ELM cheapest in Table 2)" if not cheaper else
+                                "above " + ", ".join(f"{k} ({table[k]:.3g} ms)" for k in cheaper)
+                                + " (paper: OM-ELM cheapest in Table 2)"))
     if per_noisy:
         extra.append(_table(per_noisy, f"Same stream, {noise:.0%} of labels random ({n} frames, ms per sample)"))
     if before_after["rows"]:
@@ -415,6 +456,7 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
         "per_learner": per,
         "per_learner_noisy": per_noisy,
         "om_elm_before_after": before_after,
+        "train_ms_per_sample": {"epochs": epochs, "clean": train_clean, "noisy": train_noisy},
         "table": _table(per, f"Online multi-kernel classifiers, objects10 scale ({n} frames, ms per sample)"),
         "extra_tables": extra,
         "notes": notes,
@@ -424,14 +466,15 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
 
 
 def default_config() -> dict:
-    return {"n_samples": 4856, "label_noise": 0.2, "learners": ["OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"]}
+    return {"n_samples": 4856, "label_noise": 0.2, "epochs": 20,
+            "learners": ["OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"]}
 
 
 def quick_config() -> dict:
-    return {"n_samples": 400}
+    return {"n_samples": 400, "epochs": 5}
 
 
 def run(config: dict, ctx: Any) -> dict:
     quick = int(config.get("n_samples", 4856)) < 1000
     return run_bench(n_samples=config["n_samples"], seed=ctx.seed, quick=quick, learners=config.get("learners"),
-                     progress=ctx.progress, label_noise=config.get("label_noise"))
+                     progress=ctx.progress, label_noise=config.get("label_noise"), epochs=config.get("epochs"))

@@ -32,6 +32,11 @@ def test_bench_learners_covers_every_learner(tmp_path):
     assert main(["bench", "learners", "--quick", "--json", str(out)]) == 0
     parts = json.loads(out.read_text())["parts"]
     assert set(parts["bench_recognize"]["per_learner"]) == {"OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM"}
+    train = parts["bench_recognize"]["train_ms_per_sample"]
+    # Table 2's protocol: every multi-kernel learner (not OS-ELM) trained over several epochs, clean and noisy
+    assert train["epochs"] == 5 and set(train["clean"]) == set(train["noisy"]) == {"OM-ELM", "OM-2", "OMCL",
+                                                                                    "OMKC(S,D)"}
+    assert all(v > 0 for v in [*train["clean"].values(), *train["noisy"].values()])
     timing = parts["bench_oew"]["timing"]
     assert [t["n_objects"] for t in timing][0] == 15
     assert all(t["oew_round_s"] > 0 for t in timing)
