@@ -124,7 +124,7 @@ def test_run_seed_and_data_seed_reach_the_scenario_apart(monkeypatch, tmp_path):
 
     seen = {}
 
-    def fake_collect(name, directory, *, quick, seed, progress, recorder, repair, streams=()):
+    def fake_collect(name, directory, *, quick, seed, progress, recorder, repair, streams=(), episode_map=None):
         seen.update(name=name, seed=seed, repair=repair)
         from sim.datasets import Manifest
         return Manifest(dataset=name, config={}, class_names=[], n_episodes=0)
