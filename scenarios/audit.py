@@ -6,8 +6,8 @@ Three checks, each computed from the files on disk (the dataset is collected fir
   normal contact force on the pad's link computed independently with ``mj_contactForce`` (stored per
   frame as ``link_force_n``). Agreement within ``rel_tol`` (5 %) is asked of at least 99 % of frames.
 - **Loaded fingertips.** Of the grasps that lifted their object, the share in which every fingertip pad
-  carried force through the last ``tail_fraction`` of the recorded window (a grasp held by untaxelled
-  links would teach a tactile learner nothing).
+  carried force in at least 90 % of the frames of the last ``tail_fraction`` of the recorded window (a
+  grasp held by untaxelled links would teach a tactile learner nothing).
 - **Single cues.** A nearest-neighbour classifier on one cue alone, scored across instances: every grasp
   is classified from the grasps of the *other* instances of all classes (leave one instance out), so a
   cue that only recognises a particular object, not its class, scores low. Where every class is one
@@ -41,6 +41,7 @@ def default_config() -> dict:
         "rel_tol": 0.05,       # taxel sum within 5 % of the link force
         "fingertip_n": 0.2,    # a fingertip pad counts as carrying force above this sum, N
         "tail_fraction": 0.25,  # the part of each grasp's window (its end) where fingertips must carry force
+        "loaded_share": 0.9,   # ... in at least this share of its frames
     }
 
 
@@ -79,20 +80,23 @@ def taxel_sum_agreement(tactile_true_n: np.ndarray, link_force_n: np.ndarray, *,
 
 
 def fingertips_loaded(tactile_true_n: np.ndarray, offsets: np.ndarray, lifted: np.ndarray, *,
-                      fingertip_n: float, tail_fraction: float) -> dict:
-    """Of the lifted grasps, the share whose every fingertip pad carries more than ``fingertip_n`` in
-    every frame of the last ``tail_fraction`` of the grasp's window."""
+                      fingertip_n: float, tail_fraction: float, min_share: float = 0.9) -> dict:
+    """Of the lifted grasps, the share whose every fingertip pad carries more than ``fingertip_n`` in at
+    least ``min_share`` of the frames of the last ``tail_fraction`` of the grasp's window (a contact
+    that chatters for a frame is not an empty pad); ``in_every_frame`` counts those loaded throughout."""
     pad_sum = tactile_true_n.reshape(*tactile_true_n.shape[:2], -1).sum(axis=2)[:, list(FINGERTIP_PADS)]
-    good, empty = 0, []
+    good, throughout, empty = 0, 0, []
     lifted_ids = np.flatnonzero(lifted)
     for e in lifted_ids:
         start, stop = int(offsets[e]), int(offsets[e + 1])
         tail = pad_sum[stop - max(1, int(round((stop - start) * tail_fraction))):stop]
-        if tail.size and np.all(tail > fingertip_n):
+        loaded = tail > fingertip_n
+        if tail.size and np.all(loaded.mean(axis=0) >= min_share):
             good += 1
         else:
             empty.append(int(e))
-    return {"lifted": int(lifted_ids.size), "all_fingertips_loaded": good,
+        throughout += int(bool(tail.size) and bool(np.all(loaded)))
+    return {"lifted": int(lifted_ids.size), "all_fingertips_loaded": good, "in_every_frame": throughout,
             "share": good / lifted_ids.size if lifted_ids.size else None, "episodes_with_empty_pad": empty}
 
 
@@ -162,7 +166,7 @@ def run(config: dict, ctx) -> dict:
         taxels = taxel_sum_agreement(ds.tactile_true_n, ds.link_force_n, loaded_n=config["loaded_n"],
                                      rel_tol=config["rel_tol"])
     tips = fingertips_loaded(ds.tactile_true_n, ds.episode_offsets, ds.lifted, fingertip_n=config["fingertip_n"],
-                             tail_fraction=config["tail_fraction"])
+                             tail_fraction=config["tail_fraction"], min_share=config["loaded_share"])
     lifted = ds.lifted.astype(bool)
     kept = np.flatnonzero(lifted)
     subset = _subset(ds, kept)
@@ -172,7 +176,7 @@ def run(config: dict, ctx) -> dict:
     rows = [["taxel sum within {:.0%} of link force".format(config["rel_tol"]), taxels.get("within_tol"),
              ">= 0.99", f"{taxels['loaded_frames']} loaded pad frames"],
             ["lifted grasps with every fingertip loaded", tips["share"], ">= 0.95",
-             f"{tips['all_fingertips_loaded']} of {tips['lifted']}"]]
+             f"{tips['all_fingertips_loaded']} of {tips['lifted']} ({tips['in_every_frame']} in every frame)"]]
     for cue, acc in baselines.items():
         # colour must not name the class of an unseen object; across grip styles it is the same object
         asked = "<= 0.5" if cue.startswith("rgb_hue") and grouping == "instance" else ""

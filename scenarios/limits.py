@@ -234,6 +234,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "rel_tol": _PROBABILITY_OPEN,
         "fingertip_n": _POSITIVE,
         "tail_fraction": Limit(gt=0, le=1),
+        "loaded_share": Limit(gt=0, le=1),
     },
     "recognize": {
         "dataset": Limit(choices=("objects10", "bottles5")),

@@ -46,6 +46,11 @@ def test_a_lifted_grasp_with_an_empty_fingertip_is_flagged():
     taxels[20:30, 0] = 0.0         # episode 2: empty, but it did not lift, so it is not scored
     out = fingertips_loaded(taxels, offsets, np.array([True, True, False]), fingertip_n=0.2, tail_fraction=0.25)
     assert out["lifted"] == 2 and out["all_fingertips_loaded"] == 1 and out["episodes_with_empty_pad"] == [1]
+    # one frame without contact at the end is chatter, not an empty pad; every frame is counted apart
+    taxels, _ = _frames(40, 2.0)
+    taxels[39, 1] = 0.0
+    out = fingertips_loaded(taxels, np.array([0, 40]), np.array([True]), fingertip_n=0.2, tail_fraction=0.25)
+    assert out["all_fingertips_loaded"] == 1 and out["in_every_frame"] == 0
     # a palm-only empty pad does not count against the fingertips
     taxels, _ = _frames(10, 2.0)
     taxels[:, 3] = 0.0
