@@ -20,7 +20,6 @@ The last table row reports chance (1 / classes).
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
@@ -154,10 +153,9 @@ def single_cue_baselines(ds) -> dict[str, float]:
 def run(config: dict, ctx) -> dict:
     name = config["dataset"]
     directory = dataset_dir(ctx.data_dir, name, config["quick"])
-    ensure(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress)
-    from sim.datasets import load
-
-    ds = load(name, Path(directory), include_failed=True)
+    # grasps that did not lift are kept: the audit scores which lifted
+    ds = ensure(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
+                include_failed=True)
     notes: list[str] = []
     if ds.link_force_n is None:
         taxels = {"loaded_frames": 0, "within_tol": None}

@@ -906,8 +906,9 @@ def load(name: str, directory: str | os.PathLike, *, include_failed: bool | None
 
 def ensure(name: str, directory: str | os.PathLike, quick: bool = False, seed: int = 0,
            progress: Callable[..., Iterable] | None = None, recorder: Any = None,
-           streams: Iterable[str] = ()) -> GraspDataset:
-    """Load dataset ``name`` from ``directory``, collecting (or finishing) it first when needed.
+           streams: Iterable[str] = (), include_failed: bool | None = None) -> GraspDataset:
+    """Load dataset ``name`` from ``directory``, collecting (or finishing) it first when needed
+    (``include_failed`` as in :func:`load`).
 
     A directory whose manifest was written with another config (size, seed, objects, ...) raises
     :class:`DatasetConfigError` listing the differences (other sensor streams included: data made
@@ -922,4 +923,4 @@ def ensure(name: str, directory: str | os.PathLike, quick: bool = False, seed: i
         _check_config(directory, manifest, config)
     if manifest is None or not manifest.complete:
         collect(name, directory, quick=quick, seed=seed, progress=progress, recorder=recorder, streams=streams)
-    return load(name, directory)
+    return load(name, directory, include_failed=include_failed)
