@@ -36,6 +36,7 @@ def default_config() -> dict:
     return {
         "dataset": "objects10",
         "quick": False,
+        "stream_overrides": [],  # STREAM.FIELD=VALUE of the episodes' streams (--stream): audits that data
         "loaded_n": 0.5,       # a pad frame counts as loaded above this link force, N
         "rel_tol": 0.05,       # taxel sum within 5 % of the link force
         "fingertip_n": 0.2,    # a fingertip pad counts as carrying force above this sum, N
@@ -152,10 +153,11 @@ def single_cue_baselines(ds) -> dict[str, float]:
 
 def run(config: dict, ctx) -> dict:
     name = config["dataset"]
-    directory = dataset_dir(ctx.data_dir, name, config["quick"])
+    streams = list(config["stream_overrides"])
+    directory = dataset_dir(ctx.data_dir, name, config["quick"], streams)
     # grasps that did not lift are kept: the audit scores which lifted
     ds = ensure(name, directory, quick=config["quick"], seed=ctx.data_seed, progress=ctx.progress,
-                include_failed=True)
+                streams=streams, include_failed=True)
     notes: list[str] = []
     if ds.link_force_n is None:
         taxels = {"loaded_frames": 0, "within_tol": None}
