@@ -8,11 +8,17 @@ would exceed ``n_hidden`` = L it switches, as Section 3.4 describes, to the L x 
 (Sherman-Morrison, O(L^2) per sample) from then on; the stored samples are dropped, so the cost per
 sample stops growing.
 
-The random hidden layer is built from the kernel itself: L hidden neurons ``G(a_k, x) = k(x, a_k)`` centred
-on L stored samples drawn at random, whitened by ``K_AA^(-1/2)`` so that ``h(x) . h(x')`` is the Nystroem
-approximation of ``k(x, x')`` (exact on the span of the centres). The switch therefore changes the
-classifier only by that approximation, and it works for any kernel. The whitening and the first primal
-inverse are computed once, at the switch, from the stored Gram matrix (no kernel is re-evaluated).
+The random hidden layer (``hidden_layer="random"``, default) draws L neurons ``G(a_k, b_k, x)`` from a
+continuous distribution chosen so that ``h(x) . h(x')`` approximates the cue's kernel everywhere
+(:mod:`learners.random_features`: random Fourier features for RBF, the same on an explicit chi-square map
+for the exponential chi-square kernel). The switch therefore changes the classifier only by that Monte Carlo
+approximation (of order ``1/sqrt(L)``), and a sample unlike any seen before still has a hidden output of
+unit length, so the recursive least-squares update can learn it. ``hidden_layer="nystroem"`` (and any
+kernel without a known map) uses L neurons ``k(x, a_k)`` centred on L stored samples drawn at random,
+whitened by ``K_AA^(-1/2)``: ``h(x) . h(x')`` is then the Nystroem approximation of ``k(x, x')``, exact on
+the span of the centres but near zero for a sample far from all of them, whose class the primal then
+cannot learn (a stream of grasps, each unlike the last, shows it). The first primal inverse is computed
+once, at the switch, from the stored samples.
 
 Targets: ``coding="pm1"`` (default) codes a sample of class m as +1 on output m and -1 elsewhere, the
 usual ELM classification coding; ``"binary"`` uses the {0, 1} one-hot of Section 3 (``y in {0, 1}^M``).
@@ -34,6 +40,7 @@ from scipy.linalg.blas import dger
 
 from .base import OnlineClassifier, as_generator
 from .kernels import Kernel, SupportStore
+from .random_features import FeatureMap, feature_map
 
 __all__ = ["KernelELM", "KernelELMClassifier", "rank1_update_symmetric"]
 
@@ -61,17 +68,22 @@ class KernelELM:
     C: ridge trade-off of eq 7 (``I/C`` added to the kernel matrix).
     n_hidden: L, the number of random hidden neurons of the primal solution; the switch from the
         s x s dual to the L x L primal happens when the (L+1)-th sample is added. ``None`` never switches.
-    rng: generator that picks the hidden neurons' centres at the switch.
+    rng: generator that draws the hidden neurons at the switch.
+    hidden_layer: ``"random"`` (neurons drawn so that ``h . h'`` approximates the kernel everywhere; the
+        Nystroem layer for a kernel with no known map) or ``"nystroem"`` (centred on stored samples).
     """
 
     def __init__(self, kernel: Kernel, dim: int, C: float = 10.0, n_hidden: int | None = 300,
-                 rng: np.random.Generator | int = 0, coding: str = "pm1"):
+                 rng: np.random.Generator | int = 0, coding: str = "pm1", hidden_layer: str = "random"):
         if not np.isfinite(C) or C <= 0:
             raise ValueError(f"KernelELM: C must be a positive finite number, got {C!r}")
         if n_hidden is not None and int(n_hidden) < 1:
             raise ValueError(f"KernelELM: n_hidden must be a positive integer or None, got {n_hidden!r}")
         if coding not in ("pm1", "binary"):
             raise ValueError(f"KernelELM: coding must be 'pm1' or 'binary', got {coding!r}")
+        if hidden_layer not in ("random", "nystroem"):
+            raise ValueError(f"KernelELM: hidden_layer must be 'random' or 'nystroem', got {hidden_layer!r}")
+        self.hidden_layer = hidden_layer
         self.coding = coding
         self._neg = -1.0 if coding == "pm1" else 0.0  # target of the classes a sample does not belong to
         self.kernel = kernel
@@ -89,7 +101,9 @@ class KernelELM:
         self._Ainv = np.empty((cap, cap))
         self._Y = np.zeros((cap, 0))
         self._alpha = np.zeros((cap, 0))
-        # primal state (eq 7): hidden layer (centres in self.store, whitening T), P = (I/C + H^T H)^-1, beta
+        # primal state (eq 7): hidden layer (a random feature map, or centres in self.store with whitening
+        # T), P = (I/C + H^T H)^-1, beta
+        self.feature_map: FeatureMap | None = None
         self.T: np.ndarray | None = None
         self.P: np.ndarray | None = None
         self.beta: np.ndarray | None = None
@@ -118,11 +132,11 @@ class KernelELM:
     def hidden(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
         """Primal hidden-layer output h(x) (eq 6 column); only after the switch.
 
-        ``row`` is ``k(x, centres)`` when the caller has it already (see :meth:`scores`).
+        ``row`` is ``k(x, centres)`` when the caller has it already (Nystroem layer, see :meth:`scores`).
         """
         if self.mode != "primal":
             raise RuntimeError("KernelELM.hidden: the hidden layer exists only after the switch to primal")
-        if row is not None:
+        if row is not None and self.feature_map is None:
             # the caller hands the same row object for predicting and learning one sample
             memo = getattr(self, "_h_row_memo", None)
             if memo is not None and memo[0] is row:
@@ -133,7 +147,7 @@ class KernelELM:
         key = x.tobytes()  # the hidden layer is fixed after the switch: h(x) can be kept for the latest x
         if self._h_memo is not None and self._h_memo[0] == key:
             return self._h_memo[1]
-        h = self.store.row(x) @ self.T
+        h = self.feature_map(x) if self.feature_map is not None else self.store.row(x) @ self.T
         self._h_memo = (key, h)
         return h
 
@@ -245,30 +259,37 @@ class KernelELM:
     def _switch_to_primal(self, x: np.ndarray, target: np.ndarray, row: np.ndarray | None = None) -> None:
         """Build the L random hidden neurons and the L x L primal solution once, from the stored samples."""
         s = self.store.n
-        k = self.store.row(x) if row is None else row
-        kxx = self._kxx(x)
-        K = np.empty((s + 1, s + 1))
-        K[:s, :s] = self._K[:s, :s]
-        K[:s, s] = k
-        K[s, :s] = k
-        K[s, s] = kxx
         Y = np.vstack([self._Y[:s], target[None, :]])
         L = self.n_hidden
-        centres = np.sort(self.rng.choice(s + 1, size=L, replace=False))
-        K_AA = K[np.ix_(centres, centres)]
-        lam, U = np.linalg.eigh(K_AA)
-        keep = lam > _EIG_RTOL * max(float(lam[-1]), 0.0)
-        T = U[:, keep] / np.sqrt(lam[keep])[None, :]
-        H = K[:, centres] @ T  # hidden-layer outputs of all stored samples, eq 6
-        G = np.eye(T.shape[1]) / self.C + H.T @ H
+        fmap = feature_map(self.kernel, self.dim, L, self.rng) if self.hidden_layer == "random" else None
+        if fmap is not None:
+            H = fmap(np.vstack([self.store.X, x[None, :]]))  # hidden-layer outputs of all stored samples, eq 6
+        else:
+            k = self.store.row(x) if row is None else row
+            K = np.empty((s + 1, s + 1))
+            K[:s, :s] = self._K[:s, :s]
+            K[:s, s] = k
+            K[s, :s] = k
+            K[s, s] = self._kxx(x)
+            centres = np.sort(self.rng.choice(s + 1, size=L, replace=False))
+            K_AA = K[np.ix_(centres, centres)]
+            lam, U = np.linalg.eigh(K_AA)
+            keep = lam > _EIG_RTOL * max(float(lam[-1]), 0.0)
+            T = U[:, keep] / np.sqrt(lam[keep])[None, :]
+            H = K[:, centres] @ T  # hidden-layer outputs of all stored samples, eq 6
+        G = np.eye(H.shape[1]) / self.C + H.T @ H
         P = scipy.linalg.inv(G, check_finite=False)
         P = 0.5 * (P + P.T)
         self.beta = P @ (H.T @ Y)
         self.P = np.ascontiguousarray(P)
-        self.T = T
         self.h_sum = H.sum(axis=0)
-        self.store.add(x)
-        self.store.keep(centres)  # only the centres stay: they are the hidden neurons
+        if fmap is not None:
+            self.feature_map = fmap
+            self.store.keep(np.zeros(0, dtype=int))  # the neurons do not depend on stored samples
+        else:
+            self.T = T
+            self.store.add(x)
+            self.store.keep(centres)  # only the centres stay: they are the hidden neurons
         self.mode = "primal"
         self._K = self._Ainv = self._Y = self._alpha = None
         self._scratch = None

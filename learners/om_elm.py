@@ -21,7 +21,9 @@ even where gamma does.
 The sample set S of the algorithm (the samples that once had a positive loss) is exactly what the cue
 ELMs are trained on: a sample is added to every cue's ELM after the weight update, when its loss was
 positive. Each ELM switches from its dual to its L x L primal solution when S grows past ``n_hidden``
-(Section 3.4), so the cost per sample stops growing with the number of updates.
+(Section 3.4), so the cost per sample stops growing with the number of updates. The primal's L hidden
+neurons are drawn at random so that their inner products approximate the cue's kernel
+(:mod:`learners.random_features`), which keeps new grasps learnable after the switch.
 
 ``p`` defaults to ``2 ln F / (2 ln F - 1)`` (the value of the mistake bound, Section 3.3), which is in
 (1, 2] only for F >= 3 cues; with one or two cues the default is p = 2 (q = 2), the nearest value the
@@ -108,6 +110,9 @@ class OMELM(ScoreClassifier):
     weight_sharing: ``"class"`` (w_{m,j}, eq 2) or ``"cue"`` (one weight per cue).
     coding: target coding of the cue ELMs, ``"pm1"`` (+1/-1, default) or ``"binary"`` ({0, 1}, Section 3).
     seed: int or Generator for the hidden neurons.
+    hidden_layer: the cue ELMs' primal hidden layer, ``"random"`` (default; neurons whose inner products
+        approximate the cue kernel everywhere) or ``"nystroem"`` (centred on L samples of S), see
+        :mod:`learners.kelm`.
     stacked_rows: compute the kernel rows of all cues together (:class:`learners.kernels.StackedSupportStore`:
         the histogram cues in one pass) and hand them to the cue ELMs; ``False`` lets every cue ELM
         compute its own rows. Both give the same numbers (the benchmark and the tests compare them).
@@ -115,7 +120,7 @@ class OMELM(ScoreClassifier):
 
     def __init__(self, cue_dims: Sequence[int], kernels: Sequence[Kernel], C: float = 10.0,
                  n_hidden: int | None = 300, p: float | None = None, weight_sharing: str = "class",
-                 coding: str = "pm1", seed: Any = 0, stacked_rows: bool = True):
+                 coding: str = "pm1", seed: Any = 0, stacked_rows: bool = True, hidden_layer: str = "random"):
         self.cue_dims = check_cue_dims(cue_dims, kernels, "OMELM")
         self.kernels = list(kernels)
         self.n_features = int(sum(self.cue_dims))
@@ -132,7 +137,7 @@ class OMELM(ScoreClassifier):
         self.rng = as_generator(seed)
         # one generator per cue ELM, so a restored checkpoint (which copies each one) draws the same
         self.elms = [KernelELM(k, d, C=C, n_hidden=n_hidden, rng=int(self.rng.integers(2**63)),
-                               coding=coding)
+                               coding=coding, hidden_layer=hidden_layer)
                      for k, d in zip(self.kernels, self.cue_dims)]
         self.classes_: list = []
         self._index: dict = {}
@@ -175,7 +180,9 @@ class OMELM(ScoreClassifier):
             return  # the centres are fixed after the switch
         if all(elm.mode == "dual" for elm in self.elms):
             self._rows.add(x)
-        else:  # the switch to primal kept L centres per cue: they are the stored rows from now on
+        elif all(elm.feature_map is not None for elm in self.elms):
+            self._rows = None  # random hidden neurons: each cue ELM maps x itself, no kernel rows are needed
+        else:  # the switch to a Nystroem primal kept L centres per cue: they are the stored rows from now on
             self._rows.replace([elm.store.X for elm in self.elms])
             self._rows_primal = True
 

@@ -73,15 +73,29 @@ def test_dual_and_primal_agree_when_the_hidden_layer_spans_the_kernel():
 
 
 @pytest.mark.parametrize("n_hidden", [16, 17])
-def test_switch_when_the_store_is_exactly_full(n_hidden):
+def test_nystroem_switch_when_the_store_is_exactly_full(n_hidden):
     # the store starts with 64 slots and doubles; a switch at a power of two must not overrun it
     X, labels = _stream(n=40)
-    elm = KernelELM(RBFKernel(0.4), 4, C=5.0, n_hidden=n_hidden, rng=0)
+    elm = KernelELM(RBFKernel(0.4), 4, C=5.0, n_hidden=n_hidden, rng=0, hidden_layer="nystroem")
     elm.store = type(elm.store)(elm.kernel, 4, capacity=16)
     _feed(elm, X, labels)
-    assert elm.mode == "primal" and elm.store.n == n_hidden
+    assert elm.mode == "primal" and elm.store.n == n_hidden and elm.feature_map is None
     centres = elm.store.X
     assert all(np.any(np.all(np.isclose(X, c), axis=1)) for c in centres)  # every centre is a sample
+
+
+@pytest.mark.parametrize("n_hidden", [16, 17])
+def test_random_switch_learns_every_stored_sample_and_drops_them(n_hidden):
+    X, labels = _stream(n=40)
+    C = 5.0
+    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=n_hidden, rng=0)
+    elm.store = type(elm.store)(elm.kernel, 4, capacity=16)
+    _feed(elm, X[:n_hidden + 1], labels[:n_hidden + 1])  # the (L+1)-th sample makes the switch
+    assert elm.mode == "primal" and elm.store.n == 0 and elm.feature_map.n_out == n_hidden
+    H = elm.feature_map(X[:n_hidden + 1])
+    Y = _targets(labels[:n_hidden + 1], int(labels[n_hidden]) + 1)
+    np.testing.assert_allclose(elm.beta, np.linalg.solve(np.eye(n_hidden) / C + H.T @ H, H.T @ Y), atol=1e-10)
+    np.testing.assert_allclose(elm.h_sum, H.sum(axis=0), atol=1e-12)
 
 
 def test_classifier_generic_checks_and_unseen_class():

@@ -171,16 +171,19 @@ def _grasp_stream(rng, n_grasps=60, frames=120, d=6):
     return X, np.repeat(labels, frames), d
 
 
-@pytest.mark.xfail(strict=True, reason="after the switch to the primal, h(x) spans only the L centres drawn from S: "
-                   "a new grasp outside their span scores near 0 for every class and the RLS update cannot move "
-                   "it (full bottles5: AER 0.32 against 0.002-0.03 for the baselines)")
 def test_switching_to_the_primal_keeps_learning_new_grasps():
+    # random hidden neurons approximate the kernel everywhere, so a grasp unlike every earlier one still
+    # has a unit-length h(x) and RLS learns it; Nystroem neurons centred on 40 samples of S give such a
+    # grasp h(x) ~ 0, every class scores ~ 0 and the grasp is never learned (full bottles5: AER 0.32)
     X, y, d = _grasp_stream(np.random.default_rng(1))
     half = len(y) // 2
     mistakes = {}
-    for n_hidden in (40, None):   # None: the dual throughout
-        model = OMELM([d, d, d], [RBFKernel(0.5) for _ in range(3)], C=10.0, n_hidden=n_hidden, seed=0)
+    for layer, n_hidden in (("random", 40), ("nystroem", 40), ("random", None)):   # None: the dual throughout
+        model = OMELM([d, d, d], [RBFKernel(0.5) for _ in range(3)], C=10.0, n_hidden=n_hidden, seed=0,
+                      hidden_layer=layer)
         wrong = np.array(progressive_validation(model, X, y)["predictions"]) != y
-        mistakes[n_hidden] = int(wrong[half:].sum())
-    assert mistakes[None] <= 5  # the dual learns each new grasp within a frame or two
-    assert mistakes[40] <= 3 * mistakes[None] + 10
+        mistakes[layer, n_hidden] = int(wrong[half:].sum())
+        assert n_hidden is None or all(elm.mode == "primal" for elm in model.elms)
+    assert mistakes["random", None] <= 5  # the dual learns each new grasp within a frame or two
+    assert mistakes["random", 40] <= 3 * mistakes["random", None] + 10
+    assert mistakes["nystroem", 40] > 10 * (mistakes["random", 40] + 1)

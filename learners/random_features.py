@@ -1,0 +1,160 @@
+"""Random hidden layers whose inner products approximate a cue's kernel (OM-ELM paper, eq 6 and Section 3.4).
+
+The primal solution of a kernel ELM, ``B = (I/C + H^T H)^-1 H^T Y`` (eq 7), needs L hidden neurons
+``G(a_k, b_k, x)`` whose parameters "can be randomly produced as long as it obeys a certain continuous
+probability distribution" (Section 3, after eq 6). For the switch from the dual (eq 9, kernel K) to the
+primal (Section 3.4) to keep the same classifier, ``H H^T`` must approximate ``K``. These maps draw such
+neurons, for every x and not only on the span of samples seen so far:
+
+* RBF ``exp(-gamma ||x - x'||^2)``: random Fourier features ``h_k(x) = sqrt(2/L) cos(a_k . x + b_k)``,
+  ``a_k ~ N(0, 2 gamma I)``, ``b_k ~ U(0, 2 pi)`` (Rahimi and Recht 2007); ``E[h(x) . h(x')] = k(x, x')``
+  with a Monte Carlo error of order ``1/sqrt(L)``.
+* Exponential chi-square ``exp(-gamma chi2(x, x'))``: ``chi2(x, x') = ||psi(x) - psi(x')||^2`` for the
+  explicit feature map ``psi`` of the additive chi-square kernel ``sum_i 2 x_i x'_i / (x_i + x'_i)``
+  (Vedaldi and Zisserman 2012: the kernel is ``sqrt(x x') sech(log(x/x') / 2)``, whose spectrum
+  ``sech(pi w)`` is sampled at ``n_terms`` multiples of ``period``), then random Fourier features of
+  ``exp(-gamma ||psi - psi'||^2)`` on top. With the defaults (8 terms, period 0.35) ``psi`` reproduces
+  chi2 on 16-36-bin histograms within a median 0.04 % (largest error 8e-4), far below the 1/sqrt(L) of
+  the random part.
+* Linear: the input itself when L >= dim (exact), else a Gaussian projection scaled by ``1/sqrt(L)``.
+* Cosine-normalised kernels: the base kernel's map, each ``h(x)`` scaled to unit length.
+
+``feature_map(kernel, dim, n_features, rng)`` returns None for a kernel with no known map; the kernel
+ELM then falls back to Nystroem neurons on stored samples (see :mod:`learners.kelm`).
+
+>>> import numpy as np
+>>> from learners.kernels import RBFKernel
+>>> rng = np.random.default_rng(0)
+>>> X = rng.normal(size=(50, 3))
+>>> h = feature_map(RBFKernel(0.5), 3, 20000, rng=1)
+>>> bool(np.abs(h(X) @ h(X).T - RBFKernel(0.5)(X, X)).max() < 0.05)
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import as_generator
+from .kernels import ExpChi2Kernel, Kernel, LinearKernel, NormalizedKernel, RBFKernel
+
+__all__ = ["FeatureMap", "RandomFourierFeatures", "AdditiveChi2Map", "feature_map"]
+
+
+class FeatureMap:
+    """``h(x)`` for one sample (shape (n_out,)) or for the rows of a matrix (shape (n, n_out))."""
+
+    n_out: int
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+
+class RandomFourierFeatures(FeatureMap):
+    """``sqrt(2/L) cos(x A + b)`` with ``A ~ N(0, 2 gamma)`` (dim x L) and ``b ~ U(0, 2 pi)``: ``h . h'`` is an
+    unbiased estimate of ``exp(-gamma ||x - x'||^2)``. ``pre``: a fixed map applied to x first."""
+
+    def __init__(self, dim: int, n_features: int, gamma: float, rng, pre: FeatureMap | None = None):
+        rng = as_generator(rng)
+        self.pre = pre
+        d_in = pre.n_out if pre is not None else int(dim)
+        self.n_out = int(n_features)
+        self.A = rng.normal(0.0, np.sqrt(2.0 * gamma), size=(d_in, self.n_out))
+        self.b = rng.uniform(0.0, 2.0 * np.pi, size=self.n_out)
+        self.scale = np.sqrt(2.0 / self.n_out)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        if self.pre is not None:
+            X = self.pre(X)
+        Z = X @ self.A
+        Z += self.b
+        np.cos(Z, out=Z)
+        Z *= self.scale
+        return Z
+
+
+class AdditiveChi2Map(FeatureMap):
+    """Explicit map of ``sum_i 2 x_i y_i / (x_i + y_i)`` on non-negative x (Vedaldi and Zisserman 2012).
+
+    Per bin value x > 0: ``sqrt(x w_0)`` and, for j = 1..n_terms, ``sqrt(x w_j)`` times ``cos`` and ``sin`` of
+    ``j period log x``, with ``w_0 = period``, ``w_j = 2 period sech(pi j period)`` scaled to sum to 1; an
+    empty bin maps to zeros. ``||psi(x)||^2 = sum(x)`` exactly, so ``||psi(x) - psi(y)||^2`` approximates the
+    chi-square distance of :mod:`learners.kernels`.
+    """
+
+    def __init__(self, dim: int, n_terms: int = 8, period: float = 0.35):
+        self.dim = int(dim)
+        self.n_terms = int(n_terms)
+        self.period = float(period)
+        self.n_out = self.dim * (2 * self.n_terms + 1)
+        j = np.arange(1, self.n_terms + 1)
+        self._freq = j * self.period
+        # the spectrum's samples, scaled to sum to 1 so that the mass the truncation drops (1e-4 at the
+        # defaults) does not shrink ||psi(x)||^2 = sum(x)
+        weights = np.concatenate([[1.0], 2.0 / np.cosh(np.pi * self._freq)]) * self.period
+        weights /= weights.sum()
+        self._root0 = np.sqrt(weights[0])
+        self._amp = np.sqrt(weights[1:])
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        one = X.ndim == 1
+        X2 = X[None, :] if one else X
+        if np.any(X2 < 0):
+            raise ValueError("AdditiveChi2Map: histogram values must be non-negative")
+        n = X2.shape[0]
+        root = np.sqrt(X2)
+        log_x = np.log(np.where(X2 > 0, X2, 1.0))
+        phase = log_x[:, :, None] * self._freq  # (n, dim, n_terms)
+        out = np.empty((n, self.dim, 2 * self.n_terms + 1))
+        out[:, :, 0] = root * self._root0
+        amp = root[:, :, None] * self._amp
+        out[:, :, 1::2] = amp * np.cos(phase)
+        out[:, :, 2::2] = amp * np.sin(phase)
+        out = out.reshape(n, self.n_out)
+        return out[0] if one else out
+
+
+class _Identity(FeatureMap):
+    def __init__(self, dim: int):
+        self.n_out = int(dim)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return np.array(X, dtype=np.float64)
+
+
+class _GaussianProjection(FeatureMap):
+    def __init__(self, dim: int, n_features: int, rng):
+        self.n_out = int(n_features)
+        self.A = as_generator(rng).normal(size=(int(dim), self.n_out)) / np.sqrt(self.n_out)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return np.asarray(X, dtype=np.float64) @ self.A
+
+
+class _UnitLength(FeatureMap):
+    def __init__(self, base: FeatureMap):
+        self.base = base
+        self.n_out = base.n_out
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        H = self.base(X)
+        norm = np.linalg.norm(H, axis=-1, keepdims=True)
+        return np.divide(H, norm, out=np.zeros_like(H), where=norm > 0)
+
+
+def feature_map(kernel: Kernel, dim: int, n_features: int, rng) -> FeatureMap | None:
+    """Random hidden neurons for ``kernel`` on ``dim``-long inputs (see the module docstring); None if unknown."""
+    n_features = int(n_features)
+    if n_features < 1:
+        raise ValueError(f"feature_map: n_features must be a positive integer, got {n_features!r}")
+    if type(kernel) is RBFKernel:
+        return RandomFourierFeatures(dim, n_features, kernel.gamma, rng)
+    if type(kernel) is ExpChi2Kernel:
+        return RandomFourierFeatures(dim, n_features, kernel.gamma, rng, pre=AdditiveChi2Map(dim))
+    if type(kernel) is LinearKernel:
+        return _Identity(dim) if n_features >= dim else _GaussianProjection(dim, n_features, rng)
+    if type(kernel) is NormalizedKernel:
+        base = feature_map(kernel.base, dim, n_features, rng)
+        return None if base is None else _UnitLength(base)
+    return None
