@@ -13,9 +13,9 @@ neurons, for every x and not only on the span of samples seen so far:
   explicit feature map ``psi`` of the additive chi-square kernel ``sum_i 2 x_i x'_i / (x_i + x'_i)``
   (Vedaldi and Zisserman 2012: the kernel is ``sqrt(x x') sech(log(x/x') / 2)``, whose spectrum
   ``sech(pi w)`` is sampled at ``n_terms`` multiples of ``period``), then random Fourier features of
-  ``exp(-gamma ||psi - psi'||^2)`` on top. With the defaults (8 terms, period 0.35) ``psi`` reproduces
-  chi2 on 16-36-bin histograms within a median 0.04 % (largest error 8e-4), far below the 1/sqrt(L) of
-  the random part.
+  ``exp(-gamma ||psi - psi'||^2)`` on top. With the defaults (4 terms, period 0.5; 9 features per bin)
+  ``psi`` reproduces chi2 on 16-108-bin histograms within a median 0.1-0.4 % (largest error 1e-2), far below
+  the 1/sqrt(L) of the random part.
 * Linear: the input itself when L >= dim (exact), else a Gaussian projection scaled by ``1/sqrt(L)``.
 * Cosine-normalised kernels: the base kernel's map, each ``h(x)`` scaled to unit length.
 
@@ -77,24 +77,20 @@ class AdditiveChi2Map(FeatureMap):
     """Explicit map of ``sum_i 2 x_i y_i / (x_i + y_i)`` on non-negative x (Vedaldi and Zisserman 2012).
 
     Per bin value x > 0: ``sqrt(x w_0)`` and, for j = 1..n_terms, ``sqrt(x w_j)`` times ``cos`` and ``sin`` of
-    ``j period log x``, with ``w_0 = period``, ``w_j = 2 period sech(pi j period)`` scaled to sum to 1; an
-    empty bin maps to zeros. ``||psi(x)||^2 = sum(x)`` exactly, so ``||psi(x) - psi(y)||^2`` approximates the
-    chi-square distance of :mod:`learners.kernels`.
+    ``j period log x``, with ``w_0 = period`` and ``w_j = 2 period sech(pi j period)``; an empty bin maps to
+    zeros. ``||psi(x)||^2 = sum(x) sum_j w_j``, with ``sum_j w_j`` = 1.0065 at the defaults, so
+    ``||psi(x) - psi(y)||^2`` approximates the chi-square distance of :mod:`learners.kernels`.
     """
 
-    def __init__(self, dim: int, n_terms: int = 8, period: float = 0.35):
+    def __init__(self, dim: int, n_terms: int = 4, period: float = 0.5):
         self.dim = int(dim)
         self.n_terms = int(n_terms)
         self.period = float(period)
         self.n_out = self.dim * (2 * self.n_terms + 1)
         j = np.arange(1, self.n_terms + 1)
         self._freq = j * self.period
-        # the spectrum's samples, scaled to sum to 1 so that the mass the truncation drops (1e-4 at the
-        # defaults) does not shrink ||psi(x)||^2 = sum(x)
-        weights = np.concatenate([[1.0], 2.0 / np.cosh(np.pi * self._freq)]) * self.period
-        weights /= weights.sum()
-        self._root0 = np.sqrt(weights[0])
-        self._amp = np.sqrt(weights[1:])
+        self._root0 = np.sqrt(self.period)
+        self._amp = np.sqrt(2.0 * self.period / np.cosh(np.pi * self._freq))
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.asarray(X, dtype=np.float64)
