@@ -132,11 +132,14 @@ class KernelELM:
     def hidden(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
         """Primal hidden-layer output h(x) (eq 6 column); only after the switch.
 
-        ``row`` is ``k(x, centres)`` when the caller has it already (Nystroem layer, see :meth:`scores`).
+        ``row`` is what the caller computed already: ``k(x, centres)`` (Nystroem layer) or ``h(x)`` itself
+        (random layer), see :meth:`scores`.
         """
         if self.mode != "primal":
             raise RuntimeError("KernelELM.hidden: the hidden layer exists only after the switch to primal")
-        if row is not None and self.feature_map is None:
+        if row is not None and self.feature_map is not None:
+            return row
+        if row is not None:
             # the caller hands the same row object for predicting and learning one sample
             memo = getattr(self, "_h_row_memo", None)
             if memo is not None and memo[0] is row:
@@ -154,9 +157,9 @@ class KernelELM:
     def scores(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
         """ELM outputs f(x) for every class column: eq 9 (dual) or ``h(x) B`` (primal, eq 7).
 
-        ``row`` is the kernel row of ``x`` against the stored samples (dual) or the centres (primal),
-        exactly what ``self.store.row(x)`` would give, when the caller computes rows for several cues
-        together; nothing is memoised then (the caller keeps its rows).
+        ``row`` is the kernel row of ``x`` against the stored samples (dual) or the centres (Nystroem
+        primal), exactly what ``self.store.row(x)`` would give, or ``h(x)`` (random primal), when the
+        caller computes them for several cues together; nothing is memoised then (the caller keeps them).
         """
         if row is not None:
             if self.mode == "dual":

@@ -63,6 +63,7 @@ import numpy as np
 from .base import ScoreClassifier, as_generator
 from .kelm import KernelELM
 from .kernels import Kernel, StackedSupportStore, check_cue_dims, split_cues
+from .random_features import StackedFeatureMaps
 
 __all__ = ["OMELM", "default_p", "grad_conjugate_group_norm"]
 
@@ -148,7 +149,9 @@ class OMELM(ScoreClassifier):
         self.n_seen = 0
         # the cue ELMs all learn the same samples, so their stored rows can sit side by side
         self._rows = StackedSupportStore(self.kernels, self.cue_dims) if stacked_rows else None
-        self._rows_primal = False  # the stacked store holds the hidden-neuron centres
+        # after the switch the stacked store holds the Nystroem centres, or is replaced by the stacked
+        # feature maps of random hidden neurons (both give rows(x) for every cue at once)
+        self._rows_primal = False
         self._score_memo: tuple | None = None  # (rows, n_updates, n_classes, S) of the latest query
 
     # -- helpers -------------------------------------------------------------------------------
@@ -181,7 +184,9 @@ class OMELM(ScoreClassifier):
         if all(elm.mode == "dual" for elm in self.elms):
             self._rows.add(x)
         elif all(elm.feature_map is not None for elm in self.elms):
-            self._rows = None  # random hidden neurons: each cue ELM maps x itself, no kernel rows are needed
+            # random hidden neurons: no kernel rows from now on; all cues are mapped together instead
+            self._rows = StackedFeatureMaps([elm.feature_map for elm in self.elms], self.cue_dims)
+            self._rows_primal = True
         else:  # the switch to a Nystroem primal kept L centres per cue: they are the stored rows from now on
             self._rows.replace([elm.store.X for elm in self.elms])
             self._rows_primal = True

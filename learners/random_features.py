@@ -38,7 +38,7 @@ import numpy as np
 from .base import as_generator
 from .kernels import ExpChi2Kernel, Kernel, LinearKernel, NormalizedKernel, RBFKernel
 
-__all__ = ["FeatureMap", "RandomFourierFeatures", "AdditiveChi2Map", "feature_map"]
+__all__ = ["FeatureMap", "RandomFourierFeatures", "AdditiveChi2Map", "StackedFeatureMaps", "feature_map"]
 
 
 class FeatureMap:
@@ -64,9 +64,11 @@ class RandomFourierFeatures(FeatureMap):
         self.scale = np.sqrt(2.0 / self.n_out)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        if self.pre is not None:
-            X = self.pre(X)
-        Z = X @ self.A
+        return self.project(self.pre(X) if self.pre is not None else X)
+
+    def project(self, Z: np.ndarray) -> np.ndarray:
+        """The neurons' outputs for inputs already passed through ``pre``."""
+        Z = Z @ self.A
         Z += self.b
         np.cos(Z, out=Z)
         Z *= self.scale
@@ -154,3 +156,55 @@ def feature_map(kernel: Kernel, dim: int, n_features: int, rng) -> FeatureMap | 
         base = feature_map(kernel.base, dim, n_features, rng)
         return None if base is None else _UnitLength(base)
     return None
+
+
+class StackedFeatureMaps:
+    """Every cue's hidden output ``h_j(x_j)`` from one concatenated sample, for learners whose cues all have maps.
+
+    Consecutive cues whose maps are random Fourier features on additive chi-square maps of the same
+    settings (the histogram cues) get their ``psi`` in one elementwise pass over their joined bins; each
+    cue's projection then reads its own contiguous part. The outputs of the latest sample are kept, so
+    predicting and then learning it maps it once.
+    """
+
+    def __init__(self, maps: list, cue_dims: list[int]):
+        self.maps = list(maps)
+        self.bounds = np.cumsum([0, *[int(d) for d in cue_dims]])
+        self._runs: list[tuple[int, int, AdditiveChi2Map]] = []
+        j = 0
+        while j < len(self.maps):
+            key = self._chi2_key(self.maps[j])
+            if key is None:
+                j += 1
+                continue
+            k = j
+            while k < len(self.maps) and self._chi2_key(self.maps[k]) == key:
+                k += 1
+            self._runs.append((j, k, AdditiveChi2Map(int(self.bounds[k] - self.bounds[j]), *key)))
+            j = k
+        self._in_run = {c for a, b, _ in self._runs for c in range(a, b)}
+        self._memo: tuple | None = None
+
+    @staticmethod
+    def _chi2_key(m) -> tuple | None:
+        if isinstance(m, RandomFourierFeatures) and isinstance(m.pre, AdditiveChi2Map):
+            return (m.pre.n_terms, m.pre.period)
+        return None
+
+    def rows(self, x: np.ndarray) -> list[np.ndarray]:
+        """``[h_j(x_j) for every cue j]`` (the interface of :class:`learners.kernels.StackedSupportStore`)."""
+        key = x.tobytes()
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        b = self.bounds
+        out: list = [None] * len(self.maps)
+        for lo, hi, joined in self._runs:
+            psi = joined(x[b[lo]:b[hi]])
+            width = 2 * joined.n_terms + 1
+            for j in range(lo, hi):
+                out[j] = self.maps[j].project(psi[(b[j] - b[lo]) * width:(b[j + 1] - b[lo]) * width])
+        for j, m in enumerate(self.maps):
+            if j not in self._in_run:
+                out[j] = m(x[b[j]:b[j + 1]])
+        self._memo = (key, out)
+        return out

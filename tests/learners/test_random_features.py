@@ -75,3 +75,20 @@ def test_same_seed_same_neurons_and_unknown_kernels_have_no_map():
     assert feature_map(Custom(1.0), 3, 30, rng=0) is None
     with pytest.raises(ValueError, match="n_features"):
         feature_map(RBFKernel(1.0), 3, 0, rng=0)
+
+
+def test_stacked_maps_give_every_cue_its_own_map_output():
+    from learners.random_features import StackedFeatureMaps
+
+    dims = [5, 16, 36, 4]
+    kernels = [RBFKernel(0.3), ExpChi2Kernel(1.0), ExpChi2Kernel(2.0), RBFKernel(1.0)]
+    maps = [feature_map(k, d, 40, rng=i) for i, (k, d) in enumerate(zip(kernels, dims))]
+    stacked = StackedFeatureMaps(maps, dims)
+    assert [(a, b) for a, b, _ in stacked._runs] == [(1, 3)]  # the two histogram cues share one psi pass
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.normal(size=5), _histograms(1, 16, 1)[0], _histograms(1, 36, 2)[0], rng.normal(size=4)])
+    bounds = np.cumsum([0, *dims])
+    rows = stacked.rows(x)
+    for j, m in enumerate(maps):
+        np.testing.assert_allclose(rows[j], m(x[bounds[j]:bounds[j + 1]]), rtol=0, atol=1e-13)
+    assert stacked.rows(x.copy()) is rows  # the latest sample is mapped once
