@@ -185,7 +185,8 @@ class OMELM(ScoreClassifier):
             self._rows.add(x)
         elif all(elm.feature_map is not None for elm in self.elms):
             # random hidden neurons: no kernel rows from now on; all cues are mapped together instead
-            self._rows = StackedFeatureMaps([elm.feature_map for elm in self.elms], self.cue_dims)
+            self._rows = StackedFeatureMaps([elm.feature_map for elm in self.elms], self.cue_dims,
+                                            kernel_time_s=self._rows.kernel_time_s)
             self._rows_primal = True
         else:  # the switch to a Nystroem primal kept L centres per cue: they are the stored rows from now on
             self._rows.replace([elm.store.X for elm in self.elms])

@@ -33,6 +33,8 @@ True
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from .base import as_generator
@@ -164,10 +166,12 @@ class StackedFeatureMaps:
     Consecutive cues whose maps are random Fourier features on additive chi-square maps of the same
     settings (the histogram cues) get their ``psi`` in one elementwise pass over their joined bins; each
     cue's projection then reads its own contiguous part. The outputs of the latest sample are kept, so
-    predicting and then learning it maps it once.
+    predicting and then learning it maps it once. ``kernel_time_s`` accumulates the time spent in
+    :meth:`rows` (starting from ``kernel_time_s``, e.g. that of the kernel rows it replaces).
     """
 
-    def __init__(self, maps: list, cue_dims: list[int]):
+    def __init__(self, maps: list, cue_dims: list[int], kernel_time_s: float = 0.0):
+        self.kernel_time_s = float(kernel_time_s)
         self.maps = list(maps)
         self.bounds = np.cumsum([0, *[int(d) for d in cue_dims]])
         self._runs: list[tuple[int, int, AdditiveChi2Map]] = []
@@ -196,6 +200,7 @@ class StackedFeatureMaps:
         key = x.tobytes()
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
+        t0 = time.perf_counter()
         b = self.bounds
         out: list = [None] * len(self.maps)
         for lo, hi, joined in self._runs:
@@ -207,4 +212,5 @@ class StackedFeatureMaps:
             if j not in self._in_run:
                 out[j] = m(x[b[j]:b[j + 1]])
         self._memo = (key, out)
+        self.kernel_time_s += time.perf_counter() - t0
         return out

@@ -40,6 +40,7 @@ import numpy as np
 from learners.evaluation import progressive_validation
 from learners.om_elm import OMELM
 from learners.kernels import ExpChi2Kernel, RBFKernel, StackedSupportStore, SupportStore, median_gamma
+from learners.random_features import StackedFeatureMaps
 
 __all__ = ["synthetic_objects10", "make_learners", "run_bench", "default_config", "quick_config", "run",
            "PAPER_MS_PER_SAMPLE", "CUE_NAMES", "CUE_DIMS"]
@@ -227,9 +228,11 @@ def single_threaded_blas():
             put(n)
 
 
-def _stacked(obj: Any) -> list[StackedSupportStore]:
+def _stacked(obj: Any) -> list:
+    """OM-ELM's stacked kernel rows, or after its switch its stacked random hidden layer (which carries on
+    the rows' time: the hidden layer is what replaces the kernel rows)."""
     rows = getattr(obj, "_rows", None)
-    return [rows] if isinstance(rows, StackedSupportStore) else []
+    return [rows] if isinstance(rows, (StackedSupportStore, StackedFeatureMaps)) else []
 
 
 def _time_prefix(learner: Any, X: np.ndarray, y: np.ndarray, m: int, progress: Callable | None,
@@ -437,8 +440,9 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
         f"more than the first: the 'Training cost as in Table 2' table trains each learner over {epochs} passes.",
         "Kernel rows are inside our times (mostly in predict: learning reuses the row); the paper excluded "
         "kernel pre-computation.",
-        "stored = samples kept over all cues (supports; OM-ELM's hidden-neuron centres after its switch), "
-        "which sets the cost per sample: OM-ELM's stops growing at L per cue, the others' keep growing.",
+        "stored = samples kept over all cues (supports), which sets the cost per sample of the dual solutions; "
+        "OM-ELM stores none after its switch to L random hidden neurons per cue, whose cost per sample is fixed "
+        "(its kernel ms then times the hidden layer).",
     ]
     if n_blas == 0:
         notes.append("BLAS threads could not be limited: timings include thread oversubscription.")
