@@ -40,7 +40,7 @@ import scipy.linalg
 from .base import OnlineRegressor, check_array
 
 __all__ = ["LinearIdResult", "weighted_least_squares", "ordinary_least_squares", "residual_variance",
-           "independent_columns", "RecursiveLeastSquares", "rls_update"]
+           "independent_columns", "RecursiveLeastSquares", "rls_update", "rls_block_update"]
 
 #: relative floor on an estimated axis variance (fraction of the largest one): an axis that the
 #: model fits exactly would otherwise get an infinite weight and swamp the others.
@@ -197,6 +197,39 @@ def rls_update(params: np.ndarray, cov: np.ndarray, D: np.ndarray, y: np.ndarray
     return params, 0.5 * (new_cov + new_cov.T)  # keep P symmetric against round-off drift
 
 
+def rls_block_update(params: np.ndarray, cov: np.ndarray, D: np.ndarray, y: np.ndarray, forgetting: float = 1.0,
+                     noise_var: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``B`` steps of :func:`rls_update` at once (samples ``D[0]``, ..., ``D[B-1]`` in that order).
+
+    ``D`` is (B, r, p), ``y`` (B, r), ``noise_var`` the r per-row variances (None: ones). After the B
+    steps the information matrix is ``lam^B (P^-1 + sum_i lam^-(i+1) D_i^T omega D_i)``: sample i of
+    the block counts as one with noise covariance ``R_i = lam^(i+1) omega^-1`` added to the prior
+    ``P``. The Woodbury identity gives that as one update with the stacked (B r x p) regressor ``D``
+    and ``R = diag(R_0, ..., R_(B-1))``:
+
+        K = P D^T (R + D P D^T)^-1
+        params <- params + K (y - D params)
+        P <- (P - K D P) / lam^B
+
+    (B = 1 is :func:`rls_update`). The same estimate as the B single steps in exact arithmetic, with
+    one (B r x B r) Cholesky factorisation instead of B small ones.
+    """
+    lam = float(forgetting)
+    B, r, _ = D.shape
+    rows = D.reshape(B * r, -1)
+    var = np.ones(r) if noise_var is None else np.asarray(noise_var, dtype=np.float64)
+    PDt = cov @ rows.T
+    S = rows @ PDt
+    # R_i = lam^(i+1) omega^-1 on the diagonal, sample by sample
+    S[np.diag_indices_from(S)] += ((lam ** np.arange(1, B + 1))[:, None] * var[None, :]).ravel()
+    gain = scipy.linalg.cho_solve(scipy.linalg.cho_factor(S), PDt.T).T
+    params = params + gain @ (y.reshape(B * r) - rows @ params)
+    new_cov = cov - gain @ PDt.T
+    if lam != 1.0:
+        new_cov /= lam ** B
+    return params, 0.5 * (new_cov + new_cov.T)
+
+
 class RecursiveLeastSquares(OnlineRegressor):
     """Recursive weighted least squares on the linear wrench model, one sample (6 rows) at a time.
 
@@ -258,6 +291,32 @@ class RecursiveLeastSquares(OnlineRegressor):
         self.params, self.cov = rls_update(self.params, self.cov, self._regressor(x), y, self.forgetting,
                                            1.0 / self.weights)
         self.n_seen += 1
+
+    def learn_block(self, D: np.ndarray, y: np.ndarray, block: int = 16, single_first: int = 0) -> None:
+        """``learn_one`` on every sample of ``D`` (l, n_outputs, n_regressors), ``y`` (l, n_outputs), in order.
+
+        The samples are taken ``block`` at a time by :func:`rls_block_update` (the same estimate and
+        covariance as the per-sample updates in exact arithmetic, with one factorisation per block);
+        use it where only the state after the last sample is wanted. The first ``single_first`` samples
+        seen are taken one at a time: while the prior covariance dominates, ``R + D P D^T`` is badly
+        conditioned and a block's rounding differs from that of the single steps by more (about 1e-10
+        relative in the estimate after 10 samples, against 1e-12 after 20 000).
+        """
+        D = check_array(D, "D", ndim=3, shape=(None, self.n_outputs, self.n_regressors),
+                        owner="RecursiveLeastSquares.learn_block")
+        y = check_array(y, "y", ndim=2, shape=(len(D), self.n_outputs), owner="RecursiveLeastSquares.learn_block")
+        if int(block) < 1:
+            raise ValueError(f"RecursiveLeastSquares.learn_block: block must be >= 1, got {block!r}")
+        Ds = D[..., self.columns]
+        noise_var = 1.0 / self.weights
+        first = min(max(int(single_first) - self.n_seen, 0), len(Ds))
+        for i in range(first):
+            self.params, self.cov = rls_update(self.params, self.cov, Ds[i], y[i], self.forgetting, noise_var)
+        for start in range(first, len(Ds), int(block)):
+            stop = start + int(block)
+            self.params, self.cov = rls_block_update(self.params, self.cov, Ds[start:stop], y[start:stop],
+                                                     self.forgetting, noise_var)
+        self.n_seen += len(Ds)
 
     def predict_one(self, x: np.ndarray) -> np.ndarray:
         x = self._check_x(x)

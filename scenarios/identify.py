@@ -140,8 +140,9 @@ def _fit(method, kind, cfg, train, reg_train, idx, seed, theta_cad) -> tuple[_Es
         # covariance means the same whatever the force and torque units
         weights = weighted_least_squares(D, y).weights
         model = RecursiveLeastSquares(n_regressors=D.shape[2], weights=weights / weights.max(), initial_cov=1e6)
-        for Di, yi in zip(D, y):
-            model.learn_one(Di.ravel(), yi)
+        # only the estimate after the last sample is used: blocks of samples (the same recursion in
+        # exact arithmetic, see rls_block_update), the first ones one at a time
+        model.learn_block(D, y, block=16, single_first=50)
     elif method in ("lssvm", "network"):
         X = train.inputs(kind)[idx]
         if method == "lssvm":

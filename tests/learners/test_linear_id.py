@@ -135,6 +135,42 @@ def test_rls_equals_its_closed_form_cost_minimiser(forgetting):
     np.testing.assert_allclose(rls.cov, np.linalg.inv(A), rtol=1e-7, atol=1e-12)
 
 
+@pytest.mark.parametrize("forgetting", [1.0, 0.97])
+@pytest.mark.parametrize("block", [1, 5, 16])
+def test_rls_in_blocks_equals_the_per_sample_updates(forgetting, block):
+    rng = np.random.default_rng(8)
+    D, w, _ = _synthetic(53, rng, noise_std=0.2)  # 53: the last block is short
+    weights = rng.uniform(0.5, 4.0, size=6)
+    cols = np.arange(P - 1)  # a column left out: learn_block selects the columns like learn_one
+
+    def make():
+        return RecursiveLeastSquares(P, weights=weights, forgetting=forgetting, initial_cov=10.0, columns=cols,
+                                     initial_params=np.linspace(-1.0, 1.0, P - 1))
+
+    single, blocks = make(), make()
+    for Di, wi in zip(D, w):
+        single.learn_one(Di.ravel(), wi)
+    blocks.learn_block(D[:7], w[:7], block=block)  # two calls: the second goes on from the first's state
+    blocks.learn_block(D[7:], w[7:], block=block)
+    assert blocks.n_seen == single.n_seen == len(D)
+    if block == 1:  # the same products as rls_update, in the same order
+        assert np.array_equal(blocks.params, single.params) and np.array_equal(blocks.cov, single.cov)
+    np.testing.assert_allclose(blocks.params, single.params, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(blocks.cov, single.cov, rtol=1e-10, atol=1e-12 * np.abs(single.cov).max())
+
+
+def test_rls_in_blocks_takes_the_first_samples_one_at_a_time():
+    rng = np.random.default_rng(9)
+    D, w, _ = _synthetic(30, rng, noise_std=0.2)
+    single, blocks = RecursiveLeastSquares(P, initial_cov=1e6), RecursiveLeastSquares(P, initial_cov=1e6)
+    for Di, wi in zip(D, w):
+        single.learn_one(Di.ravel(), wi)
+    blocks.learn_block(D, w, block=8, single_first=len(D))
+    assert np.array_equal(blocks.params, single.params) and np.array_equal(blocks.cov, single.cov)
+    with pytest.raises(ValueError, match="block"):
+        blocks.learn_block(D, w, block=0)
+
+
 def test_rls_with_base_columns_ignores_the_others():
     rng = np.random.default_rng(7)
     D, w, phi = _synthetic(50, rng, extra_dependent=True)
