@@ -68,13 +68,14 @@ True
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg.blas import dsyrk as _dsyrk, dtrsm as _dtrsm
+from scipy.linalg.blas import dsyrk as _dsyrk, dtrsm as _dtrsm, dtrsv as _dtrsv
 from scipy.linalg.lapack import dpotrf as _dpotrf, dpotrs as _dpotrs
 
 from .base import as_generator, check_array, check_batch_xy
@@ -144,6 +145,7 @@ class LMResult:
     n_epochs: int = 0
     stop_reason: str = ""
     mu: float = 0.0
+    n_screened: int = 0
 
 
 def _sym_index(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -153,6 +155,24 @@ def _sym_index(n: int) -> tuple[np.ndarray, np.ndarray]:
     pos[iu] = np.arange(len(iu[0]))
     pos[iu[1], iu[0]] = pos[iu]
     return np.ravel_multi_index(iu, (n, n)), pos
+
+
+@functools.lru_cache(maxsize=4)
+def _hh_gather(n_hidden: int, n1: int) -> np.ndarray:
+    """Flat positions in ``hh_sym`` (see :func:`_normal_blocks`) of every entry of ``A_hh`` (kh x kh).
+
+    ``A_hh[(h, k), (g, l)] = hh_sym[(min(h, g), max(h, g)), (k, l)]`` (both factors symmetric), so one
+    gather with this map copies and mirrors the triangle; it is the same for every epoch of a size.
+    """
+    flat_k, pos_k = _sym_index(n1)
+    starts = np.concatenate([[0], np.cumsum(np.arange(n_hidden, 0, -1))])
+    units = np.arange(n_hidden)
+    lo, hi = np.minimum.outer(units, units), np.maximum.outer(units, units)
+    pair = starts[lo] + (hi - lo)  # (h, g) -> row of hh_sym
+    index = pair[:, None, :, None] * len(flat_k) + pos_k[None, :, None, :]  # (h, k, g, l)
+    kh = n_hidden * n1
+    dtype = np.int32 if starts[-1] * len(flat_k) < 2**31 else np.intp
+    return index.reshape(kh, kh).astype(dtype)
 
 
 def _normal_blocks(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
@@ -182,7 +202,7 @@ def _normal_blocks(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
     nv = n_hidden + 1
     D = np.zeros((n_out, nv, nv))
     g = np.zeros(len(w))
-    flat_k, pos_k = _sym_index(n1)
+    flat_k, _ = _sym_index(n1)
     starts = np.concatenate([[0], np.cumsum(np.arange(n_hidden, 0, -1))])  # row h's block in hh_sym
     hh_sym = np.zeros((starts[-1], len(flat_k)))
     gh = np.zeros((n_hidden, n1))
@@ -211,14 +231,7 @@ def _normal_blocks(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int,
             o = kh + j * nv
             D[j] += H1.T @ (go2[:, j:j + 1] * H1)
             g[o:o + nv] += H1.T @ (go[:, j] * E[:, j])
-    # hh_sym[(h, g), (k, l)] -> A_hh[(h, k), (g, l)] and its mirror, one row block of hidden units at a time
-    A_hh = np.empty((kh, kh))
-    A4 = A_hh.reshape(n_hidden, n1, n_hidden, n1)
-    hh_k = hh_sym[:, pos_k]  # (pairs g >= h, k, l)
-    for h in range(n_hidden):
-        block = hh_k[starts[h]:starts[h + 1]]  # [g - h, k, l]
-        A4[h, :, h:, :] = block.transpose(1, 0, 2)
-        A4[h + 1:, :, h, :] = block[1:].transpose(0, 2, 1)
+    A_hh = np.take(hh_sym, _hh_gather(n_hidden, n1))
     # ho[(h, k), (j, h')] carries every factor but V_jh
     v_rows = np.repeat(Vh.T, n1, axis=0)  # (kh, m): V_jh for row (h, k)
     ho = ho.reshape(kh, n_out, nv)
@@ -268,9 +281,10 @@ class _BlockSolver:
         self.S = np.empty((kh, kh), order="F")
         self.Y = np.empty((kh, n_out * nv), order="F")
 
-    def solve(self, A_hh: np.ndarray, A_ho: np.ndarray, D: np.ndarray, g: np.ndarray, c: float) -> np.ndarray:
+    def factor(self, A_hh: np.ndarray, A_ho: np.ndarray, D: np.ndarray, c: float) -> None:
+        """Factorise ``A + c I`` (kept in ``S``, ``Y`` and the output blocks' factors) for :meth:`step`."""
         kh, nv = self.kh, self.nv
-        z = np.empty(self.n_out * nv)
+        self.factors = None  # a failed factorisation leaves nothing to solve with
         factors = []
         for j in range(self.n_out):
             cols = slice(j * nv, (j + 1) * nv)
@@ -285,27 +299,147 @@ class _BlockSolver:
             out = _dtrsm(1.0, L, Yj, side=1, lower=1, trans_a=1, overwrite_b=1)  # A_hj L_j^-T
             if not np.shares_memory(out, Yj):
                 Yj[...] = out
-            z[cols] = scipy.linalg.solve_triangular(L, g[kh + j * nv:kh + (j + 1) * nv], lower=True,
-                                                    check_finite=False)
         S = self.S
         np.copyto(S.T, A_hh)  # A_hh is symmetric: its C-order copy is the Fortran-order matrix
         S.T.flat[::kh + 1] += c
         out = _dsyrk(-1.0, self.Y, beta=1.0, c=S, trans=0, lower=1, overwrite_c=1)
         if not np.shares_memory(out, S):
             S[...] = out
-        L, info = _dpotrf(S, lower=1, clean=0, overwrite_a=1)
+        _, info = _dpotrf(S, lower=1, clean=0, overwrite_a=1)
         if info != 0:
             raise np.linalg.LinAlgError("Schur complement not positive definite")
-        s_h, info = _dpotrs(L, g[:kh] - self.Y @ z, lower=1)
+        self.factors, self.c = factors, c
+
+    def step(self, g: np.ndarray) -> np.ndarray:
+        """``(A + c I)^-1 g`` with the factors of the last :meth:`factor` call."""
+        kh, nv = self.kh, self.nv
+        z = np.empty(self.n_out * nv)
+        for j, L in enumerate(self.factors):
+            z[j * nv:(j + 1) * nv] = scipy.linalg.solve_triangular(L, g[kh + j * nv:kh + (j + 1) * nv], lower=True,
+                                                                   check_finite=False)
+        s_h, info = _dpotrs(self.S, g[:kh] - self.Y @ z, lower=1)
         if info != 0:
             raise np.linalg.LinAlgError(f"dpotrs failed (info {info})")
         step = np.empty(len(g))
         step[:kh] = s_h
-        for j, Lj in enumerate(factors):
+        for j, Lj in enumerate(self.factors):
             cols = slice(j * nv, (j + 1) * nv)
             step[kh + j * nv:kh + (j + 1) * nv] = scipy.linalg.solve_triangular(
                 Lj, z[cols] - self.Y[:, cols].T @ s_h, lower=True, trans="T", check_finite=False)
         return step
+
+    def solve(self, A_hh: np.ndarray, A_ho: np.ndarray, D: np.ndarray, g: np.ndarray, c: float) -> np.ndarray:
+        self.factor(A_hh, A_ho, D, c)
+        return self.step(g)
+
+    # The two halves of ``(A + c I)^-1 = L^-T L^-1`` for the block factor ``L`` (output blocks first:
+    # ``L = [[L_D, 0], [Y, L_S]]``), used by :func:`_screen_rejection`; vectors are ordered like ``g``.
+    def _half_setup(self) -> None:
+        nv = self.nv
+        self._Linv = np.stack([scipy.linalg.solve_triangular(L, np.eye(nv), lower=True, check_finite=False)
+                               for L in self.factors])  # (m, nv, nv): L_j^-1
+
+    def forward(self, v: np.ndarray) -> np.ndarray:
+        """``L^-1 v``."""
+        kh, nv = self.kh, self.nv
+        out = np.empty_like(v)
+        z = np.matmul(self._Linv, v[kh:].reshape(self.n_out, nv, 1)).ravel()
+        out[kh:] = z
+        out[:kh] = _dtrsv(self.S, v[:kh] - self.Y @ z, lower=1)
+        return out
+
+    def backward(self, v: np.ndarray) -> np.ndarray:
+        """``L^-T v``."""
+        kh, nv = self.kh, self.nv
+        out = np.empty_like(v)
+        u = _dtrsv(self.S, v[:kh], lower=1, trans=1)
+        out[:kh] = u
+        r = (v[kh:] - self.Y.T @ u).reshape(self.n_out, nv, 1)
+        out[kh:] = np.matmul(self._Linv.transpose(0, 2, 1), r).ravel()
+        return out
+
+
+def _gradient(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int,
+              lam: float) -> tuple[float, np.ndarray]:
+    """The cost ``Phi(w)`` (eq 1.17 plus the weight decay) and its gradient ``-J^T (T - O) + lam w``."""
+    W, V = _unpack(w, X1.shape[1] - 1, n_hidden, n_out)
+    H = np.tanh(X1 @ W.T)
+    H1 = np.hstack([H, np.ones((len(X1), 1))])
+    O = np.tanh(H1 @ V.T)
+    E = T - O
+    goE = (1.0 - O * O) * E
+    grad_h = ((1.0 - H * H) * (goE @ V[:, :-1])).T @ X1
+    grad = -np.concatenate([grad_h.ravel(), (goE.T @ H1).ravel()])
+    phi = 0.5 * float(np.sum(E * E))
+    if lam != 0.0:
+        grad += lam * w
+        phi += 0.5 * lam * float(w @ w)
+    return phi, grad
+
+
+#: relative cost margin below which a screened damping value is not declared rejected
+SCREEN_MARGIN_REL = 1e-4
+#: CG iterations of a rejection screen (it gives up past them and the step is factorised)
+SCREEN_MAX_ITER = 60
+#: hidden-block size from which screening pays (below it a factorisation costs less than the CG)
+SCREEN_MIN_KH = 500
+
+
+def _screen_rejection(solver: _BlockSolver, g: np.ndarray, c_low: float, w: np.ndarray, phi: float,
+                      X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int, lam: float) -> bool:
+    """True only when the step for damping ``c_low`` is certain to raise the cost (so it would be rejected).
+
+    ``solver`` holds the factor ``L L^T`` of ``M = A + c I`` for a larger damping ``c`` (the next value
+    the schedule tries). The step for ``c_low`` solves ``(M - d I) x = g``, ``d = c - c_low``; in the
+    variable ``y = L^T x`` that is ``B y = L^-1 g`` with ``B = I - d L^-1 L^-T``, whose eigenvalues
+    ``(lambda_i + c_low) / (lambda_i + c)`` lie in ``[c_low / c, 1]``, so conjugate gradients converge
+    in a few tens of iterations, each two triangular solves instead of a factorisation. With the CG
+    iterate ``y_k``, its residual ``r_k`` and ``x~ = L^-T y_k``, the exact step ``x`` satisfies to first
+    order
+
+        Phi(w + x) >= Phi(w + x~) - |L^-1 grad Phi(w + x~)| |r_k| c / c_low,
+
+    since ``grad . (x - x~) = (L^-1 grad) . B^-1 r_k`` and ``|B^-1| <= c / c_low``. Rejection is declared
+    when the bound is above ``Phi(w)`` with room to spare (twice the bound and ``SCREEN_MARGIN_REL``
+    of ``Phi``, far above the rounding of the factorised step); otherwise the caller factorises.
+    """
+    solver._half_setup()
+    d = solver.c - c_low
+    ratio = solver.c / c_low
+    b = solver.forward(g)
+    b_norm = float(np.linalg.norm(b))
+    if not b_norm > 0.0:
+        return False
+
+    def apply_b(p: np.ndarray) -> np.ndarray:
+        return p - d * solver.forward(solver.backward(p))
+
+    y = np.zeros_like(b)
+    r = b.copy()
+    p = r.copy()
+    rr = float(r @ r)
+    checks = (1e-3, 1e-7)
+    for it in range(SCREEN_MAX_ITER):
+        q = apply_b(p)
+        alpha = rr / float(p @ q)
+        y += alpha * p
+        r -= alpha * q
+        rr_new = float(r @ r)
+        if rr_new <= (checks[0] * b_norm) ** 2 or it == SCREEN_MAX_ITER - 1:
+            r_true = float(np.linalg.norm(b - apply_b(y)))  # the recursion's residual drifts
+            x = solver.backward(y)
+            phi_x, grad = _gradient(w + x, X1, T, n_hidden, n_out, lam)
+            bound = float(np.linalg.norm(solver.forward(grad))) * r_true * ratio
+            if phi_x - phi > 2.0 * bound + SCREEN_MARGIN_REL * abs(phi):
+                return True
+            if phi_x < phi:  # a descent step (most likely accepted): factorise it
+                return False
+            checks = checks[1:]
+            if not checks:
+                return False
+        p = r + (rr_new / rr) * p
+        rr = rr_new
+    return False
 
 
 class _ResidualSystem:
@@ -377,7 +511,8 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
                         X_val: np.ndarray | None = None, T_val: np.ndarray | None = None, *,
                         max_epochs: int = 200, max_fail: int = 6, weight_decay: float = 0.0,
                         mu_init: float = 1e-3, mu_dec: float = 0.1, mu_inc: float = 10.0,
-                        mu_max: float = 1e10, goal_mse: float = 0.0, min_grad: float = 1e-10) -> LMResult:
+                        mu_max: float = 1e10, goal_mse: float = 0.0, min_grad: float = 1e-10,
+                        screen_rejections: bool = True) -> LMResult:
     """Train the network of eq 1.16 from ``w0`` on normalised ``X`` (l, n), ``T`` (l, m) by eq 1.18.
 
     Stops on: ``max_epochs``; training MSE <= ``goal_mse``; gradient norm < ``min_grad``; ``mu > mu_max``
@@ -406,6 +541,10 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
     # fewer residuals than weights: the step is solved in residual space (same step, smaller system)
     in_residual_space = n_res < len(w)
     solver = None
+    # a rejected damping value is screened without its factorisation where that is dear (large hidden
+    # block) and the last epoch's first value was rejected (the schedule then mostly alternates)
+    screen = screen_rejections and not in_residual_space and (X1.shape[1]) * n_hidden >= SCREEN_MIN_KH
+    first_rejected = False
     for epoch in range(1, max_epochs + 1):
         if result.train_mse[-1] <= goal_mse:
             result.stop_reason = "goal"
@@ -421,16 +560,32 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
         if float(np.linalg.norm(g)) < min_grad:
             result.stop_reason = "min_grad"
             break
+        n_screened_before = result.n_screened
         stepped = False
+        # the step of the next damping value, factorised ahead to screen this one (see _screen_rejection)
+        ahead = None
+        if screen and first_rejected and mu * mu_inc <= mu_max:
+            try:
+                solver.factor(A_hh, A_ho, D, mu * mu_inc + lam)
+                ahead = (mu * mu_inc, solver.step(g))
+            except np.linalg.LinAlgError:
+                ahead = None
+            if ahead is not None and _screen_rejection(solver, g, mu + lam, w, phi, X1, T, n_hidden, n_out, lam):
+                result.n_screened += 1
+                mu *= mu_inc
+        first_trial = True
         while mu <= mu_max:
             # J and J^T J (or J J^T) stay the same for every damping value tried in this epoch
             try:
                 if in_residual_space:
                     step = system.step(mu + lam, lam)
+                elif ahead is not None and ahead[0] == mu:
+                    step = ahead[1]  # the same factorisation and solve as solver.solve at this damping value
                 else:
                     step = solver.solve(A_hh, A_ho, D, g, mu + lam)
             except np.linalg.LinAlgError:
                 mu *= mu_inc
+                first_trial = False
                 continue
             w_new = w + step
             phi_new = cost(w_new)
@@ -440,6 +595,8 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
                 stepped = True
                 break
             mu *= mu_inc
+            first_trial = False
+        first_rejected = not first_trial or ahead is not None and result.n_screened > n_screened_before
         if not stepped:
             result.stop_reason = "mu_max"
             break

@@ -258,3 +258,51 @@ def test_normal_equations_are_the_same_across_sample_chunks(monkeypatch):
     np.testing.assert_allclose(g_many, g_one, rtol=1e-12, atol=1e-12)
     J = _numeric_jacobian(w, X, 5, 4)
     np.testing.assert_allclose(A_many, J.T @ J, atol=1e-8)
+
+
+def test_screened_rejections_give_the_same_training_bit_for_bit(monkeypatch):
+    # a small network with screening switched on for it (by default only large hidden blocks are screened)
+    monkeypatch.setattr(lm_network, "SCREEN_MIN_KH", 0)
+    X, T = _teacher(120, 3, 6, 2, 31)
+    w0 = nguyen_widrow_init(3, 8, 2, 5)
+    Xv, Tv = _teacher(30, 3, 6, 2, 32)
+    plain = levenberg_marquardt(w0, X, T, 8, Xv, Tv, max_epochs=40, max_fail=40, screen_rejections=False)
+    screened = levenberg_marquardt(w0, X, T, 8, Xv, Tv, max_epochs=40, max_fail=40)
+    assert plain.n_screened == 0 and screened.n_screened >= 10  # most epochs: one rejected value, one accepted
+    assert np.array_equal(screened.w, plain.w)
+    assert screened.train_mse == plain.train_mse and screened.val_mse == plain.val_mse
+    assert (screened.mu, screened.n_epochs, screened.stop_reason) == (plain.mu, plain.n_epochs, plain.stop_reason)
+
+
+def test_the_factor_halves_compose_to_the_solve():
+    X, T = _teacher(60, 3, 5, 2, 33)
+    w = nguyen_widrow_init(3, 7, 2, 6)
+    blocks = _normal_blocks(w, np.hstack([X, np.ones((len(X), 1))]), T, 7, 2)
+    solver = _BlockSolver(4 * 7, 2, 8)
+    g = blocks[3]
+    step = solver.solve(*blocks, 0.01)
+    solver._half_setup()
+    np.testing.assert_allclose(solver.backward(solver.forward(g)), step, rtol=1e-9, atol=1e-12 * np.abs(step).max())
+    A, _ = _normal_equations(w, np.hstack([X, np.ones((len(X), 1))]), T, 7, 2)
+    v = np.random.default_rng(0).normal(size=len(g))
+    # L^-1 (A + c I) L^-T = I: the halves are those of the factor
+    M = np.column_stack([solver.forward((A + 0.01 * np.eye(len(g))) @ solver.backward(e)) for e in np.eye(len(g))])
+    np.testing.assert_allclose(M @ v, v, rtol=1e-8, atol=1e-8)
+
+
+def test_the_screen_declares_a_rejection_only_when_the_step_raises_the_cost():
+    X, T = _teacher(80, 3, 5, 2, 34)
+    X1 = np.hstack([X, np.ones((len(X), 1))])
+    w = nguyen_widrow_init(3, 7, 2, 7)
+    A_hh, A_ho, D, g = _normal_blocks(w, X1, T, 7, 2)
+    solver = _BlockSolver(4 * 7, 2, 8)
+    phi = 0.5 * float(np.sum((T - network_forward(w, X, 7, 2)[1]) ** 2))
+    outcomes = set()
+    for c_low in 10.0 ** np.arange(-6, 3):
+        exact = solver.solve(A_hh, A_ho, D, g, c_low)
+        rejected = 0.5 * float(np.sum((T - network_forward(w + exact, X, 7, 2)[1]) ** 2)) >= phi
+        solver.factor(A_hh, A_ho, D, 10.0 * c_low)
+        screened = lm_network._screen_rejection(solver, g, c_low, w, phi, X1, T, 7, 2, 0.0)
+        assert rejected or not screened
+        outcomes.add((rejected, screened))
+    assert (True, True) in outcomes and (False, False) in outcomes  # both cases occur on this problem
