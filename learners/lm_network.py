@@ -58,6 +58,17 @@ samples, run side by side with the factorisation of the whole matrix at load abo
 against 133 s. The step is the same; its rounding differs from a factorisation of the whole matrix,
 which moves the identification NMSE by 1.4e-9 relative at most.
 
+Most epochs try two damping values, the first rejected and the second (ten times larger) accepted.
+Where the factorised system is large (``SCREEN_MIN_SIZE``) and the last epoch went that way, the second
+value is factorised first and the first is screened by conjugate gradients preconditioned with that
+factorisation (``_screen_rejection``: a few iterations of two triangular solves each, and a bound on
+the cost of the exact step); it is factorised only when its rejection is not certain. Every accepted
+step is the same factorisation and solve as before, so the training is the same bit for bit. The
+residual-space step is screened the same way (without weight decay). Measured
+on the PVA data at 2000 samples (100 epochs, one BLAS thread, CPU seconds, load about 1): nu = 100
+26.2 s without the screen and 22.0 s with it, nu = 50 6.8 and 6.4 s, and with the 4 inputs of P at
+nu = 150 21.0 and 19.6 s; 94 to 97 of the 100 epochs screened their first value.
+
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
 >>> X = rng.uniform(-1, 1, size=(200, 2)); Y = np.column_stack([np.sin(2 * X[:, 0]), X[:, 0] * X[:, 1]])
@@ -381,12 +392,13 @@ def _gradient(w: np.ndarray, X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out
 SCREEN_MARGIN_REL = 1e-4
 #: CG iterations of a rejection screen (it gives up past them and the step is factorised)
 SCREEN_MAX_ITER = 60
-#: hidden-block size from which screening pays (below it a factorisation costs less than the CG)
-SCREEN_MIN_KH = 500
+#: size of the factorised system (hidden block, or residuals in residual space) from which screening
+#: pays (below it a factorisation costs less than the CG)
+SCREEN_MIN_SIZE = 500
 
 
-def _screen_rejection(solver: _BlockSolver, g: np.ndarray, c_low: float, w: np.ndarray, phi: float,
-                      X1: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int, lam: float) -> bool:
+def _screen_rejection(solver, g: np.ndarray, c_low: float, w: np.ndarray, phi: float, X1: np.ndarray,
+                      T: np.ndarray, n_hidden: int, n_out: int, lam: float, to_step=None, dual=None) -> bool:
     """True only when the step for damping ``c_low`` is certain to raise the cost (so it would be rejected).
 
     ``solver`` holds the factor ``L L^T`` of ``M = A + c I`` for a larger damping ``c`` (the next value
@@ -402,6 +414,10 @@ def _screen_rejection(solver: _BlockSolver, g: np.ndarray, c_low: float, w: np.n
     since ``grad . (x - x~) = (L^-1 grad) . B^-1 r_k`` and ``|B^-1| <= c / c_low``. Rejection is declared
     when the bound is above ``Phi(w)`` with room to spare (twice the bound and ``SCREEN_MARGIN_REL``
     of ``Phi``, far above the rounding of the factorised step); otherwise the caller factorises.
+
+    ``solver`` is a :class:`_BlockSolver` (``x`` is the step) or a :class:`_ResidualSystem` (``x`` is
+    ``a``, the step ``J^T a``: ``to_step`` maps ``a`` to it, and the bound needs ``L^-1 J grad``, ``dual``
+    maps ``grad`` to ``J grad``).
     """
     solver._half_setup()
     d = solver.c - c_low
@@ -428,8 +444,10 @@ def _screen_rejection(solver: _BlockSolver, g: np.ndarray, c_low: float, w: np.n
         if rr_new <= (checks[0] * b_norm) ** 2 or it == SCREEN_MAX_ITER - 1:
             r_true = float(np.linalg.norm(b - apply_b(y)))  # the recursion's residual drifts
             x = solver.backward(y)
+            if to_step is not None:
+                x = to_step(x)
             phi_x, grad = _gradient(w + x, X1, T, n_hidden, n_out, lam)
-            bound = float(np.linalg.norm(solver.forward(grad))) * r_true * ratio
+            bound = float(np.linalg.norm(solver.forward(grad if dual is None else dual(grad)))) * r_true * ratio
             if phi_x - phi > 2.0 * bound + SCREEN_MARGIN_REL * abs(phi):
                 return True
             if phi_x < phi:  # a descent step (most likely accepted): factorise it
@@ -489,17 +507,53 @@ class _ResidualSystem:
             self._Jw = np.einsum("ijh,ih->ij", self.U, Z) + self.go * Zo
         return self._Jw
 
-    def step(self, c: float, lam: float) -> np.ndarray:
-        """``(J^T J + c I)^-1 (J^T eps - lam w)``; raises LinAlgError if ``K + c I`` is not positive definite."""
+    def jv(self, v: np.ndarray) -> np.ndarray:
+        """``J v`` (l, m) for a vector ``v`` in weight space."""
+        n1 = self.X1.shape[1]
+        n_hidden = self.U.shape[2]
+        kh = n1 * n_hidden
+        hidden = np.einsum("ijh,ih->ij", self.U, self.X1 @ v[:kh].reshape(n_hidden, n1).T)
+        return hidden + self.go * (self.H1 @ v[kh:].reshape(self.go.shape[1], -1).T)
+
+    def factor(self, c: float) -> None:
+        """Factorise ``K + c I`` for :meth:`factored_step`; raises LinAlgError if it is not positive definite."""
+        self._factor = None
         M = np.array(self.K, order="F")  # the order LAPACK factorises in place (a C-order copy is copied again)
         M.flat[::M.shape[0] + 1] += c
-        factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+        self._factor = scipy.linalg.cho_factor(M, lower=True, overwrite_a=True, check_finite=False)
+        self.c = c
+
+    def factored_step(self, lam: float) -> np.ndarray:
+        """The step of :meth:`step` at the damping value of the last :meth:`factor` call."""
+        c = self.c
         rhs = self.E if lam == 0.0 else self.E + (lam / c) * self.jw()
-        a = scipy.linalg.cho_solve(factor, rhs.ravel(), check_finite=False).reshape(self.E.shape)
+        a = scipy.linalg.cho_solve(self._factor, rhs.ravel(), check_finite=False).reshape(self.E.shape)
         out = self.jt(a)
         if lam != 0.0:
             out -= (lam / c) * self.w
         return out
+
+    def step(self, c: float, lam: float) -> np.ndarray:
+        """``(J^T J + c I)^-1 (J^T eps - lam w)``; raises LinAlgError if ``K + c I`` is not positive definite."""
+        self.factor(c)
+        return self.factored_step(lam)
+
+    # the halves of (K + c I)^-1 = L^-T L^-1 and the maps between residual and weight space, for
+    # _screen_rejection
+    def _half_setup(self) -> None:
+        pass
+
+    def step_of(self, a: np.ndarray) -> np.ndarray:
+        return self.jt(a.reshape(self.E.shape))
+
+    def jv_flat(self, v: np.ndarray) -> np.ndarray:
+        return self.jv(v).ravel()
+
+    def forward(self, v: np.ndarray) -> np.ndarray:
+        return _dtrsv(self._factor[0], v, lower=1)
+
+    def backward(self, v: np.ndarray) -> np.ndarray:
+        return _dtrsv(self._factor[0], v, lower=1, trans=1)
 
 
 def _sse(w: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: int, n_out: int) -> float:
@@ -543,7 +597,9 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
     solver = None
     # a rejected damping value is screened without its factorisation where that is dear (large hidden
     # block) and the last epoch's first value was rejected (the schedule then mostly alternates)
-    screen = screen_rejections and not in_residual_space and (X1.shape[1]) * n_hidden >= SCREEN_MIN_KH
+    # (in residual space without weight decay only: with it the right-hand side depends on the damping)
+    screen = screen_rejections and ((X1.shape[1] * n_hidden if not in_residual_space else n_res) >= SCREEN_MIN_SIZE
+                                    and (lam == 0.0 or not in_residual_space))
     first_rejected = False
     for epoch in range(1, max_epochs + 1):
         if result.train_mse[-1] <= goal_mse:
@@ -566,21 +622,32 @@ def levenberg_marquardt(w0: np.ndarray, X: np.ndarray, T: np.ndarray, n_hidden: 
         ahead = None
         if screen and first_rejected and mu * mu_inc <= mu_max:
             try:
-                solver.factor(A_hh, A_ho, D, mu * mu_inc + lam)
-                ahead = (mu * mu_inc, solver.step(g))
+                if in_residual_space:
+                    system.factor(mu * mu_inc + lam)
+                    ahead = (mu * mu_inc, system.factored_step(lam))
+                else:
+                    solver.factor(A_hh, A_ho, D, mu * mu_inc + lam)
+                    ahead = (mu * mu_inc, solver.step(g))
             except np.linalg.LinAlgError:
                 ahead = None
-            if ahead is not None and _screen_rejection(solver, g, mu + lam, w, phi, X1, T, n_hidden, n_out, lam):
+            if ahead is None:
+                certain = False
+            elif in_residual_space:
+                certain = _screen_rejection(system, system.E.ravel(), mu + lam, w, phi, X1, T, n_hidden, n_out,
+                                            lam, to_step=system.step_of, dual=system.jv_flat)
+            else:
+                certain = _screen_rejection(solver, g, mu + lam, w, phi, X1, T, n_hidden, n_out, lam)
+            if certain:
                 result.n_screened += 1
                 mu *= mu_inc
         first_trial = True
         while mu <= mu_max:
             # J and J^T J (or J J^T) stay the same for every damping value tried in this epoch
             try:
-                if in_residual_space:
+                if ahead is not None and ahead[0] == mu:
+                    step = ahead[1]  # the same factorisation and solve as below at this damping value
+                elif in_residual_space:
                     step = system.step(mu + lam, lam)
-                elif ahead is not None and ahead[0] == mu:
-                    step = ahead[1]  # the same factorisation and solve as solver.solve at this damping value
                 else:
                     step = solver.solve(A_hh, A_ho, D, g, mu + lam)
             except np.linalg.LinAlgError:

@@ -262,7 +262,7 @@ def test_normal_equations_are_the_same_across_sample_chunks(monkeypatch):
 
 def test_screened_rejections_give_the_same_training_bit_for_bit(monkeypatch):
     # a small network with screening switched on for it (by default only large hidden blocks are screened)
-    monkeypatch.setattr(lm_network, "SCREEN_MIN_KH", 0)
+    monkeypatch.setattr(lm_network, "SCREEN_MIN_SIZE", 0)
     X, T = _teacher(120, 3, 6, 2, 31)
     w0 = nguyen_widrow_init(3, 8, 2, 5)
     Xv, Tv = _teacher(30, 3, 6, 2, 32)
@@ -306,3 +306,23 @@ def test_the_screen_declares_a_rejection_only_when_the_step_raises_the_cost():
         assert rejected or not screened
         outcomes.add((rejected, screened))
     assert (True, True) in outcomes and (False, False) in outcomes  # both cases occur on this problem
+
+
+def test_screened_rejections_in_residual_space_give_the_same_training_bit_for_bit(monkeypatch):
+    monkeypatch.setattr(lm_network, "SCREEN_MIN_SIZE", 0)
+    X, T = _teacher(20, 3, 4, 2, 35)
+    T = 0.5 * T + 0.3 * np.random.default_rng(2).uniform(-1.0, 1.0, size=T.shape)  # not exactly learnable
+    w0 = nguyen_widrow_init(3, 15, 2, 8)  # 92 weights, 40 residuals
+    plain = levenberg_marquardt(w0, X, T, 15, max_epochs=40, screen_rejections=False)
+    screened = levenberg_marquardt(w0, X, T, 15, max_epochs=40)
+    assert screened.n_screened >= 5
+    assert np.array_equal(screened.w, plain.w) and screened.train_mse == plain.train_mse
+    assert (screened.mu, screened.n_epochs, screened.stop_reason) == (plain.mu, plain.n_epochs, plain.stop_reason)
+
+
+def test_residual_system_jacobian_products_match_finite_differences():
+    X, T = _teacher(9, 3, 4, 2, 36)
+    w = nguyen_widrow_init(3, 5, 2, 9)
+    system = _ResidualSystem(w, np.hstack([X, np.ones((len(X), 1))]), T, 5, 2)
+    v = np.random.default_rng(1).normal(size=len(w))
+    np.testing.assert_allclose(system.jv(v).ravel(), _numeric_jacobian(w, X, 5, 2) @ v, rtol=1e-6, atol=1e-8)
