@@ -146,7 +146,8 @@ class LMResult:
 
     ``train_mse`` and ``val_mse`` are mean squared errors per residual in normalised output units
     (epoch 0 is the initial point); ``w`` are the weights of the best validation epoch when a
-    validation set was given, otherwise of the last epoch.
+    validation set was given, otherwise of the last epoch. ``n_screened`` counts the damping values
+    found rejected without their own factorisation (see :func:`_screen_rejection`).
     """
 
     w: np.ndarray
