@@ -67,7 +67,10 @@ step is the same factorisation and solve as before, so the training is the same 
 residual-space step is screened the same way (without weight decay). Measured
 on the PVA data at 2000 samples (100 epochs, one BLAS thread, CPU seconds, load about 1): nu = 100
 26.2 s without the screen and 22.0 s with it, nu = 50 6.8 and 6.4 s, and with the 4 inputs of P at
-nu = 150 21.0 and 19.6 s; 94 to 97 of the 100 epochs screened their first value.
+nu = 150 21.0 and 19.6 s; 94 to 97 of the 100 epochs screened their first value. PVA at nu = 150, 40
+epochs: 0.66 s and 0.56 s an epoch (33 screened). The whole PVA size sweep at 2000 samples of
+``testbed identify`` (five sizes, at most 100 epochs) took 101 s before the screen and the cached
+``A_hh`` gather and 83 s after (load about 4.5), with the same NMSE to the last bit.
 
 >>> import numpy as np
 >>> rng = np.random.default_rng(0)
