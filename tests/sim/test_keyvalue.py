@@ -35,3 +35,8 @@ def test_match_methods_option_splits_names():
 def test_set_list_value_keeps_bracketed_name_whole():
     value = coerce_value("learners", "OM-ELM,OMKC(S,D)", ["OM-ELM"], None, "--set")
     assert value == ["OM-ELM", "OMKC(S,D)"]
+
+
+@pytest.mark.parametrize("text", ["[OM-ELM,OMKC(S,D)]", " [OM-ELM, OMKC(S,D)] ", '["OM-ELM", "OMKC(S,D)"]'])
+def test_set_list_value_in_brackets_without_quotes(text):
+    assert coerce_value("learners", text, ["OM-ELM"], None, "--set") == ["OM-ELM", "OMKC(S,D)"]
