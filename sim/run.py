@@ -36,6 +36,7 @@ stream whose values turn non-finite stops the run with a :class:`sim.errors.Simu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
@@ -85,29 +86,43 @@ class Controller(Protocol):
 class _SampleBuffer:
     """A stream's samples so far, in amortised-growth arrays (closed loops read it every tick)."""
 
+    _KEYS = ("t_s", "t_available_s", "value", "truth", "valid")
+
     def __init__(self, name: str):
         self.name = name
         self.n = 0
         self.channels: list[str] = []
         self._arrays: dict[str, np.ndarray] | None = None
+        # the same arrays in _KEYS order, and the newest sample's availability time as a float: a
+        # closed loop appends one or two samples and counts the available ones every tick
+        self._columns: tuple[np.ndarray, ...] = ()
+        self._last_available_s = -np.inf
 
     def append(self, part: StreamData) -> None:
         m = len(part)
         if self._arrays is None:
             self.channels = list(part.channels)
             self._arrays = {k: np.empty((max(16, 2 * m),) + getattr(part, k).shape[1:], getattr(part, k).dtype)
-                            for k in ("t_s", "t_available_s", "value", "truth", "valid")}
+                            for k in self._KEYS}
+            self._columns = tuple(self._arrays.values())
         if m == 0:
             return
-        if self.n + m > self._arrays["t_s"].shape[0]:
-            cap = max(2 * self._arrays["t_s"].shape[0], self.n + m)
+        n = self.n
+        if n + m > self._columns[0].shape[0]:
+            cap = max(2 * self._columns[0].shape[0], n + m)
             for k, arr in self._arrays.items():
                 grown = np.empty((cap,) + arr.shape[1:], arr.dtype)
-                grown[:self.n] = arr[:self.n]
+                grown[:n] = arr[:n]
                 self._arrays[k] = grown
-        for k in self._arrays:
-            self._arrays[k][self.n:self.n + m] = getattr(part, k)
-        self.n += m
+            self._columns = tuple(self._arrays.values())
+        t_s, t_available_s, value, truth, valid = self._columns
+        t_s[n:n + m] = part.t_s
+        t_available_s[n:n + m] = part.t_available_s
+        value[n:n + m] = part.value
+        truth[n:n + m] = part.truth
+        valid[n:n + m] = part.valid
+        self.n = n + m
+        self._last_available_s = float(t_available_s[n + m - 1])
 
     def view(self, n: int | None = None) -> StreamData:
         n = self.n if n is None else n
@@ -119,9 +134,20 @@ class _SampleBuffer:
                           a["valid"][:n], list(self.channels))
 
     def count_available(self, now_s: float) -> int:
-        if self._arrays is None:
+        if self._arrays is None or self.n == 0:
             return 0
-        return int(np.searchsorted(self._arrays["t_available_s"][:self.n], now_s + TIME_TOLERANCE_S, side="right"))
+        # availability times only grow (instants k / rate plus a fixed delay): when the newest sample
+        # has arrived, all have
+        if self._last_available_s <= now_s + TIME_TOLERANCE_S:
+            return self.n
+        return int(np.searchsorted(self._columns[1][:self.n], now_s + TIME_TOLERANCE_S, side="right"))
+
+    def value_at(self, i: int) -> np.ndarray:
+        """The value of sample ``i`` (a view)."""
+        return self._columns[2][i]
+
+    def time_at(self, i: int) -> float:
+        return float(self._columns[0][i])
 
 
 class Observations:
@@ -164,7 +190,7 @@ class Observations:
         """The newest available value of stream ``name`` (a copy), or ``None`` before its first sample."""
         self._check(name)
         n = self._counts[name]
-        return None if n == 0 else self._buffers[name].view(n).value[n - 1].copy()
+        return None if n == 0 else self._buffers[name].value_at(n - 1).copy()
 
     def events(self, name: str) -> list:
         """The events of an event stream (``sound``: note on/off) that have arrived by now, oldest first."""
@@ -179,7 +205,7 @@ class Observations:
         """Measurement time of the newest available sample of ``name`` (NaN before the first)."""
         self._check(name)
         n = self._counts[name]
-        return float("nan") if n == 0 else float(self._buffers[name].view(n).t_s[n - 1])
+        return float("nan") if n == 0 else self._buffers[name].time_at(n - 1)
 
 
 @dataclass
@@ -247,9 +273,15 @@ class Run:
         self._rollout = None
         self.done = False
         nm = self.model.nmocap
+        self._action_fields = tuple((name, shape, math.prod(shape)) for name, shape in (
+            ("ctrl", (self.model.nu,)), ("mocap_pos", (nm, 3)), ("mocap_quat", (nm, 4)),
+            ("xfrc_applied", (self.model.nbody, 6))))
+        self._aranges: dict[int, np.ndarray] = {}
+        self._warning_counts = b""
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
         if nm:
             self._control_spec |= int(mujoco.mjtState.mjSTATE_MOCAP_POS) | int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+        self._control_spec_no_xfrc = self._control_spec & ~int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 
     def _make_sensor(self, factory, spec: StreamSpec, rng: np.random.Generator) -> Sensor:
         sensor = factory(spec, self.scene, rng) if factory is not None else None
@@ -262,7 +294,7 @@ class Run:
         return self._step * self.dt_s
 
     def _steps_until(self, t_s: float) -> int:
-        return int(np.ceil(t_s / self.dt_s - 1e-6))
+        return math.ceil(t_s / self.dt_s - 1e-6)
 
     # -- stepping --------------------------------------------------------------------------------
     def advance(self, until_s: float, controller: Controller | None = None, *,
@@ -289,11 +321,11 @@ class Run:
         while self._step < target and not self.done:
             end = min(target, self._step + self.chunk_steps)
             if controller is not None:
-                k = self._ticks[id(controller)]
+                k = self._ticks[key]
                 tick_step = self._steps_until(k / rate)
                 if tick_step <= self._step:
                     self._apply(controller.act(self.now_s, self.observations()))
-                    self._ticks[id(controller)] = k + 1
+                    self._ticks[key] = k + 1
                     if self.done:
                         break
                     tick_step = self._steps_until((k + 1) / rate)
@@ -314,19 +346,16 @@ class Run:
         if not isinstance(action, Action):
             action = Action(ctrl=np.asarray(action, dtype=float))
         d = self.data
-        for name, target, shape in (("ctrl", d.ctrl, (self.model.nu,)),
-                                    ("mocap_pos", d.mocap_pos, (self.model.nmocap, 3)),
-                                    ("mocap_quat", d.mocap_quat, (self.model.nmocap, 4)),
-                                    ("xfrc_applied", d.xfrc_applied, (self.model.nbody, 6))):
+        for name, shape, size in self._action_fields:
             value = getattr(action, name)
             if value is None:
                 continue
             value = np.asarray(value, dtype=float)
-            if value.size != int(np.prod(shape)):
+            if value.size != size:
                 raise ValueError(f"controller action {name} has shape {value.shape}, expected {shape}")
-            if not np.all(np.isfinite(value)):
+            if not (math.isfinite(np.add.reduce(value, axis=None)) or np.isfinite(value).all()):
                 raise ValueError(f"controller action {name} is not finite at t = {self.now_s:.4f} s: {value}")
-            target[...] = value.reshape(shape)
+            getattr(d, name)[...] = value.reshape(shape)
         self.done = bool(action.done)
 
     def _controls(self, t: np.ndarray, commands, applied_wrench, xfrc: bool = True) -> np.ndarray:
@@ -353,18 +382,23 @@ class Run:
 
     def _roll(self, n: int, commands, applied_wrench) -> None:
         model = self.model
-        t = (self._step + np.arange(n)) * self.dt_s
+        steps = self._aranges.get(n)
+        if steps is None:
+            steps = self._aranges[n] = np.arange(n)
+        t = (self._step + steps) * self.dt_s
         # without applied wrenches the rollout's own zero xfrc_applied is the same physics, and each step
         # sets (and copies) nbody x 6 fewer numbers
         xfrc = applied_wrench is not None or bool(self.data.xfrc_applied.any())
         controls = self._controls(t, commands, applied_wrench, xfrc)
-        spec = self._control_spec if xfrc else self._control_spec & ~int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+        spec = self._control_spec if xfrc else self._control_spec_no_xfrc
         # row 0: the state the chunk starts from; rows 1..n: the states the steps reach (written in
         # place, so the states each step started from are a view, not a stacked copy)
         track = np.empty((n + 1, self._state.shape[0]))
         track[0] = self._state
         if n < self.python_steps_below:
-            sensordata = self._step_python(controls, spec, track[1:])
+            # held controls are the data's own: setting them before each step would change nothing
+            held = commands is None and applied_wrench is None
+            sensordata = self._step_python(controls, spec, track[1:], set_controls=not held)
         else:
             sensordata = np.empty((n, model.nsensordata))
             if self._rollout is None:
@@ -374,14 +408,15 @@ class Run:
                                   state=track[1:][None], sensordata=sensordata[None])
         states, pre = track[1:], track[:-1]
         nq, nv = model.nq, model.nv
-        qacc = np.diff(track[:, 1 + nq:1 + nq + nv], axis=0) / self.dt_s
+        qacc = (track[1:, 1 + nq:1 + nq + nv] - track[:-1, 1 + nq:1 + nq + nv]) / self.dt_s
         self._check_physics(t, states)
         chunk = PhysicsChunk(model, t, float((self._step + n) * self.dt_s), pre, sensordata,
                              controls[:, :model.nu], qacc)
+        buffers = self._buffers
         for name, sensor in self.sensors.items():
             part = sensor.sample(chunk)
             self._check_stream(part)
-            self._buffers[name].append(part)
+            buffers[name].append(part)
         if self.keep_trace:
             for key, value in (("t", t), ("qpos", chunk.qpos), ("qvel", chunk.qvel), ("qacc", qacc),
                                ("ctrl", np.array(controls[:, :model.nu])), ("sensordata", sensordata)):
@@ -392,16 +427,19 @@ class Run:
         self._warmstart = self.data.qacc_warmstart.copy()
         self._step += n
 
-    def _step_python(self, controls: np.ndarray, spec: int, states: np.ndarray) -> np.ndarray:
+    def _step_python(self, controls: np.ndarray, spec: int, states: np.ndarray,
+                     set_controls: bool = True) -> np.ndarray:
         """What the rollout computes for these controls, stepped one ``mj_step`` at a time: the states
-        are written into ``states`` (n, nstate); the sensor data are returned."""
+        are written into ``states`` (n, nstate); the sensor data are returned. ``set_controls=False``:
+        the data already hold the controls (every row equals them)."""
         m, d = self.model, self.data
         n = controls.shape[0]
         mujoco.mj_setState(m, d, self._state, _STATE)
         d.qacc_warmstart[:] = self._warmstart
         sensordata = np.empty((n, m.nsensordata))
         for i in range(n):
-            mujoco.mj_setState(m, d, controls[i], spec)
+            if set_controls:
+                mujoco.mj_setState(m, d, controls[i], spec)
             mujoco.mj_step(m, d)
             mujoco.mj_getState(m, d, states[i], _STATE)
             sensordata[i] = d.sensordata
@@ -409,16 +447,24 @@ class Run:
 
     # -- checks ----------------------------------------------------------------------------------
     def _check_physics(self, t: np.ndarray, states: np.ndarray) -> None:
-        warnings = mujoco_warnings(self.data)
-        new = {k: v for k, v in warnings.items() if v > self._warned.get(k, 0)}
-        self._warned.update(warnings)
+        # the counts are compared as bytes first: a chunk without a new warning costs one copy
+        number = getattr(self.data.warning, "number", None)
+        counts = None if number is None else number.tobytes()
+        if counts is None or counts != self._warning_counts:
+            self._warning_counts = counts
+            warnings = mujoco_warnings(self.data)
+            new = {k: v for k, v in warnings.items() if v > self._warned.get(k, 0)}
+            self._warned.update(warnings)
+        else:
+            new = {}
         if not self.check_stability:
             return
         nq, nv = self.model.nq, self.model.nv
         q = states[:, 1:1 + nq]
         v = states[:, 1 + nq:1 + nq + nv]
         # one reduction each in the common case; NaN fails both comparisons
-        if nv == 0 or (np.isfinite(q.sum()) and np.abs(v).max() <= self.max_joint_speed):
+        if nv == 0 or (math.isfinite(q.sum()) and -self.max_joint_speed <= v.min() and
+                       v.max() <= self.max_joint_speed):
             if new:
                 self._raise_warnings(t, new)
             return
@@ -446,7 +492,8 @@ class Run:
         if len(part) == 0 or not self.check_stability:
             return
         value = np.asarray(part.value)
-        if value.dtype.kind != "f" or np.isfinite(value).all():
+        # a finite sum has no NaN or infinity in it (one reduction; an overflowing sum checks in full)
+        if value.dtype.kind != "f" or math.isfinite(np.add.reduce(value, axis=None)) or np.isfinite(value).all():
             return
         valid = np.asarray(part.valid, dtype=bool)
         finite = np.isfinite(value.reshape(len(part), -1)).all(axis=1)

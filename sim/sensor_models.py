@@ -170,17 +170,23 @@ class TactileCellStream:
         """Readings (T, cells) of the forces ``force_n`` (T, cells): bit for bit ``read`` of each in turn
         (the noise is drawn in the same order), with only the play operator stepped sample by sample."""
         x = np.asarray(force_n, dtype=np.float64) * self.gain
-        played = np.empty_like(x)
         state = self.state
-        for k in range(x.shape[0]):
-            state = np.minimum(np.maximum(state, x[k] - self.half_width_n), x[k] + self.half_width_n)
-            played[k] = state
+        if x.shape[0] == 1:
+            # one scan (a closed loop's tick): the played state is the series
+            state = np.minimum(np.maximum(state, x[0] - self.half_width_n), x[0] + self.half_width_n)
+            played = state[None]
+        else:
+            played = np.empty_like(x)
+            for k in range(x.shape[0]):
+                state = np.minimum(np.maximum(state, x[k] - self.half_width_n), x[k] + self.half_width_n)
+                played[k] = state
         self.state = state
         y = played + self.rng.standard_normal(x.shape) * self.model.noise_std_n
         y = np.minimum(np.maximum(y, 0.0), self.full_scale_n)
         if self._quantised:
-            y = np.round(y / self.quantum_n) * self.quantum_n
-        y[:, self.dead] = 0.0
+            y = (y / self.quantum_n).round() * self.quantum_n
+        if self._any_dead:
+            y[:, self.dead] = 0.0
         return y
 
     @property
@@ -189,6 +195,14 @@ class TactileCellStream:
         if flag is None:
             flag = self._quantised_flag = bool(np.any(self.quantum_n > 0))
         return flag
+
+    @property
+    def _any_dead(self) -> bool:
+        # read each sample: a pad without dead cells skips the masked write (the mask is drawn once)
+        flag = getattr(self, "_dead_flag", None)
+        if flag is None or flag[0] is not self.dead:
+            flag = self._dead_flag = (self.dead, bool(np.any(self.dead)))
+        return flag[1]
 
     def read(self, force_n: np.ndarray) -> np.ndarray:
         """One reading (cells) in N of the true forces ``force_n`` (cells)."""

@@ -180,10 +180,11 @@ class CorruptionState:
             out = np.clip(out, saturation[0], saturation[1])
         if quantum_any:
             if quantum_all:
-                out = np.round(out / quantum_div) * quantum_div
+                out = (out / quantum_div).round() * quantum_div
             else:
-                out = np.where(quantum_on, np.round(out / quantum_div) * quantum_div, out)
-        valid = np.ones(n, dtype=bool)
+                out = np.where(quantum_on, (out / quantum_div).round() * quantum_div, out)
+        valid = np.empty(n, dtype=bool)
+        valid.fill(True)
         if dropout_prob > 0:
             valid = self._dropout_rng.random(n) >= dropout_prob
             if self._last is None:

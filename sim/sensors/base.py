@@ -12,6 +12,7 @@ one long chunk.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -42,6 +43,14 @@ class PhysicsChunk:
     @property
     def n(self) -> int:
         return int(self.t_s.shape[0])
+
+    @property
+    def t_list(self) -> list[float]:
+        """``t_s`` as a list of floats (computed once: every sensor of a short chunk searches it)."""
+        times = self.__dict__.get("_t_list")
+        if times is None:
+            times = self.__dict__["_t_list"] = self.t_s.tolist()
+        return times
 
     @property
     def qpos(self) -> np.ndarray:
@@ -101,6 +110,30 @@ class Sensor:
         k1 = math.ceil(chunk.t_end_s * rate - eps)
         self._next_k = max(k0, k1)
         return np.arange(k0, k1, dtype=np.int64) / rate
+
+    #: at most this many instants in a chunk of at most this many steps are placed from Python (a
+    #: closed loop's ticks: a few numpy calls per chunk cost more than the search itself)
+    _FEW = 8
+
+    def instants_and_rows(self, chunk: PhysicsChunk) -> tuple[np.ndarray, np.ndarray]:
+        """``instants(chunk)`` and ``step_index(chunk, instants)`` together, bit for bit; a short chunk
+        is placed with Python floats (the same IEEE divisions, sums and comparisons)."""
+        if type(self).instants is not Sensor.instants:
+            instants = self.instants(chunk)
+            return instants, self.step_index(chunk, instants)
+        rate = self.spec.rate_hz
+        eps = TIME_TOLERANCE_S * rate
+        k0 = math.ceil(chunk.t_s[0] * rate - eps) if self._next_k is None else self._next_k
+        k1 = math.ceil(chunk.t_end_s * rate - eps)
+        self._next_k = max(k0, k1)
+        n = chunk.n
+        if k1 - k0 > self._FEW or n > self._FEW:
+            instants = np.arange(k0, k1, dtype=np.int64) / rate
+            return instants, self.step_index(chunk, instants)
+        times = chunk.t_list
+        values = [k / rate for k in range(k0, k1)]
+        rows = [min(max(bisect_right(times, v + TIME_TOLERANCE_S) - 1, 0), n - 1) for v in values]
+        return np.array(values, dtype=np.float64), np.array(rows, dtype=np.int64)
 
     @staticmethod
     def step_index(chunk: PhysicsChunk, instants: np.ndarray) -> np.ndarray:

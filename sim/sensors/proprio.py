@@ -45,11 +45,16 @@ class ProprioSensor(Sensor):
             self.channels += [f"effort_{j}" for j in joints[:len(self.effort_idx)]]
         self._history = np.empty((0, len(joints)))
         self.dt_s = float(scene.model.opt.timestep)
+        # columns of a physics state row (time, qpos, qvel, ...) that the sample reads
+        nq = scene.model.nq
+        self._enc_cols = 1 + self.enc_qpos_idx
+        self._enc_vel_cols = 1 + nq + self.enc_dof_idx
+        self._truth_cols = np.concatenate([1 + self.qpos_idx, 1 + nq + self.dof_idx])
+        self._width = 3 * len(joints) + (0 if self.effort_idx is None else len(self.effort_idx))
 
     def sample(self, chunk: PhysicsChunk) -> "StreamData":  # noqa: F821
-        instants = self.instants(chunk)
-        idx = self.step_index(chunk, instants)
-        q_sensed = chunk.qpos[:, self.enc_qpos_idx]
+        instants, idx = self.instants_and_rows(chunk)
+        q_sensed = chunk.state[:, self._enc_cols]
         # the encoder is read (and quantised, noisy) at the DSP rate, before differentiation; every step
         # is corrupted (drift, noise and held values run per step) but only the sampled steps' DSP
         # outputs are evaluated: the zero-order hold reads nothing else
@@ -60,18 +65,26 @@ class ProprioSensor(Sensor):
             qd, qdd = self._differences(full, k + idx)
             # the differences of the next chunk reach 2 windows back
             self._history = full[-(2 * self.window + 1):]
-            value = np.hstack([q_enc[idx], qd, qdd])
-        else:
-            value = np.hstack([q_enc[idx], chunk.qvel[idx][:, self.enc_dof_idx], chunk.qacc[idx][:, self.enc_dof_idx]])
+        # value and truth are filled in place, block by block: [q, qd, qdd(, effort)]
+        m, nj = len(idx), len(self.joints)
+        value = np.empty((m, self._width))
+        truth = np.empty((m, self._width))
         rows = chunk.state[idx]
-        nq = self.model.nq
-        truth = np.hstack([rows[:, 1 + self.qpos_idx], rows[:, 1 + nq + self.dof_idx],
-                           chunk.qacc[idx][:, self.dof_idx]])
+        qacc = chunk.qacc[idx]
+        value[:, :nj] = q_enc[idx]
+        if self.derivatives == "numerical":
+            value[:, nj:2 * nj] = qd
+            value[:, 2 * nj:3 * nj] = qdd
+        else:
+            value[:, nj:2 * nj] = rows[:, self._enc_vel_cols]
+            value[:, 2 * nj:3 * nj] = qacc[:, self.enc_dof_idx]
+        truth[:, :2 * nj] = rows[:, self._truth_cols]
+        truth[:, 2 * nj:3 * nj] = qacc[:, self.dof_idx]
         if self.effort_idx is not None:
-            effort = chunk.sensordata[idx][:, self.effort_idx]
-            value = np.hstack([value, effort])
-            truth = np.hstack([truth, effort])
-        return self.stream_data(instants, value, truth, np.ones(len(instants), dtype=bool))
+            value[:, 3 * nj:] = truth[:, 3 * nj:] = chunk.sensordata[idx][:, self.effort_idx]
+        valid = np.empty(m, dtype=bool)
+        valid.fill(True)
+        return self.stream_data(instants, value, truth, valid)
 
     def _differences(self, x: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First and second backward differences of ``x`` at ``rows``, as

@@ -50,8 +50,7 @@ class TactileSensor(Sensor):
         return (self.shape[0],) + tuple(self.reader.centres_m.shape[1:3])
 
     def sample(self, chunk: PhysicsChunk):
-        instants = self.instants(chunk)
-        self.last_rows = self.step_index(chunk, instants)
+        instants, self.last_rows = self.instants_and_rows(chunk)
         raw = self.reader.taxels_from_sensordata(chunk.sensordata[self.last_rows])
         spread = raw @ self.reader._kernel_t
         truth = spread.reshape((len(instants), self.shape[0]) + tuple(self.reader.centres_m.shape[1:3]))

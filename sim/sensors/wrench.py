@@ -30,8 +30,7 @@ class WrenchSensor(Sensor):
         self._columns = slice(int(self.idx[0]), int(self.idx[0]) + len(self.idx)) if adjacent else self.idx
 
     def sample(self, chunk: PhysicsChunk):
-        instants = self.instants(chunk)
-        rows = self.step_index(chunk, instants)
+        instants, rows = self.instants_and_rows(chunk)
         truth = chunk.sensordata[rows, self._columns] if isinstance(self._columns, slice) else \
             chunk.sensordata[rows][:, self._columns]
         value, valid = self.corruption.apply(truth, instants)
