@@ -810,13 +810,21 @@ class GraspController:
     def pad_force(self, tactile_n: np.ndarray) -> np.ndarray:
         """Per-pad load (4,) N: the sum of the cells above their touch threshold (noise stays out)."""
         t = np.asarray(tactile_n).reshape(len(PADS), -1)
-        return np.where(t > self.plan.cell_touch_n.reshape(len(PADS), -1), t, 0.0).sum(axis=1)
+        return np.add.reduce(np.where(t > self.plan.cell_touch_n.reshape(len(PADS), -1), t, 0.0), axis=1)
 
     def _squeeze(self, obs: HandObservation) -> None:
         sq = ~np.isnan(self.contact_q)
+        n_squeezing = np.count_nonzero(sq)
+        if n_squeezing == 0:
+            return
         force = self.grip_force_n * OPPOSITION
         tau_dist = np.clip(force * DIST_LEVER_M, 0.0, MAX_DIST_TORQUE_NM)
         tau_flex = np.clip(force * GRIP_LEVER_M, 0.0, MAX_GRIP_TORQUE_NM)
+        if n_squeezing == len(sq):
+            # every finger squeezes (the lift and the hold): the same sums without the masks
+            self.flex_target[:] = obs.flex_pos_rad + tau_flex / self.plan.flex_kp_nm_per_rad
+            self.dist_target[:] = obs.dist_pos_rad + tau_dist / self.plan.dist_kp_nm_per_rad
+            return
         self.flex_target[sq] = obs.flex_pos_rad[sq] + tau_flex[sq] / self.plan.flex_kp_nm_per_rad[sq]
         self.dist_target[sq] = obs.dist_pos_rad[sq] + tau_dist[sq] / self.plan.dist_kp_nm_per_rad[sq]
 

@@ -54,7 +54,8 @@ __all__ = ["Run", "Action", "Controller", "Observations", "RunResult", "MAX_JOIN
 #: joint speed (rad/s or m/s) above which a run counts as exploded: far beyond any robot in the testbed
 MAX_JOINT_SPEED = 1.0e3
 
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+# an int: the bindings convert an enum argument on every call, and a short chunk makes several
+_STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 
 
 @dataclass
@@ -388,7 +389,7 @@ class Run:
         t = (self._step + steps) * self.dt_s
         # without applied wrenches the rollout's own zero xfrc_applied is the same physics, and each step
         # sets (and copies) nbody x 6 fewer numbers
-        xfrc = applied_wrench is not None or bool(self.data.xfrc_applied.any())
+        xfrc = applied_wrench is not None or bool(np.count_nonzero(self.data.xfrc_applied))
         controls = self._controls(t, commands, applied_wrench, xfrc)
         spec = self._control_spec if xfrc else self._control_spec_no_xfrc
         # row 0: the state the chunk starts from; rows 1..n: the states the steps reach (written in
@@ -462,9 +463,11 @@ class Run:
         nq, nv = self.model.nq, self.model.nv
         q = states[:, 1:1 + nq]
         v = states[:, 1 + nq:1 + nq + nv]
-        # one reduction each in the common case; NaN fails both comparisons
-        if nv == 0 or (math.isfinite(q.sum()) and -self.max_joint_speed <= v.min() and
-                       v.max() <= self.max_joint_speed):
+        # one reduction each in the common case (the ufuncs themselves: the methods wrap them in Python);
+        # NaN fails every comparison
+        if nv == 0 or (math.isfinite(np.add.reduce(q, axis=None)) and
+                       -self.max_joint_speed <= np.minimum.reduce(v, axis=None) and
+                       np.maximum.reduce(v, axis=None) <= self.max_joint_speed):
             if new:
                 self._raise_warnings(t, new)
             return

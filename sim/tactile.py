@@ -135,7 +135,7 @@ class TactileReader:
 
     def taxels_from_sensordata(self, sensordata: np.ndarray) -> np.ndarray:
         """Rigid per-taxel normal force (..., 4, 24) in N from sensordata rows (..., nsensordata)."""
-        return np.asarray(sensordata)[..., self.normal_idx].sum(axis=-1)
+        return np.add.reduce(np.asarray(sensordata)[..., self.normal_idx], axis=-1)
 
     def read_raw(self, data: mujoco.MjData) -> np.ndarray:
         """Rigid per-taxel normal force (4, 3, 8) in N, before the skin spread."""

@@ -81,7 +81,7 @@ class ProprioSensor(Sensor):
         truth[:, :2 * nj] = rows[:, self._truth_cols]
         truth[:, 2 * nj:3 * nj] = qacc[:, self.dof_idx]
         if self.effort_idx is not None:
-            value[:, 3 * nj:] = truth[:, 3 * nj:] = chunk.sensordata[idx][:, self.effort_idx]
+            value[:, 3 * nj:] = truth[:, 3 * nj:] = chunk.sensordata[idx[:, None], self.effort_idx]
         valid = np.empty(m, dtype=bool)
         valid.fill(True)
         return self.stream_data(instants, value, truth, valid)

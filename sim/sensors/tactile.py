@@ -51,7 +51,11 @@ class TactileSensor(Sensor):
 
     def sample(self, chunk: PhysicsChunk):
         instants, self.last_rows = self.instants_and_rows(chunk)
-        raw = self.reader.taxels_from_sensordata(chunk.sensordata[self.last_rows])
+        if len(self.last_rows) == 1:
+            # one scan: its row is read in place (copying the whole sensordata row costs more than the taxels)
+            raw = self.reader.taxels_from_sensordata(chunk.sensordata[int(self.last_rows[0])])[None]
+        else:
+            raw = self.reader.taxels_from_sensordata(chunk.sensordata[self.last_rows])
         spread = raw @ self.reader._kernel_t
         truth = spread.reshape((len(instants), self.shape[0]) + tuple(self.reader.centres_m.shape[1:3]))
         if self.cells is None:
@@ -59,7 +63,9 @@ class TactileSensor(Sensor):
             return self.stream_data(instants, value, np.asarray(truth), valid)
         reading = self.cells.read_series(truth)
         if self._plain:
-            return self.stream_data(instants, reading, np.asarray(truth), np.ones(len(instants), dtype=bool))
+            valid = np.empty(len(instants), dtype=bool)
+            valid.fill(True)
+            return self.stream_data(instants, reading, np.asarray(truth), valid)
         value, valid = self.corruption.apply(reading, instants)
         return self.stream_data(instants, value, np.asarray(truth), valid)
 
