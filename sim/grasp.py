@@ -602,8 +602,12 @@ class _Pausable:
     def _frames_of(self, chunk, sample) -> StreamData:
         instants = super().instants(chunk)
         if not len(instants) or not self.active:
-            empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
-            return self.stream_data(instants[:0], empty, empty.copy(), np.zeros(0, dtype=bool))
+            # most chunks are control ticks without a frame: one set of empty arrays serves them all
+            empties = self.__dict__.get("_empties")
+            if empties is None:
+                empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
+                empties = self._empties = (empty, empty.copy(), np.zeros(0, dtype=bool))
+            return self.stream_data(instants[:0], *empties)
         self._given = instants
         try:
             return sample(chunk)

@@ -109,6 +109,8 @@ class Sensor:
         k0 = math.ceil(chunk.t_s[0] * rate - eps) if self._next_k is None else self._next_k
         k1 = math.ceil(chunk.t_end_s * rate - eps)
         self._next_k = max(k0, k1)
+        if k1 <= k0:
+            return np.empty(0)   # no instant in this chunk (a slow stream between a closed loop's ticks)
         return np.arange(k0, k1, dtype=np.int64) / rate
 
     #: at most this many instants in a chunk of at most this many steps are placed from Python (a
