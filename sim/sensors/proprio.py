@@ -50,7 +50,6 @@ class ProprioSensor(Sensor):
         self._enc_cols = 1 + self.enc_qpos_idx
         self._enc_vel_cols = 1 + nq + self.enc_dof_idx
         self._truth_cols = np.concatenate([1 + self.qpos_idx, 1 + nq + self.dof_idx])
-        self._width = 3 * len(joints) + (0 if self.effort_idx is None else len(self.effort_idx))
 
     def sample(self, chunk: PhysicsChunk) -> "StreamData":  # noqa: F821
         instants, idx = self.instants_and_rows(chunk)
@@ -65,23 +64,25 @@ class ProprioSensor(Sensor):
             qd, qdd = self._differences(full, k + idx)
             # the differences of the next chunk reach 2 windows back
             self._history = full[-(2 * self.window + 1):]
-        # value and truth are filled in place, block by block: [q, qd, qdd(, effort)]
-        m, nj = len(idx), len(self.joints)
-        value = np.empty((m, self._width))
-        truth = np.empty((m, self._width))
+        # value and truth are filled in place, block by block: [q, qd, qdd(, effort)], the value's of the
+        # encoders (ne of them), the truth's of the joints (nj; the link side of elastic transmissions)
+        m, ne, nj = len(idx), len(self.enc_qpos_idx), len(self.joints)
+        n_effort = 0 if self.effort_idx is None else len(self.effort_idx)
+        value = np.empty((m, 3 * ne + n_effort))
+        truth = np.empty((m, 3 * nj + n_effort))
         rows = chunk.state[idx]
         qacc = chunk.qacc[idx]
-        value[:, :nj] = q_enc[idx]
+        value[:, :ne] = q_enc[idx]
         if self.derivatives == "numerical":
-            value[:, nj:2 * nj] = qd
-            value[:, 2 * nj:3 * nj] = qdd
+            value[:, ne:2 * ne] = qd
+            value[:, 2 * ne:3 * ne] = qdd
         else:
-            value[:, nj:2 * nj] = rows[:, self._enc_vel_cols]
-            value[:, 2 * nj:3 * nj] = qacc[:, self.enc_dof_idx]
+            value[:, ne:2 * ne] = rows[:, self._enc_vel_cols]
+            value[:, 2 * ne:3 * ne] = qacc[:, self.enc_dof_idx]
         truth[:, :2 * nj] = rows[:, self._truth_cols]
         truth[:, 2 * nj:3 * nj] = qacc[:, self.dof_idx]
-        if self.effort_idx is not None:
-            value[:, 3 * nj:] = truth[:, 3 * nj:] = chunk.sensordata[idx[:, None], self.effort_idx]
+        if n_effort:
+            value[:, 3 * ne:] = truth[:, 3 * nj:] = chunk.sensordata[idx[:, None], self.effort_idx]
         valid = np.empty(m, dtype=bool)
         valid.fill(True)
         return self.stream_data(instants, value, truth, valid)
