@@ -8,17 +8,19 @@ would exceed ``n_hidden`` = L it switches, as Section 3.4 describes, to the L x 
 (Sherman-Morrison, O(L^2) per sample) from then on; the stored samples are dropped, so the cost per
 sample stops growing.
 
-The random hidden layer (``hidden_layer="random"``, default) draws L neurons ``G(a_k, b_k, x)`` from a
-continuous distribution chosen so that ``h(x) . h(x')`` approximates the cue's kernel everywhere
-(:mod:`learners.random_features`: random Fourier features for RBF, the same on an explicit chi-square map
-for the exponential chi-square kernel). The switch therefore changes the classifier only by that Monte Carlo
-approximation (of order ``1/sqrt(L)``), and a sample unlike any seen before still has a hidden output of
-unit length, so the recursive least-squares update can learn it. ``hidden_layer="nystroem"`` (and any
-kernel without a known map) uses L neurons ``k(x, a_k)`` centred on L stored samples drawn at random,
-whitened by ``K_AA^(-1/2)``: ``h(x) . h(x')`` is then the Nystroem approximation of ``k(x, x')``, exact on
-the span of the centres but near zero for a sample far from all of them, whose class the primal then
-cannot learn (a stream of grasps, each unlike the last, shows it). The first primal inverse is computed
-once, at the switch, from the stored samples.
+The primal's hidden layer has two forms. ``hidden_layer="nystroem"`` (default): L neurons
+``G(a_k, x) = k(x, a_k)`` centred on L stored samples drawn at random, whitened by ``K_AA^(-1/2)``, so
+that ``h(x) . h(x')`` is the Nystroem approximation of ``k(x, x')``: exact on the span of the centres,
+so the switch keeps the dual's classifier there; a sample far from every centre has ``h(x)`` near 0 and
+its class cannot be learned (a stream of grasps each unlike the last shows it). Predictions use
+``k(x, A) (T B)`` (T the whitening), so only learning pays the L x L product. ``hidden_layer="random"``
+draws L neurons from a continuous distribution whose inner products approximate the kernel everywhere
+(:mod:`learners.random_features`: random Fourier features for RBF, the same on an explicit chi-square
+map for the exponential chi-square kernel): every sample keeps a unit-length ``h(x)`` and stays
+learnable, but the Monte Carlo error of order ``1/sqrt(L)`` is large beside narrow kernels (on the
+bottles' taxel cues, RBF widths of 1/120: test accuracy 0.65 against the dual's 0.97 on a stride-4
+stream). A kernel without a known random map uses the Nystroem layer. The first primal inverse is
+computed once, at the switch, from the stored samples.
 
 Targets: ``coding="pm1"`` (default) codes a sample of class m as +1 on output m and -1 elsewhere, the
 usual ELM classification coding; ``"binary"`` uses the {0, 1} one-hot of Section 3 (``y in {0, 1}^M``).
@@ -69,12 +71,13 @@ class KernelELM:
     n_hidden: L, the number of random hidden neurons of the primal solution; the switch from the
         s x s dual to the L x L primal happens when the (L+1)-th sample is added. ``None`` never switches.
     rng: generator that draws the hidden neurons at the switch.
-    hidden_layer: ``"random"`` (neurons drawn so that ``h . h'`` approximates the kernel everywhere; the
-        Nystroem layer for a kernel with no known map) or ``"nystroem"`` (centred on stored samples).
+    hidden_layer: ``"nystroem"`` (centred on stored samples, exact on their span) or ``"random"`` (neurons
+        drawn so that ``h . h'`` approximates the kernel everywhere; the Nystroem layer for a kernel with
+        no known map).
     """
 
     def __init__(self, kernel: Kernel, dim: int, C: float = 10.0, n_hidden: int | None = 300,
-                 rng: np.random.Generator | int = 0, coding: str = "pm1", hidden_layer: str = "random"):
+                 rng: np.random.Generator | int = 0, coding: str = "pm1", hidden_layer: str = "nystroem"):
         if not np.isfinite(C) or C <= 0:
             raise ValueError(f"KernelELM: C must be a positive finite number, got {C!r}")
         if n_hidden is not None and int(n_hidden) < 1:
@@ -105,6 +108,7 @@ class KernelELM:
         # T), P = (I/C + H^T H)^-1, beta
         self.feature_map: FeatureMap | None = None
         self.T: np.ndarray | None = None
+        self._t_beta: np.ndarray | None = None  # T B of the Nystroem primal, computed when first needed
         self.P: np.ndarray | None = None
         self.beta: np.ndarray | None = None
         self.h_sum: np.ndarray | None = None  # sum of h(x_i) over learned samples, for new classes
@@ -127,6 +131,7 @@ class KernelELM:
             self._alpha = np.hstack([self._alpha, a_col])
         else:
             self.beta = np.hstack([self.beta, (self._neg * (self.P @ self.h_sum))[:, None]])
+            self._t_beta = None
 
     # -- prediction --------------------------------------------------------------------------
     def hidden(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
@@ -164,7 +169,9 @@ class KernelELM:
         if row is not None:
             if self.mode == "dual":
                 return row @ self._alpha[:self.store.n] if self.store.n else np.zeros(self.n_outputs)
-            return self.hidden(x, row) @ self.beta
+            if self.feature_map is None:
+                return row @ self._row_beta()  # k(x, A) T B: no L x L product per prediction
+            return row @ self.beta
         key = (x.tobytes(), self.n_samples, self.n_outputs)
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
@@ -172,9 +179,15 @@ class KernelELM:
             s = self.store.n
             out = self.store.row(x) @ self._alpha[:s] if s else np.zeros(self.n_outputs)
         else:
-            out = self.hidden(x) @ self.beta
+            out = self.hidden(x) @ self.beta if self.feature_map is not None else self.store.row(x) @ self._row_beta()
         self._memo = (key, out)
         return out
+
+    def _row_beta(self) -> np.ndarray:
+        """``T B``: the Nystroem primal's output weights on the kernel row ``k(x, A)`` (kept until B changes)."""
+        if self._t_beta is None:
+            self._t_beta = self.T @ self.beta
+        return self._t_beta
 
     # -- learning ----------------------------------------------------------------------------
     def target(self, index: int) -> np.ndarray:
@@ -304,6 +317,7 @@ class KernelELM:
         residual = target - h @ self.beta
         rank1_update_symmetric(self.P, Ph, -1.0 / denom)
         self.beta += np.outer(Ph / denom, residual)
+        self._t_beta = None
 
     @property
     def dual_coef_(self) -> np.ndarray:

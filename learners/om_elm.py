@@ -21,9 +21,10 @@ even where gamma does.
 The sample set S of the algorithm (the samples that once had a positive loss) is exactly what the cue
 ELMs are trained on: a sample is added to every cue's ELM after the weight update, when its loss was
 positive. Each ELM switches from its dual to its L x L primal solution when S grows past ``n_hidden``
-(Section 3.4), so the cost per sample stops growing with the number of updates. The primal's L hidden
-neurons are drawn at random so that their inner products approximate the cue's kernel
-(:mod:`learners.random_features`), which keeps new grasps learnable after the switch.
+(Section 3.4), so the cost per sample stops growing with the number of updates. The switch keeps the
+classifier where the primal's L hidden neurons reproduce the kernel (see :mod:`learners.kelm` for the
+two hidden layers and what each loses); L should be large enough for S to cover the stream's variety
+before the switch.
 
 ``p`` defaults to ``2 ln F / (2 ln F - 1)`` (the value of the mistake bound, Section 3.3), which is in
 (1, 2] only for F >= 3 cues; with one or two cues the default is p = 2 (q = 2), the nearest value the
@@ -111,8 +112,9 @@ class OMELM(ScoreClassifier):
     weight_sharing: ``"class"`` (w_{m,j}, eq 2) or ``"cue"`` (one weight per cue).
     coding: target coding of the cue ELMs, ``"pm1"`` (+1/-1, default) or ``"binary"`` ({0, 1}, Section 3).
     seed: int or Generator for the hidden neurons.
-    hidden_layer: the cue ELMs' primal hidden layer, ``"random"`` (default; neurons whose inner products
-        approximate the cue kernel everywhere) or ``"nystroem"`` (centred on L samples of S), see
+    hidden_layer: the cue ELMs' primal hidden layer, ``"nystroem"`` (default; centred on L samples of S,
+        exact on their span) or ``"random"`` (neurons whose inner products approximate the cue kernel
+        everywhere, so grasps unlike S stay learnable, at the price of a Monte Carlo error), see
         :mod:`learners.kelm`.
     stacked_rows: compute the kernel rows of all cues together (:class:`learners.kernels.StackedSupportStore`:
         the histogram cues in one pass) and hand them to the cue ELMs; ``False`` lets every cue ELM
@@ -121,7 +123,7 @@ class OMELM(ScoreClassifier):
 
     def __init__(self, cue_dims: Sequence[int], kernels: Sequence[Kernel], C: float = 10.0,
                  n_hidden: int | None = 300, p: float | None = None, weight_sharing: str = "class",
-                 coding: str = "pm1", seed: Any = 0, stacked_rows: bool = True, hidden_layer: str = "random"):
+                 coding: str = "pm1", seed: Any = 0, stacked_rows: bool = True, hidden_layer: str = "nystroem"):
         self.cue_dims = check_cue_dims(cue_dims, kernels, "OMELM")
         self.kernels = list(kernels)
         self.n_features = int(sum(self.cue_dims))

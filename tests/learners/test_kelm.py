@@ -54,6 +54,19 @@ def test_incremental_primal_equals_batch_ridge_eq7_on_its_hidden_layer():
     np.testing.assert_allclose(elm.beta, B, atol=1e-9)
 
 
+@pytest.mark.parametrize("layer", ["nystroem", "random"])
+def test_primal_scores_are_the_hidden_layer_times_its_output_weights(layer):
+    # the Nystroem primal predicts from k(x, A) (T B) without forming h(x); both forms are eq 7's h(x) B
+    X, labels = _stream()
+    elm = KernelELM(RBFKernel(0.4), 4, C=5.0, n_hidden=25, rng=3, hidden_layer=layer)
+    _feed(elm, X, labels)
+    Xq = np.random.default_rng(2).normal(size=(8, 4))
+    for q in Xq:
+        np.testing.assert_allclose(elm.scores(q), elm.hidden(q) @ elm.beta, rtol=0, atol=1e-12)
+        row = elm.store.row(q) if layer == "nystroem" else elm.hidden(q)
+        np.testing.assert_allclose(elm.scores(q, row), elm.hidden(q) @ elm.beta, rtol=0, atol=1e-12)
+
+
 def test_dual_and_primal_agree_when_the_hidden_layer_spans_the_kernel():
     # a linear kernel in 4 dimensions is reproduced exactly by hidden neurons centred on >= 4 samples,
     # so the primal (L x L) and the dual (s x s) solutions are the same function
@@ -88,7 +101,7 @@ def test_nystroem_switch_when_the_store_is_exactly_full(n_hidden):
 def test_random_switch_learns_every_stored_sample_and_drops_them(n_hidden):
     X, labels = _stream(n=40)
     C = 5.0
-    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=n_hidden, rng=0)
+    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=n_hidden, rng=0, hidden_layer="random")
     elm.store = type(elm.store)(elm.kernel, 4, capacity=16)
     _feed(elm, X[:n_hidden + 1], labels[:n_hidden + 1])  # the (L+1)-th sample makes the switch
     assert elm.mode == "primal" and elm.store.n == 0 and elm.feature_map.n_out == n_hidden
