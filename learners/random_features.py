@@ -100,19 +100,35 @@ class AdditiveChi2Map(FeatureMap):
         X = np.asarray(X, dtype=np.float64)
         one = X.ndim == 1
         X2 = X[None, :] if one else X
-        if np.any(X2 < 0):
+        lowest = X2.min() if X2.size else 0.0
+        if lowest < 0:
             raise ValueError("AdditiveChi2Map: histogram values must be non-negative")
         n = X2.shape[0]
+        width = 2 * self.n_terms + 1
+        out = np.empty((n, self.dim, width))
+        # the same elementwise operations in the same order whatever the path, so one sample and a
+        # matrix of them map bit for bit alike; the temporaries of one sample are kept between calls
+        phase, trig, amp = self._buffers(n)
         root = np.sqrt(X2)
-        log_x = np.log(np.where(X2 > 0, X2, 1.0))
-        phase = log_x[:, :, None] * self._freq  # (n, dim, n_terms)
-        out = np.empty((n, self.dim, 2 * self.n_terms + 1))
-        out[:, :, 0] = root * self._root0
-        amp = root[:, :, None] * self._amp
-        out[:, :, 1::2] = amp * np.cos(phase)
-        out[:, :, 2::2] = amp * np.sin(phase)
+        log_x = np.log(X2) if lowest > 0 else np.log(np.where(X2 > 0, X2, 1.0))
+        np.multiply(log_x[:, :, None], self._freq, out=phase)  # (n, dim, n_terms)
+        np.multiply(root, self._root0, out=out[:, :, 0])
+        np.multiply(root[:, :, None], self._amp, out=amp)
+        np.cos(phase, out=trig)
+        np.multiply(amp, trig, out=out[:, :, 1::2])
+        np.sin(phase, out=trig)
+        np.multiply(amp, trig, out=out[:, :, 2::2])
         out = out.reshape(n, self.n_out)
         return out[0] if one else out
+
+    def _buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        shape = (n, self.dim, self.n_terms)
+        if n != 1:
+            return np.empty(shape), np.empty(shape), np.empty(shape)
+        buf = getattr(self, "_one", None)
+        if buf is None:
+            buf = self._one = (np.empty(shape), np.empty(shape), np.empty(shape))
+        return buf
 
 
 class _Identity(FeatureMap):
