@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg.blas import dger
+from scipy.linalg.blas import dger, dsymv, dsyr
 
 from .base import OnlineClassifier, as_generator
 from .kernels import Kernel, SupportStore
@@ -56,6 +56,19 @@ def rank1_update_symmetric(P: np.ndarray, v: np.ndarray, alpha: float) -> None:
         if np.shares_memory(out, P):
             return
     P += alpha * np.outer(v, v)
+
+
+def _lower_matvec(P: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``P v`` for a symmetric C-ordered ``P`` of which only the lower triangle is read (BLAS dsymv)."""
+    # the C-ordered lower triangle is the upper one of the Fortran-ordered transpose BLAS is given
+    return dsymv(1.0, P.T, v, lower=0)
+
+
+def _lower_rank1(P: np.ndarray, v: np.ndarray, alpha: float) -> None:
+    """``P += alpha v v^T`` on the lower triangle of a C-ordered ``P`` only, in place (BLAS dsyr)."""
+    out = dsyr(alpha, v, lower=0, a=P.T, overwrite_a=1)
+    if not np.shares_memory(out, P):  # only a non-contiguous P is copied, and none is made here
+        raise RuntimeError("KernelELM: the primal inverse must be a C-contiguous float64 array")
 
 
 class KernelELM:
@@ -102,7 +115,8 @@ class KernelELM:
         self._Y = np.zeros((cap, 0))
         self._alpha = np.zeros((cap, 0))
         # primal state (eq 7): hidden layer (a random feature map, or centres in self.store with whitening
-        # T), P = (I/C + H^T H)^-1, beta
+        # T), P = (I/C + H^T H)^-1 (symmetric: only its lower triangle is kept current, read it through
+        # primal_inverse_), beta
         self.feature_map: FeatureMap | None = None
         self.T: np.ndarray | None = None
         self.P: np.ndarray | None = None
@@ -126,7 +140,7 @@ class KernelELM:
             self._Y = np.hstack([self._Y, y_col])
             self._alpha = np.hstack([self._alpha, a_col])
         else:
-            self.beta = np.hstack([self.beta, (self._neg * (self.P @ self.h_sum))[:, None]])
+            self.beta = np.hstack([self.beta, (self._neg * _lower_matvec(self.P, self.h_sum))[:, None]])
 
     # -- prediction --------------------------------------------------------------------------
     def hidden(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
@@ -183,10 +197,13 @@ class KernelELM:
         t[index] = 1.0
         return t
 
-    def add(self, x: np.ndarray, target: np.ndarray, row: np.ndarray | None = None) -> None:
+    def add(self, x: np.ndarray, target: np.ndarray, row: np.ndarray | None = None,
+            scores: np.ndarray | None = None) -> None:
         """Learn one sample with target vector ``target`` (length n_outputs; see :meth:`target`).
 
         ``row``: the kernel row of ``x`` against the stored samples or centres, when the caller has it.
+        ``scores``: ``self.scores(x, row)`` of the current state, when the caller has it (the residual
+        of the update is ``target - scores``, the same product).
         """
         target = np.asarray(target, dtype=np.float64)
         if target.shape != (self.n_outputs,):
@@ -195,10 +212,10 @@ class KernelELM:
             if self.n_hidden is not None and self.store.n >= self.n_hidden:
                 self._switch_to_primal(x, target, row)
             else:
-                self._add_dual(x, target, row)
+                self._add_dual(x, target, row, scores)
         else:
             h = self.hidden(x, row)
-            self._add_primal(h, target)
+            self._add_primal(h, target, scores)
             self.h_sum += h
         self.n_samples += 1
         self._memo = None
@@ -228,7 +245,8 @@ class KernelELM:
     def _kxx(self, x: np.ndarray) -> float:
         return 1.0 if self.kernel.unit_diagonal else float(self.kernel.diag(x[None, :])[0])
 
-    def _add_dual(self, x: np.ndarray, target: np.ndarray, row: np.ndarray | None = None) -> None:
+    def _add_dual(self, x: np.ndarray, target: np.ndarray, row: np.ndarray | None = None,
+                  scores: np.ndarray | None = None) -> None:
         s = self.store.n
         k = self.store.row(x) if row is None else row  # memoised: usually computed already by scores(x)
         kxx = self._kxx(x)
@@ -241,7 +259,7 @@ class KernelELM:
         schur = kxx + 1.0 / self.C - float(k @ u)
         if schur <= 0:  # only by rounding: the matrix is positive definite for C > 0
             schur = 1.0 / self.C
-        residual = target - k @ self._alpha[:s]
+        residual = target - (k @ self._alpha[:s] if scores is None or not s else scores)
         if s:
             # Ainv += outer(u, u / schur), the product formed in a kept buffer: a fresh s x s temporary
             # per sample costs page faults that outweigh the arithmetic
@@ -297,13 +315,21 @@ class KernelELM:
         self._K = self._Ainv = self._Y = self._alpha = None
         self._scratch = None
 
-    def _add_primal(self, h: np.ndarray, target: np.ndarray) -> None:
-        # recursive least squares: P <- P - P h h^T P / (1 + h^T P h), B <- B + P_new h (t - h^T B)
-        Ph = self.P @ h
+    def _add_primal(self, h: np.ndarray, target: np.ndarray, scores: np.ndarray | None = None) -> None:
+        # recursive least squares: P <- P - P h h^T P / (1 + h^T P h), B <- B + P_new h (t - h^T B);
+        # P is symmetric, so one triangle is read and updated (half the memory traffic of the full matrix)
+        Ph = _lower_matvec(self.P, h)
         denom = 1.0 + float(h @ Ph)
-        residual = target - h @ self.beta
-        rank1_update_symmetric(self.P, Ph, -1.0 / denom)
+        residual = target - (h @ self.beta if scores is None else scores)
+        _lower_rank1(self.P, Ph, -1.0 / denom)
         self.beta += np.outer(Ph / denom, residual)
+
+    @property
+    def primal_inverse_(self) -> np.ndarray:
+        """``P = (I/C + H^T H)^-1`` of eq 7 (primal mode only), the full symmetric (L, L) matrix."""
+        if self.mode != "primal":
+            raise RuntimeError("KernelELM.primal_inverse_: the primal solution exists only after the switch")
+        return np.tril(self.P) + np.tril(self.P, -1).T
 
     @property
     def dual_coef_(self) -> np.ndarray:

@@ -169,16 +169,19 @@ class OMELM(ScoreClassifier):
         self._score_memo = (rows, self.n_updates, len(self.classes_), S)
         return S
 
-    def _learn_cues(self, x: np.ndarray, yi: int) -> None:
-        """Every cue ELM learns ``x`` (class index ``yi``), with the rows of the stacked store when there is one."""
+    def _learn_cues(self, x: np.ndarray, yi: int, S: np.ndarray) -> None:
+        """Every cue ELM learns ``x`` (class index ``yi``), with the rows of the stacked store when there is one.
+
+        ``S`` is :meth:`_cue_scores` of ``x`` in the current state: each ELM's residual is its column.
+        """
         parts = split_cues(x, self.cue_dims)
         if self._rows is None:
-            for elm, xc in zip(self.elms, parts):
-                elm.add(xc, elm.target(yi))
+            for j, (elm, xc) in enumerate(zip(self.elms, parts)):
+                elm.add(xc, elm.target(yi), scores=S[:, j])
             return
         rows = self._rows.rows(x)
-        for elm, xc, row in zip(self.elms, parts, rows):
-            elm.add(xc, elm.target(yi), row=row)
+        for j, (elm, xc, row) in enumerate(zip(self.elms, parts, rows)):
+            elm.add(xc, elm.target(yi), row=row, scores=S[:, j])
         if self._rows_primal:
             return  # the centres are fixed after the switch
         if all(elm.mode == "dual" for elm in self.elms):
@@ -246,7 +249,7 @@ class OMELM(ScoreClassifier):
                 self.gamma_ += eta * G  # line 9
                 self.W_ = grad_conjugate_group_norm(np.maximum(self.gamma_, 0.0), self.q)  # eq 15 on W' >= 0
         # the sample joins the update set S: every cue ELM learns it
-        self._learn_cues(x, yi)
+        self._learn_cues(x, yi, S)
         self.n_updates += 1
 
     # -- learned weights -----------------------------------------------------------------------
