@@ -98,11 +98,14 @@ def check_array(value: Any, name: str, ndim: int | None = None, shape: tuple[int
         if len(shape) != arr.ndim or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
             raise LearnerError(f"{owner}: {name} has shape {arr.shape}, expected {want}")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
-        raise LearnerError(f"{owner}: {name} contains {bad} non-finite value(s) (NaN or inf)")
-    if arr.size and float(np.max(np.abs(arr))) > max_abs:
-        raise LearnerError(f"{owner}: {name} holds {float(np.max(np.abs(arr))):.3g}, beyond the accepted "
+    # one reduction answers both checks for a valid array: NaN propagates through the maximum and inf is
+    # never below it; only a rejected array is looked at again, to say what is wrong with it
+    peak = float(np.abs(arr).max()) if arr.size else 0.0
+    if not (peak <= max_abs and peak < np.inf):
+        if not np.all(np.isfinite(arr)):
+            bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
+            raise LearnerError(f"{owner}: {name} contains {bad} non-finite value(s) (NaN or inf)")
+        raise LearnerError(f"{owner}: {name} holds {peak:.3g}, beyond the accepted "
                            f"magnitude {max_abs:g} (a diverged simulation or a unit mistake?)")
     return arr
 
