@@ -116,3 +116,53 @@ def test_rejects_bad_parameters():
         KernelELM(RBFKernel(), 2, C=0.0)
     with pytest.raises(ValueError, match="coding"):
         KernelELM(RBFKernel(), 2, coding="onehot")
+
+
+def test_primal_updates_on_one_triangle_keep_the_full_inverse_and_match_full_matrix_rls():
+    # the primal keeps P = (I/C + H^T H)^-1 current on its lower triangle only (dsymv, dsyr); the full
+    # matrix it stands for is the batch inverse, and the solution is the full-matrix recursion's
+    from learners.kelm import rank1_update_symmetric
+
+    X, labels = _stream(n=90)
+    C = 5.0
+    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=25, rng=3)
+    _feed(elm, X[:26], labels[:26])  # the 26th sample switches
+    assert elm.mode == "primal"
+    P, beta = elm.primal_inverse_.copy(), elm.beta.copy()
+    assert np.array_equal(P, P.T)
+    for x, lab in zip(X[26:], labels[26:]):
+        while lab >= elm.n_outputs:
+            elm.add_output()
+            beta = np.hstack([beta, (-(P @ elm.h_sum))[:, None]])
+        h = elm.hidden(x)
+        t = elm.target(lab)
+        Ph = P @ h
+        denom = 1.0 + h @ Ph
+        residual = t - h @ beta
+        rank1_update_symmetric(P, Ph, -1.0 / denom)
+        beta += np.outer(Ph / denom, residual)
+        elm.add(x, t)
+    H = np.array([elm.hidden(x) for x in X])
+    np.testing.assert_allclose(elm.primal_inverse_, np.linalg.inv(np.eye(25) / C + H.T @ H), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(elm.primal_inverse_, P, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(elm.beta, beta, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("n_hidden", [10, None])
+def test_scores_handed_to_add_give_the_same_solution_bit_for_bit(n_hidden):
+    # OM-ELM hands each cue ELM the scores it computed for the sample: the residual is the same product
+    X, labels = _stream()
+    plain = KernelELM(RBFKernel(0.4), 4, n_hidden=n_hidden, rng=3)
+    handed = KernelELM(RBFKernel(0.4), 4, n_hidden=n_hidden, rng=3)
+    for x, lab in zip(X, labels):
+        for elm in (plain, handed):
+            while lab >= elm.n_outputs:
+                elm.add_output()
+        plain.add(x, plain.target(lab))
+        handed.add(x, handed.target(lab), scores=handed.scores(x))
+    assert plain.mode == handed.mode == ("dual" if n_hidden is None else "primal")
+    if n_hidden is None:
+        np.testing.assert_array_equal(plain.dual_coef_, handed.dual_coef_)
+    else:
+        np.testing.assert_array_equal(plain.beta, handed.beta)
+        np.testing.assert_array_equal(plain.P, handed.P)

@@ -92,3 +92,17 @@ def test_stacked_maps_give_every_cue_its_own_map_output():
     for j, m in enumerate(maps):
         np.testing.assert_allclose(rows[j], m(x[bounds[j]:bounds[j + 1]]), rtol=0, atol=1e-13)
     assert stacked.rows(x.copy()) is rows  # the latest sample is mapped once
+
+
+def test_chi2_map_of_one_sample_is_its_row_of_a_matrix_bit_for_bit():
+    # one sample with every bin filled takes the unmasked logarithm and kept buffers; a matrix with empty
+    # bins the masked one: the same numbers either way
+    H = _histograms(5, 36, 9)
+    full = np.random.default_rng(9).dirichlet(np.ones(36))
+    assert full.min() > 0 and (H == 0).any()
+    X = np.vstack([H, full])
+    psi = AdditiveChi2Map(36)
+    P = psi(X)
+    np.testing.assert_array_equal(psi(full), P[-1])
+    np.testing.assert_array_equal(psi(H[2]), P[2])
+    np.testing.assert_array_equal(psi(full), P[-1])  # again, through the kept buffers
