@@ -176,6 +176,8 @@ class KernelELM:
         caller computes them for several cues together; nothing is memoised then (the caller keeps them).
         """
         if row is not None:
+            if self.feature_map is not None:  # random primal: the row is h(x)
+                return row @ self.beta
             if self.mode == "dual":
                 return row @ self._alpha[:self.store.n] if self.store.n else np.zeros(self.n_outputs)
             return self.hidden(x, row) @ self.beta

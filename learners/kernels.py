@@ -324,6 +324,12 @@ class StackedSupportStore:
             else:
                 j += 1
         self._in_run = {c for a, b in self._runs for c in range(a, b)}
+        # per run: its columns, and each of its cues' index, columns in the run and columns in a sample
+        b = [int(v) for v in self.bounds]
+        self._run_parts = [(slice(b[lo], b[hi]), [(j, slice(b[j] - b[lo], b[j + 1] - b[lo]), slice(b[j], b[j + 1]))
+                                                  for j in range(lo, hi)])
+                           for lo, hi in self._runs]
+        self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.kernels)) if j not in self._in_run]
         self._memo: tuple | None = None  # (query bytes, n, rows)
         self.kernel_time_s = 0.0
         self.n_kernel_evaluations = 0
@@ -381,34 +387,33 @@ class StackedSupportStore:
         if self._memo is not None and self._memo[0] == key and self._memo[1] == self.n:
             return self._memo[2]
         t0 = time.perf_counter()
-        n, b = self.n, self.bounds
+        n = self.n
         out: list = [None] * len(self.kernels)
         if n == 0:
             out = [np.empty(0) for _ in self.kernels]
         else:
-            for lo, hi in self._runs:
-                xs = x[b[lo]:b[hi]]
-                if np.any(xs < 0):
+            for part, cues in self._run_parts:
+                xs = x[part]
+                lowest = xs.min()
+                if lowest < 0:
                     raise ValueError("ExpChi2Kernel: histogram values must be non-negative")
-                S = self._data[:n, b[lo]:b[hi]]
+                S = self._data[:n, part]
                 # chi2 = sum(a) + sum(b) - 4 sum(a b / (a + b)), as ExpChi2Kernel.row computes it; the
                 # temporaries live in buffers kept between calls (fresh ones of this size cost page faults)
-                num, den = self._scratch(n, b[hi] - b[lo])
+                num, den = self._scratch(n, S.shape[1])
                 np.multiply(S, xs, out=num)
                 np.add(S, xs, out=den)
-                if not xs.min() > _CHI2_EMPTY:  # with every query bin positive, a + b can not be 0
+                if not lowest > _CHI2_EMPTY:  # with every query bin positive, a + b can not be 0
                     np.maximum(den, _CHI2_EMPTY, out=den)
                 num /= den
-                for j in range(lo, hi):
-                    a0, a1 = b[j] - b[lo], b[j + 1] - b[lo]
-                    chi2 = self._aux[j][:n] + x[b[j]:b[j + 1]].sum() - 4.0 * num[:, a0:a1].sum(axis=1)
+                for j, in_run, in_x in cues:
+                    chi2 = self._aux[j][:n] + x[in_x].sum() - 4.0 * num[:, in_run].sum(axis=1)
                     np.maximum(chi2, 0.0, out=chi2)
                     chi2 *= -self.kernels[j].gamma
                     out[j] = np.exp(chi2, out=chi2)
-            for j, k in enumerate(self.kernels):
-                if j not in self._in_run:
-                    aux = None if self._aux[j] is None else self._aux[j][:n]
-                    out[j] = k.row(x[b[j]:b[j + 1]], self.cue(j), aux)
+            for j, part in self._alone:
+                aux = None if self._aux[j] is None else self._aux[j][:n]
+                out[j] = self.kernels[j].row(x[part], self._data[:n, part], aux)
         self.kernel_time_s += time.perf_counter() - t0
         self.n_kernel_evaluations += n * len(self.kernels)
         self._memo = (key, n, out)

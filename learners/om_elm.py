@@ -197,7 +197,7 @@ class OMELM(ScoreClassifier):
 
     def _combine(self, S: np.ndarray) -> np.ndarray:
         """Eq 10: f(x, m) = sum_j w_{m,j} s_j(x, m)."""
-        return S @ self.W_[0] if self.weight_sharing == "cue" else np.sum(self.W_ * S, axis=1)
+        return S @ self.W_[0] if self.weight_sharing == "cue" else (self.W_ * S).sum(axis=1)
 
     def _add_class(self, y: Any) -> None:
         self._index[y] = len(self.classes_)

@@ -190,6 +190,7 @@ class StackedFeatureMaps:
         self.kernel_time_s = float(kernel_time_s)
         self.maps = list(maps)
         self.bounds = np.cumsum([0, *[int(d) for d in cue_dims]])
+        b = [int(v) for v in self.bounds]
         self._runs: list[tuple[int, int, AdditiveChi2Map]] = []
         j = 0
         while j < len(self.maps):
@@ -202,7 +203,13 @@ class StackedFeatureMaps:
                 k += 1
             self._runs.append((j, k, AdditiveChi2Map(int(self.bounds[k] - self.bounds[j]), *key)))
             j = k
-        self._in_run = {c for a, b, _ in self._runs for c in range(a, b)}
+        self._in_run = {c for lo, hi, _ in self._runs for c in range(lo, hi)}
+        # the slices of a sample each run's joined map reads, and of its output each cue's projection reads
+        self._run_parts = [(slice(b[lo], b[hi]), joined, [(j, slice((b[j] - b[lo]) * (2 * joined.n_terms + 1),
+                                                                    (b[j + 1] - b[lo]) * (2 * joined.n_terms + 1)))
+                                                          for j in range(lo, hi)])
+                           for lo, hi, joined in self._runs]
+        self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.maps)) if j not in self._in_run]
         self._memo: tuple | None = None
 
     @staticmethod
@@ -217,16 +224,14 @@ class StackedFeatureMaps:
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
         t0 = time.perf_counter()
-        b = self.bounds
-        out: list = [None] * len(self.maps)
-        for lo, hi, joined in self._runs:
-            psi = joined(x[b[lo]:b[hi]])
-            width = 2 * joined.n_terms + 1
-            for j in range(lo, hi):
-                out[j] = self.maps[j].project(psi[(b[j] - b[lo]) * width:(b[j + 1] - b[lo]) * width])
-        for j, m in enumerate(self.maps):
-            if j not in self._in_run:
-                out[j] = m(x[b[j]:b[j + 1]])
+        maps = self.maps
+        out: list = [None] * len(maps)
+        for part, joined, cues in self._run_parts:
+            psi = joined(x[part])
+            for j, cut in cues:
+                out[j] = maps[j].project(psi[cut])
+        for j, part in self._alone:
+            out[j] = maps[j](x[part])
         self._memo = (key, out)
         self.kernel_time_s += time.perf_counter() - t0
         return out
