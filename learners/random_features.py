@@ -108,21 +108,22 @@ class AdditiveChi2Map(FeatureMap):
         out = np.empty((n, self.dim, width))
         # the same elementwise operations in the same order whatever the path, so one sample and a
         # matrix of them map bit for bit alike; the temporaries of one sample are kept between calls
+        # the temporaries are term-major, (n_terms, n, dim), so every inner loop runs over the bins
         phase, trig, amp = self._buffers(n)
         root = np.sqrt(X2)
         log_x = np.log(X2) if lowest > 0 else np.log(np.where(X2 > 0, X2, 1.0))
-        np.multiply(log_x[:, :, None], self._freq, out=phase)  # (n, dim, n_terms)
+        np.multiply(self._freq[:, None, None], log_x, out=phase)
         np.multiply(root, self._root0, out=out[:, :, 0])
-        np.multiply(root[:, :, None], self._amp, out=amp)
+        np.multiply(self._amp[:, None, None], root, out=amp)
         np.cos(phase, out=trig)
-        np.multiply(amp, trig, out=out[:, :, 1::2])
+        np.multiply(amp, trig, out=out[:, :, 1::2].transpose(2, 0, 1))
         np.sin(phase, out=trig)
-        np.multiply(amp, trig, out=out[:, :, 2::2])
+        np.multiply(amp, trig, out=out[:, :, 2::2].transpose(2, 0, 1))
         out = out.reshape(n, self.n_out)
         return out[0] if one else out
 
     def _buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        shape = (n, self.dim, self.n_terms)
+        shape = (self.n_terms, n, self.dim)
         if n != 1:
             return np.empty(shape), np.empty(shape), np.empty(shape)
         buf = getattr(self, "_one", None)
@@ -210,6 +211,13 @@ class StackedFeatureMaps:
                                                           for j in range(lo, hi)])
                            for lo, hi, joined in self._runs]
         self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.maps)) if j not in self._in_run]
+        # when every cue's neurons are random Fourier features of one width (those outside a run taking the
+        # cue itself), the offsets, cosines and scales of all cues are applied at once: the same elementwise
+        # operations on the same numbers as RandomFourierFeatures.project cue by cue
+        same = (all(type(m) is RandomFourierFeatures for m in self.maps)
+                and len({(m.n_out, m.scale) for m in self.maps}) == 1
+                and all(self.maps[j].pre is None for j, _ in self._alone))
+        self._offsets = np.vstack([m.b for m in self.maps]) if same else None
         self._memo: tuple | None = None
 
     @staticmethod
@@ -225,13 +233,26 @@ class StackedFeatureMaps:
             return self._memo[1]
         t0 = time.perf_counter()
         maps = self.maps
-        out: list = [None] * len(maps)
-        for part, joined, cues in self._run_parts:
-            psi = joined(x[part])
-            for j, cut in cues:
-                out[j] = maps[j].project(psi[cut])
-        for j, part in self._alone:
-            out[j] = maps[j](x[part])
+        if self._offsets is not None:
+            Z = np.empty(self._offsets.shape)
+            for part, joined, cues in self._run_parts:
+                psi = joined(x[part])
+                for j, cut in cues:
+                    np.matmul(psi[cut], maps[j].A, out=Z[j])
+            for j, part in self._alone:
+                np.matmul(x[part], maps[j].A, out=Z[j])
+            Z += self._offsets
+            np.cos(Z, out=Z)
+            Z *= maps[0].scale
+            out = list(Z)
+        else:
+            out = [None] * len(maps)
+            for part, joined, cues in self._run_parts:
+                psi = joined(x[part])
+                for j, cut in cues:
+                    out[j] = maps[j].project(psi[cut])
+            for j, part in self._alone:
+                out[j] = maps[j](x[part])
         self._memo = (key, out)
         self.kernel_time_s += time.perf_counter() - t0
         return out

@@ -89,9 +89,16 @@ def test_stacked_maps_give_every_cue_its_own_map_output():
     x = np.concatenate([rng.normal(size=5), _histograms(1, 16, 1)[0], _histograms(1, 36, 2)[0], rng.normal(size=4)])
     bounds = np.cumsum([0, *dims])
     rows = stacked.rows(x)
+    assert stacked._offsets is not None  # all random Fourier features of one width: cosines in one pass
     for j, m in enumerate(maps):
-        np.testing.assert_allclose(rows[j], m(x[bounds[j]:bounds[j + 1]]), rtol=0, atol=1e-13)
+        np.testing.assert_array_equal(rows[j], m(x[bounds[j]:bounds[j + 1]]))  # bit for bit
     assert stacked.rows(x.copy()) is rows  # the latest sample is mapped once
+    # a cue with another kind of map: every cue through its own map, the same numbers
+    mixed = [*maps[:3], feature_map(LinearKernel(), 4, 40, rng=3)]
+    per_cue = StackedFeatureMaps(mixed, dims)
+    assert per_cue._offsets is None
+    for j, (m, row) in enumerate(zip(mixed, per_cue.rows(x))):
+        np.testing.assert_array_equal(row, m(x[bounds[j]:bounds[j + 1]]))
 
 
 def test_chi2_map_of_one_sample_is_its_row_of_a_matrix_bit_for_bit():
