@@ -268,7 +268,7 @@ class KernelELM:
             scratch = self._outer_buffer(s)
             np.multiply(u[:, None], (u / schur)[None, :], out=scratch)
             Ainv += scratch
-            self._alpha[:s] -= np.outer(u, residual / schur)
+            self._alpha[:s] -= u[:, None] * (residual / schur)[None, :]
         self._Ainv[:s, s] = -u / schur
         self._Ainv[s, :s] = -u / schur
         self._Ainv[s, s] = 1.0 / schur
@@ -324,7 +324,7 @@ class KernelELM:
         denom = 1.0 + float(h @ Ph)
         residual = target - (h @ self.beta if scores is None else scores)
         _lower_rank1(self.P, Ph, -1.0 / denom)
-        self.beta += np.outer(Ph / denom, residual)
+        self.beta += (Ph / denom)[:, None] * residual[None, :]  # np.outer's products, fewer calls
 
     @property
     def primal_inverse_(self) -> np.ndarray:

@@ -80,22 +80,24 @@ def grad_conjugate_group_norm(theta: np.ndarray, q: float) -> np.ndarray:
 
     Columns are the groups (one per kernel); a zero column stays zero.
     """
-    norms = np.sqrt(np.sum(theta * theta, axis=0))
-    total = float(np.sum(norms ** q)) ** (1.0 / q) if np.any(norms > 0) else 0.0
-    out = np.zeros_like(theta)
+    norms = np.sqrt((theta * theta).sum(axis=0))
+    total = float((norms ** q).sum()) ** (1.0 / q) if norms.max(initial=0.0) > 0 else 0.0
     if total == 0.0:
-        return out
+        return np.zeros_like(theta)
     nz = norms > 0
+    if nz.all():  # the usual case, without the masked copies
+        return theta * ((norms / total) ** (q - 2.0) / q)[None, :]
+    out = np.zeros_like(theta)
     out[:, nz] = theta[:, nz] * ((norms[nz] / total) ** (q - 2.0) / q)[None, :]
     return out
 
 
 def _group_norm_sq(G: np.ndarray, q: float) -> float:
     """``||G||_{2,q}^2`` with columns as groups (eq 3)."""
-    norms = np.sqrt(np.sum(G * G, axis=0))
-    if not np.any(norms > 0):
+    norms = np.sqrt((G * G).sum(axis=0))
+    if not norms.max(initial=0.0) > 0:
         return 0.0
-    return float(np.sum(norms ** q)) ** (2.0 / q)
+    return float((norms ** q).sum()) ** (2.0 / q)
 
 
 class OMELM(ScoreClassifier):
@@ -175,13 +177,14 @@ class OMELM(ScoreClassifier):
         ``S`` is :meth:`_cue_scores` of ``x`` in the current state: each ELM's residual is its column.
         """
         parts = split_cues(x, self.cue_dims)
+        target = self.elms[0].target(yi)  # the same coding and classes in every cue ELM; none changes it
         if self._rows is None:
             for j, (elm, xc) in enumerate(zip(self.elms, parts)):
-                elm.add(xc, elm.target(yi), scores=S[:, j])
+                elm.add(xc, target, scores=S[:, j])
             return
         rows = self._rows.rows(x)
         for j, (elm, xc, row) in enumerate(zip(self.elms, parts, rows)):
-            elm.add(xc, elm.target(yi), row=row, scores=S[:, j])
+            elm.add(xc, target, row=row, scores=S[:, j])
         if self._rows_primal:
             return  # the centres are fixed after the switch
         if all(elm.mode == "dual" for elm in self.elms):
