@@ -330,6 +330,9 @@ class StackedSupportStore:
                                                   for j in range(lo, hi)])
                            for lo, hi in self._runs]
         self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.kernels)) if j not in self._in_run]
+        # the stored rows' sums of a run's cues side by side, (cues, capacity); their _aux are its rows
+        self._run_aux: list[np.ndarray | None] = [None] * len(self._runs)
+        self._neg_gammas = [np.array([-self.kernels[j].gamma for j in range(lo, hi)])[:, None] for lo, hi in self._runs]
         self._memo: tuple | None = None  # (query bytes, n, rows)
         self.kernel_time_s = 0.0
         self.n_kernel_evaluations = 0
@@ -353,6 +356,13 @@ class StackedSupportStore:
             grown[:self.n] = self._data[:self.n]
             self._data = grown
         self._data[self.n] = x
+        for r, (lo, hi) in enumerate(self._runs):
+            run_aux = self._run_aux[r]
+            if run_aux is None or run_aux.shape[1] < self._data.shape[0]:
+                grown = np.empty((hi - lo, self._data.shape[0]))
+                if run_aux is not None:
+                    grown[:, :self.n] = run_aux[:, :self.n]
+                self._set_run_aux(r, grown)
         for j, k in enumerate(self.kernels):
             a = k.prepare(x[None, self.bounds[j]:self.bounds[j + 1]])
             if a is not None:
@@ -379,7 +389,15 @@ class StackedSupportStore:
         for j, k in enumerate(self.kernels):
             a = k.prepare(self.cue(j)) if n else None
             self._aux[j] = None if a is None else np.array(a, dtype=np.float64)
+        for r, (lo, hi) in enumerate(self._runs):
+            self._set_run_aux(r, np.vstack(self._aux[lo:hi]) if n else None)
         self._memo = None
+
+    def _set_run_aux(self, r: int, run_aux: np.ndarray | None) -> None:
+        self._run_aux[r] = run_aux
+        lo, hi = self._runs[r]
+        for i, j in enumerate(range(lo, hi)):
+            self._aux[j] = None if run_aux is None else run_aux[i]
 
     def rows(self, x: np.ndarray) -> list[np.ndarray]:
         """``[k_j(x_j, s_ij) for i]`` for every cue ``j``: F arrays of shape (n,)."""
@@ -392,7 +410,7 @@ class StackedSupportStore:
         if n == 0:
             out = [np.empty(0) for _ in self.kernels]
         else:
-            for part, cues in self._run_parts:
+            for r, (part, cues) in enumerate(self._run_parts):
                 xs = x[part]
                 lowest = xs.min()
                 if lowest < 0:
@@ -406,11 +424,17 @@ class StackedSupportStore:
                 if not lowest > _CHI2_EMPTY:  # with every query bin positive, a + b can not be 0
                     np.maximum(den, _CHI2_EMPTY, out=den)
                 num /= den
-                for j, in_run, in_x in cues:
-                    chi2 = self._aux[j][:n] + x[in_x].sum() - 4.0 * num[:, in_run].sum(axis=1)
-                    np.maximum(chi2, 0.0, out=chi2)
-                    chi2 *= -self.kernels[j].gamma
-                    out[j] = np.exp(chi2, out=chi2)
+                # every cue of the run at once from here: its row of (cues, n) arrays, the same operations
+                sums = np.empty((len(cues), n))
+                for i, (_, in_run, _) in enumerate(cues):
+                    num[:, in_run].sum(axis=1, out=sums[i])
+                x_sums = np.array([x[in_x].sum() for _, _, in_x in cues])
+                chi2 = self._run_aux[r][:, :n] + x_sums[:, None] - 4.0 * sums
+                np.maximum(chi2, 0.0, out=chi2)
+                chi2 *= self._neg_gammas[r]
+                np.exp(chi2, out=chi2)
+                for i, (j, _, _) in enumerate(cues):
+                    out[j] = chi2[i]
             for j, part in self._alone:
                 aux = None if self._aux[j] is None else self._aux[j][:n]
                 out[j] = self.kernels[j].row(x[part], self._data[:n, part], aux)
