@@ -131,7 +131,7 @@ def check_label(y: Any, owner: str = "learner") -> Any:
 
 def check_finite_output(values: np.ndarray, owner: str, what: str = "scores") -> np.ndarray:
     """Raise :class:`LearnerError` when a learner's output is not finite (its state has degenerated)."""
-    if not np.all(np.isfinite(values)):
+    if not np.isfinite(values).all():
         raise LearnerError(f"{owner}: the {what} are not finite ({values!r}); the learner's state has "
                            f"degenerated (inputs too large or a hyperparameter out of range)")
     return values
