@@ -238,11 +238,12 @@ class KernelELM:
             setattr(self, name, grown)
 
     def _outer_buffer(self, s: int) -> np.ndarray:
+        """A C-contiguous (s, s) array in a kept buffer (contiguous, so BLAS writes into it in place)."""
         buf = getattr(self, "_scratch", None)
-        if buf is None or buf.shape[0] < s:
-            buf = np.empty((self._K.shape[0], self._K.shape[0]))
+        if buf is None or buf.shape[0] < s * s:
+            buf = np.empty(self._K.shape[0] ** 2)
             self._scratch = buf
-        return buf[:s, :s]
+        return buf[:s * s].reshape(s, s)
 
     def _kxx(self, x: np.ndarray) -> float:
         return 1.0 if self.kernel.unit_diagonal else float(self.kernel.diag(x[None, :])[0])
@@ -264,13 +265,18 @@ class KernelELM:
         residual = target - (k @ self._alpha[:s] if scores is None or not s else scores)
         if s:
             # Ainv += outer(u, u / schur), the product formed in a kept buffer: a fresh s x s temporary
-            # per sample costs page faults that outweigh the arithmetic
+            # per sample costs page faults that outweigh the arithmetic. BLAS dger into zeros forms it
+            # twice as fast as numpy's broadcast multiply, with the same numbers: each entry is one
+            # rounded product (a fused multiply-add onto 0 rounds once too)
+            w = u / schur
             scratch = self._outer_buffer(s)
-            np.multiply(u[:, None], (u / schur)[None, :], out=scratch)
+            scratch.fill(0.0)
+            if not np.shares_memory(dger(1.0, w, u, a=scratch.T, overwrite_a=1), scratch):
+                np.multiply(u[:, None], w[None, :], out=scratch)
             Ainv += scratch
             self._alpha[:s] -= u[:, None] * (residual / schur)[None, :]
         self._Ainv[:s, s] = -u / schur
-        self._Ainv[s, :s] = -u / schur
+        self._Ainv[s, :s] = self._Ainv[:s, s]
         self._Ainv[s, s] = 1.0 / schur
         self._alpha[s] = residual / schur
         self._K[:s, s] = k

@@ -166,3 +166,27 @@ def test_scores_handed_to_add_give_the_same_solution_bit_for_bit(n_hidden):
     else:
         np.testing.assert_array_equal(plain.beta, handed.beta)
         np.testing.assert_array_equal(plain.P, handed.P)
+
+
+def test_dual_bordered_inverse_is_the_numpy_recursion_bit_for_bit():
+    # the rank-one part of the bordered inverse is formed by BLAS into zeros: the same rounded products
+    # as numpy's broadcast multiply, so the recursion below (eq 9's inverse grown one sample at a time)
+    # is reproduced exactly
+    X, labels = _stream(n=60)
+    kernel, C = RBFKernel(0.4), 5.0
+    elm = KernelELM(kernel, 4, C=C, n_hidden=None, rng=0)
+    Ainv = np.zeros((0, 0))
+    for i, (x, lab) in enumerate(zip(X, labels)):
+        while lab >= elm.n_outputs:
+            elm.add_output()
+        k = elm.store.row(x)  # the kernel row the ELM uses (the store's own formula)
+        np.testing.assert_allclose(k, kernel(x[None, :], X[:i])[0] if i else np.zeros(0), rtol=1e-12)
+        u = Ainv @ k
+        schur = 1.0 + 1.0 / C - float(k @ u)
+        grown = np.empty((i + 1, i + 1))
+        grown[:i, :i] = Ainv + u[:, None] * (u / schur)[None, :]
+        grown[:i, i] = grown[i, :i] = -u / schur
+        grown[i, i] = 1.0 / schur
+        Ainv = grown
+        elm.add(x, elm.target(lab))
+        np.testing.assert_array_equal(elm._Ainv[:i + 1, :i + 1], Ainv)
