@@ -362,7 +362,9 @@ class StackedSupportStore:
                 grown = np.empty((hi - lo, self._data.shape[0]))
                 if run_aux is not None:
                     grown[:, :self.n] = run_aux[:, :self.n]
-                self._set_run_aux(r, grown)
+                run_aux = grown
+            # linked anew every time: a restored checkpoint holds copies, not views, of the run's rows
+            self._set_run_aux(r, run_aux)
         for j, k in enumerate(self.kernels):
             a = k.prepare(x[None, self.bounds[j]:self.bounds[j + 1]])
             if a is not None:

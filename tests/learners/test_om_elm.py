@@ -187,3 +187,25 @@ def test_switching_to_the_primal_keeps_learning_new_grasps():
     assert mistakes["random", None] <= 5  # the dual learns each new grasp within a frame or two
     assert mistakes["random", 40] <= 3 * mistakes["random", None] + 10
     assert mistakes["nystroem", 40] > 10 * (mistakes["random", 40] + 1)
+
+
+@pytest.mark.parametrize("cut", [30, 90])
+def test_a_restored_checkpoint_goes_on_bit_for_bit(cut):
+    # before (30) and after (90) the switch: the stacked rows' kept sums and buffers survive a restore
+    from learners.kernels import ExpChi2Kernel, RBFKernel
+
+    rng = np.random.default_rng(5)
+    n, dims = 140, [4, 6, 5]
+    y = rng.integers(0, 3, n)
+    X = np.hstack([y[:, None] + 0.5 * rng.normal(size=(n, 4)), rng.dirichlet(np.ones(6), size=n),
+                   rng.dirichlet(np.ones(5), size=n)])
+    model = OMELM(dims, [RBFKernel(0.5), ExpChi2Kernel(2.0), ExpChi2Kernel(1.0)], n_hidden=40, seed=2)
+    for x, label in zip(X[:cut], y[:cut]):
+        model.predict_one(x)
+        model.learn_one(x, label)
+    restored = OMELM.from_state(model.state_dict())
+    for x, label in zip(X[cut:], y[cut:]):
+        np.testing.assert_array_equal(restored.decision_function(x), model.decision_function(x))
+        model.learn_one(x, label)
+        restored.learn_one(x, label)
+    assert model.n_updates > 40 and all(elm.mode == "primal" for elm in restored.elms)
