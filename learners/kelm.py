@@ -5,8 +5,8 @@ keeps the dual (kernel) solution of eq 9, ``f(x) = k(x, S) (I/C + K)^-1 Y``, wit
 by one bordered block per added sample (O(s^2), never re-solved). Once the number of stored samples
 would exceed ``n_hidden`` = L it switches, as Section 3.4 describes, to the L x L primal solution
 ``B = (I/C + H^T H)^-1 H^T Y`` of eq 7 on a random hidden layer, updated by recursive least squares
-(Sherman-Morrison, O(L^2) per sample) from then on; the stored samples are dropped, so the cost per
-sample stops growing.
+(Sherman-Morrison, O(L^2) per sample, on one triangle of the symmetric P) from then on; the stored
+samples are dropped, so the cost per sample stops growing.
 
 The random hidden layer (``hidden_layer="random"``, default) draws L neurons ``G(a_k, b_k, x)`` from a
 continuous distribution chosen so that ``h(x) . h(x')`` approximates the cue's kernel everywhere
