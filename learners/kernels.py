@@ -324,6 +324,15 @@ class StackedSupportStore:
             else:
                 j += 1
         self._in_run = {c for a, b in self._runs for c in range(a, b)}
+        # per run: its columns, and each of its cues' index, columns in the run and columns in a sample
+        b = [int(v) for v in self.bounds]
+        self._run_parts = [(slice(b[lo], b[hi]), [(j, slice(b[j] - b[lo], b[j + 1] - b[lo]), slice(b[j], b[j + 1]))
+                                                  for j in range(lo, hi)])
+                           for lo, hi in self._runs]
+        self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.kernels)) if j not in self._in_run]
+        # the stored rows' sums of a run's cues side by side, (cues, capacity); their _aux are its rows
+        self._run_aux: list[np.ndarray | None] = [None] * len(self._runs)
+        self._neg_gammas = [np.array([-self.kernels[j].gamma for j in range(lo, hi)])[:, None] for lo, hi in self._runs]
         self._memo: tuple | None = None  # (query bytes, n, rows)
         self.kernel_time_s = 0.0
         self.n_kernel_evaluations = 0
@@ -347,6 +356,15 @@ class StackedSupportStore:
             grown[:self.n] = self._data[:self.n]
             self._data = grown
         self._data[self.n] = x
+        for r, (lo, hi) in enumerate(self._runs):
+            run_aux = self._run_aux[r]
+            if run_aux is None or run_aux.shape[1] < self._data.shape[0]:
+                grown = np.empty((hi - lo, self._data.shape[0]))
+                if run_aux is not None:
+                    grown[:, :self.n] = run_aux[:, :self.n]
+                run_aux = grown
+            # linked anew every time: a restored checkpoint holds copies, not views, of the run's rows
+            self._set_run_aux(r, run_aux)
         for j, k in enumerate(self.kernels):
             a = k.prepare(x[None, self.bounds[j]:self.bounds[j + 1]])
             if a is not None:
@@ -373,7 +391,15 @@ class StackedSupportStore:
         for j, k in enumerate(self.kernels):
             a = k.prepare(self.cue(j)) if n else None
             self._aux[j] = None if a is None else np.array(a, dtype=np.float64)
+        for r, (lo, hi) in enumerate(self._runs):
+            self._set_run_aux(r, np.vstack(self._aux[lo:hi]) if n else None)
         self._memo = None
+
+    def _set_run_aux(self, r: int, run_aux: np.ndarray | None) -> None:
+        self._run_aux[r] = run_aux
+        lo, hi = self._runs[r]
+        for i, j in enumerate(range(lo, hi)):
+            self._aux[j] = None if run_aux is None else run_aux[i]
 
     def rows(self, x: np.ndarray) -> list[np.ndarray]:
         """``[k_j(x_j, s_ij) for i]`` for every cue ``j``: F arrays of shape (n,)."""
@@ -381,34 +407,39 @@ class StackedSupportStore:
         if self._memo is not None and self._memo[0] == key and self._memo[1] == self.n:
             return self._memo[2]
         t0 = time.perf_counter()
-        n, b = self.n, self.bounds
+        n = self.n
         out: list = [None] * len(self.kernels)
         if n == 0:
             out = [np.empty(0) for _ in self.kernels]
         else:
-            for lo, hi in self._runs:
-                xs = x[b[lo]:b[hi]]
-                if np.any(xs < 0):
+            for r, (part, cues) in enumerate(self._run_parts):
+                xs = x[part]
+                lowest = xs.min()
+                if lowest < 0:
                     raise ValueError("ExpChi2Kernel: histogram values must be non-negative")
-                S = self._data[:n, b[lo]:b[hi]]
+                S = self._data[:n, part]
                 # chi2 = sum(a) + sum(b) - 4 sum(a b / (a + b)), as ExpChi2Kernel.row computes it; the
                 # temporaries live in buffers kept between calls (fresh ones of this size cost page faults)
-                num, den = self._scratch(n, b[hi] - b[lo])
+                num, den = self._scratch(n, S.shape[1])
                 np.multiply(S, xs, out=num)
                 np.add(S, xs, out=den)
-                if not xs.min() > _CHI2_EMPTY:  # with every query bin positive, a + b can not be 0
+                if not lowest > _CHI2_EMPTY:  # with every query bin positive, a + b can not be 0
                     np.maximum(den, _CHI2_EMPTY, out=den)
                 num /= den
-                for j in range(lo, hi):
-                    a0, a1 = b[j] - b[lo], b[j + 1] - b[lo]
-                    chi2 = self._aux[j][:n] + x[b[j]:b[j + 1]].sum() - 4.0 * num[:, a0:a1].sum(axis=1)
-                    np.maximum(chi2, 0.0, out=chi2)
-                    chi2 *= -self.kernels[j].gamma
-                    out[j] = np.exp(chi2, out=chi2)
-            for j, k in enumerate(self.kernels):
-                if j not in self._in_run:
-                    aux = None if self._aux[j] is None else self._aux[j][:n]
-                    out[j] = k.row(x[b[j]:b[j + 1]], self.cue(j), aux)
+                # every cue of the run at once from here: its row of (cues, n) arrays, the same operations
+                sums = np.empty((len(cues), n))
+                for i, (_, in_run, _) in enumerate(cues):
+                    num[:, in_run].sum(axis=1, out=sums[i])
+                x_sums = np.array([x[in_x].sum() for _, _, in_x in cues])
+                chi2 = self._run_aux[r][:, :n] + x_sums[:, None] - 4.0 * sums
+                np.maximum(chi2, 0.0, out=chi2)
+                chi2 *= self._neg_gammas[r]
+                np.exp(chi2, out=chi2)
+                for i, (j, _, _) in enumerate(cues):
+                    out[j] = chi2[i]
+            for j, part in self._alone:
+                aux = None if self._aux[j] is None else self._aux[j][:n]
+                out[j] = self.kernels[j].row(x[part], self._data[:n, part], aux)
         self.kernel_time_s += time.perf_counter() - t0
         self.n_kernel_evaluations += n * len(self.kernels)
         self._memo = (key, n, out)

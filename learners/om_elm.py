@@ -61,7 +61,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .base import ScoreClassifier, as_generator
+from .base import ScoreClassifier, as_generator, check_finite_output
 from .kelm import KernelELM
 from .kernels import Kernel, StackedSupportStore, check_cue_dims, split_cues
 from .random_features import StackedFeatureMaps
@@ -81,22 +81,24 @@ def grad_conjugate_group_norm(theta: np.ndarray, q: float) -> np.ndarray:
 
     Columns are the groups (one per kernel); a zero column stays zero.
     """
-    norms = np.sqrt(np.sum(theta * theta, axis=0))
-    total = float(np.sum(norms ** q)) ** (1.0 / q) if np.any(norms > 0) else 0.0
-    out = np.zeros_like(theta)
+    norms = np.sqrt((theta * theta).sum(axis=0))
+    total = float((norms ** q).sum()) ** (1.0 / q) if norms.max(initial=0.0) > 0 else 0.0
     if total == 0.0:
-        return out
+        return np.zeros_like(theta)
     nz = norms > 0
+    if nz.all():  # the usual case, without the masked copies
+        return theta * ((norms / total) ** (q - 2.0) / q)[None, :]
+    out = np.zeros_like(theta)
     out[:, nz] = theta[:, nz] * ((norms[nz] / total) ** (q - 2.0) / q)[None, :]
     return out
 
 
 def _group_norm_sq(G: np.ndarray, q: float) -> float:
     """``||G||_{2,q}^2`` with columns as groups (eq 3)."""
-    norms = np.sqrt(np.sum(G * G, axis=0))
-    if not np.any(norms > 0):
+    norms = np.sqrt((G * G).sum(axis=0))
+    if not norms.max(initial=0.0) > 0:
         return 0.0
-    return float(np.sum(norms ** q)) ** (2.0 / q)
+    return float((norms ** q).sum()) ** (2.0 / q)
 
 
 class OMELM(ScoreClassifier):
@@ -171,16 +173,20 @@ class OMELM(ScoreClassifier):
         self._score_memo = (rows, self.n_updates, len(self.classes_), S)
         return S
 
-    def _learn_cues(self, x: np.ndarray, yi: int) -> None:
-        """Every cue ELM learns ``x`` (class index ``yi``), with the rows of the stacked store when there is one."""
+    def _learn_cues(self, x: np.ndarray, yi: int, S: np.ndarray) -> None:
+        """Every cue ELM learns ``x`` (class index ``yi``), with the rows of the stacked store when there is one.
+
+        ``S`` is :meth:`_cue_scores` of ``x`` in the current state: each ELM's residual is its column.
+        """
         parts = split_cues(x, self.cue_dims)
+        target = self.elms[0].target(yi)  # the same coding and classes in every cue ELM; none changes it
         if self._rows is None:
-            for elm, xc in zip(self.elms, parts):
-                elm.add(xc, elm.target(yi))
+            for j, (elm, xc) in enumerate(zip(self.elms, parts)):
+                elm.add(xc, target, scores=S[:, j])
             return
         rows = self._rows.rows(x)
-        for elm, xc, row in zip(self.elms, parts, rows):
-            elm.add(xc, elm.target(yi), row=row)
+        for j, (elm, xc, row) in enumerate(zip(self.elms, parts, rows)):
+            elm.add(xc, target, row=row, scores=S[:, j])
         if self._rows_primal:
             return  # the centres are fixed after the switch
         if all(elm.mode == "dual" for elm in self.elms):
@@ -196,7 +202,7 @@ class OMELM(ScoreClassifier):
 
     def _combine(self, S: np.ndarray) -> np.ndarray:
         """Eq 10: f(x, m) = sum_j w_{m,j} s_j(x, m)."""
-        return S @ self.W_[0] if self.weight_sharing == "cue" else np.sum(self.W_ * S, axis=1)
+        return S @ self.W_[0] if self.weight_sharing == "cue" else (self.W_ * S).sum(axis=1)
 
     def _add_class(self, y: Any) -> None:
         self._index[y] = len(self.classes_)
@@ -212,6 +218,14 @@ class OMELM(ScoreClassifier):
         """f(x, m) of eq 10 for every known class (order of ``classes_``)."""
         x = self._check_x(x)
         return self._combine(self._cue_scores(x)) if self.classes_ else np.zeros(0)
+
+    def predict_one(self, x: Any) -> Any:
+        # ScoreClassifier.predict_one without the calls between the scores and their argmax
+        x = self._check_x(x)
+        if not self.classes_:
+            return None
+        f = check_finite_output(self._combine(self._cue_scores(x)), type(self).__name__)
+        return self.classes_[int(f.argmax())]
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)
@@ -248,7 +262,7 @@ class OMELM(ScoreClassifier):
                 self.gamma_ += eta * G  # line 9
                 self.W_ = grad_conjugate_group_norm(np.maximum(self.gamma_, 0.0), self.q)  # eq 15 on W' >= 0
         # the sample joins the update set S: every cue ELM learns it
-        self._learn_cues(x, yi)
+        self._learn_cues(x, yi, S)
         self.n_updates += 1
 
     # -- learned weights -----------------------------------------------------------------------

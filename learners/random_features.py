@@ -100,19 +100,36 @@ class AdditiveChi2Map(FeatureMap):
         X = np.asarray(X, dtype=np.float64)
         one = X.ndim == 1
         X2 = X[None, :] if one else X
-        if np.any(X2 < 0):
+        lowest = X2.min() if X2.size else 0.0
+        if lowest < 0:
             raise ValueError("AdditiveChi2Map: histogram values must be non-negative")
         n = X2.shape[0]
+        width = 2 * self.n_terms + 1
+        out = np.empty((n, self.dim, width))
+        # the same elementwise operations in the same order whatever the path, so one sample and a
+        # matrix of them map bit for bit alike; the temporaries of one sample are kept between calls
+        # the temporaries are term-major, (n_terms, n, dim), so every inner loop runs over the bins
+        phase, trig, amp = self._buffers(n)
         root = np.sqrt(X2)
-        log_x = np.log(np.where(X2 > 0, X2, 1.0))
-        phase = log_x[:, :, None] * self._freq  # (n, dim, n_terms)
-        out = np.empty((n, self.dim, 2 * self.n_terms + 1))
-        out[:, :, 0] = root * self._root0
-        amp = root[:, :, None] * self._amp
-        out[:, :, 1::2] = amp * np.cos(phase)
-        out[:, :, 2::2] = amp * np.sin(phase)
+        log_x = np.log(X2) if lowest > 0 else np.log(np.where(X2 > 0, X2, 1.0))
+        np.multiply(self._freq[:, None, None], log_x, out=phase)
+        np.multiply(root, self._root0, out=out[:, :, 0])
+        np.multiply(self._amp[:, None, None], root, out=amp)
+        np.cos(phase, out=trig)
+        np.multiply(amp, trig, out=out[:, :, 1::2].transpose(2, 0, 1))
+        np.sin(phase, out=trig)
+        np.multiply(amp, trig, out=out[:, :, 2::2].transpose(2, 0, 1))
         out = out.reshape(n, self.n_out)
         return out[0] if one else out
+
+    def _buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        shape = (self.n_terms, n, self.dim)
+        if n != 1:
+            return np.empty(shape), np.empty(shape), np.empty(shape)
+        buf = getattr(self, "_one", None)
+        if buf is None:
+            buf = self._one = (np.empty(shape), np.empty(shape), np.empty(shape))
+        return buf
 
 
 class _Identity(FeatureMap):
@@ -174,6 +191,7 @@ class StackedFeatureMaps:
         self.kernel_time_s = float(kernel_time_s)
         self.maps = list(maps)
         self.bounds = np.cumsum([0, *[int(d) for d in cue_dims]])
+        b = [int(v) for v in self.bounds]
         self._runs: list[tuple[int, int, AdditiveChi2Map]] = []
         j = 0
         while j < len(self.maps):
@@ -186,7 +204,20 @@ class StackedFeatureMaps:
                 k += 1
             self._runs.append((j, k, AdditiveChi2Map(int(self.bounds[k] - self.bounds[j]), *key)))
             j = k
-        self._in_run = {c for a, b, _ in self._runs for c in range(a, b)}
+        self._in_run = {c for lo, hi, _ in self._runs for c in range(lo, hi)}
+        # the slices of a sample each run's joined map reads, and of its output each cue's projection reads
+        self._run_parts = [(slice(b[lo], b[hi]), joined, [(j, slice((b[j] - b[lo]) * (2 * joined.n_terms + 1),
+                                                                    (b[j + 1] - b[lo]) * (2 * joined.n_terms + 1)))
+                                                          for j in range(lo, hi)])
+                           for lo, hi, joined in self._runs]
+        self._alone = [(j, slice(b[j], b[j + 1])) for j in range(len(self.maps)) if j not in self._in_run]
+        # when every cue's neurons are random Fourier features of one width (those outside a run taking the
+        # cue itself), the offsets, cosines and scales of all cues are applied at once: the same elementwise
+        # operations on the same numbers as RandomFourierFeatures.project cue by cue
+        same = (all(type(m) is RandomFourierFeatures for m in self.maps)
+                and len({(m.n_out, m.scale) for m in self.maps}) == 1
+                and all(self.maps[j].pre is None for j, _ in self._alone))
+        self._offsets = np.vstack([m.b for m in self.maps]) if same else None
         self._memo: tuple | None = None
 
     @staticmethod
@@ -201,16 +232,27 @@ class StackedFeatureMaps:
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
         t0 = time.perf_counter()
-        b = self.bounds
-        out: list = [None] * len(self.maps)
-        for lo, hi, joined in self._runs:
-            psi = joined(x[b[lo]:b[hi]])
-            width = 2 * joined.n_terms + 1
-            for j in range(lo, hi):
-                out[j] = self.maps[j].project(psi[(b[j] - b[lo]) * width:(b[j + 1] - b[lo]) * width])
-        for j, m in enumerate(self.maps):
-            if j not in self._in_run:
-                out[j] = m(x[b[j]:b[j + 1]])
+        maps = self.maps
+        if self._offsets is not None:
+            Z = np.empty(self._offsets.shape)
+            for part, joined, cues in self._run_parts:
+                psi = joined(x[part])
+                for j, cut in cues:
+                    np.matmul(psi[cut], maps[j].A, out=Z[j])
+            for j, part in self._alone:
+                np.matmul(x[part], maps[j].A, out=Z[j])
+            Z += self._offsets
+            np.cos(Z, out=Z)
+            Z *= maps[0].scale
+            out = list(Z)
+        else:
+            out = [None] * len(maps)
+            for part, joined, cues in self._run_parts:
+                psi = joined(x[part])
+                for j, cut in cues:
+                    out[j] = maps[j].project(psi[cut])
+            for j, part in self._alone:
+                out[j] = maps[j](x[part])
         self._memo = (key, out)
         self.kernel_time_s += time.perf_counter() - t0
         return out

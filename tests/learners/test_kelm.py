@@ -129,3 +129,81 @@ def test_rejects_bad_parameters():
         KernelELM(RBFKernel(), 2, C=0.0)
     with pytest.raises(ValueError, match="coding"):
         KernelELM(RBFKernel(), 2, coding="onehot")
+
+
+def test_primal_updates_on_one_triangle_keep_the_full_inverse_and_match_full_matrix_rls():
+    # the primal keeps P = (I/C + H^T H)^-1 current on its lower triangle only (dsymv, dsyr); the full
+    # matrix it stands for is the batch inverse, and the solution is the full-matrix recursion's
+    from learners.kelm import rank1_update_symmetric
+
+    X, labels = _stream(n=90)
+    C = 5.0
+    elm = KernelELM(RBFKernel(0.4), 4, C=C, n_hidden=25, rng=3)
+    _feed(elm, X[:26], labels[:26])  # the 26th sample switches
+    assert elm.mode == "primal"
+    P, beta = elm.primal_inverse_.copy(), elm.beta.copy()
+    assert np.array_equal(P, P.T)
+    for x, lab in zip(X[26:], labels[26:]):
+        while lab >= elm.n_outputs:
+            elm.add_output()
+            beta = np.hstack([beta, (-(P @ elm.h_sum))[:, None]])
+        h = elm.hidden(x)
+        t = elm.target(lab)
+        Ph = P @ h
+        denom = 1.0 + h @ Ph
+        residual = t - h @ beta
+        rank1_update_symmetric(P, Ph, -1.0 / denom)
+        beta += np.outer(Ph / denom, residual)
+        elm.add(x, t)
+    H = np.array([elm.hidden(x) for x in X])
+    np.testing.assert_allclose(elm.primal_inverse_, np.linalg.inv(np.eye(25) / C + H.T @ H), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(elm.primal_inverse_, P, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(elm.beta, beta, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("n_hidden, layer", [(10, "random"), (10, "nystroem"), (None, "nystroem")])
+def test_scores_handed_to_add_give_the_same_solution(n_hidden, layer):
+    # OM-ELM hands each cue ELM the scores it computed for the sample: the residual is the same product,
+    # bit for bit with the random layer; the Nystroem primal's scores k(x, A) (T B) are h(x) B to rounding
+    X, labels = _stream()
+    plain = KernelELM(RBFKernel(0.4), 4, n_hidden=n_hidden, rng=3, hidden_layer=layer)
+    handed = KernelELM(RBFKernel(0.4), 4, n_hidden=n_hidden, rng=3, hidden_layer=layer)
+    for x, lab in zip(X, labels):
+        for elm in (plain, handed):
+            while lab >= elm.n_outputs:
+                elm.add_output()
+        plain.add(x, plain.target(lab))
+        handed.add(x, handed.target(lab), scores=handed.scores(x))
+    assert plain.mode == handed.mode == ("dual" if n_hidden is None else "primal")
+    if n_hidden is None:
+        np.testing.assert_array_equal(plain.dual_coef_, handed.dual_coef_)
+    elif layer == "random":
+        np.testing.assert_array_equal(plain.beta, handed.beta)
+        np.testing.assert_array_equal(plain.P, handed.P)
+    else:
+        np.testing.assert_allclose(plain.beta, handed.beta, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(plain.P, handed.P, rtol=0, atol=1e-11)
+
+
+def test_dual_bordered_inverse_is_the_numpy_recursion_bit_for_bit():
+    # the rank-one part of the bordered inverse is formed by BLAS into zeros: the same rounded products
+    # as numpy's broadcast multiply, so the recursion below (eq 9's inverse grown one sample at a time)
+    # is reproduced exactly
+    X, labels = _stream(n=60)
+    kernel, C = RBFKernel(0.4), 5.0
+    elm = KernelELM(kernel, 4, C=C, n_hidden=None, rng=0)
+    Ainv = np.zeros((0, 0))
+    for i, (x, lab) in enumerate(zip(X, labels)):
+        while lab >= elm.n_outputs:
+            elm.add_output()
+        k = elm.store.row(x)  # the kernel row the ELM uses (the store's own formula)
+        np.testing.assert_allclose(k, kernel(x[None, :], X[:i])[0] if i else np.zeros(0), rtol=1e-12)
+        u = Ainv @ k
+        schur = 1.0 + 1.0 / C - float(k @ u)
+        grown = np.empty((i + 1, i + 1))
+        grown[:i, :i] = Ainv + u[:, None] * (u / schur)[None, :]
+        grown[:i, i] = grown[i, :i] = -u / schur
+        grown[i, i] = 1.0 / schur
+        Ainv = grown
+        elm.add(x, elm.target(lab))
+        np.testing.assert_array_equal(elm._Ainv[:i + 1, :i + 1], Ainv)
