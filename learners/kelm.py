@@ -343,8 +343,10 @@ class KernelELM:
         denom = 1.0 + float(h @ Ph)
         residual = target - (h @ self.beta if scores is None else scores)
         _lower_rank1(self.P, Ph, -1.0 / denom)
-        self.beta += (Ph / denom)[:, None] * residual[None, :]  # np.outer's products, fewer calls
-        self._t_beta = None
+        step = Ph / denom
+        self.beta += step[:, None] * residual[None, :]  # np.outer's products, fewer calls
+        if self._t_beta is not None:  # T B follows B by the same rank-one step (T (L x L') times one vector)
+            self._t_beta += (self.T @ step)[:, None] * residual[None, :]
 
     @property
     def primal_inverse_(self) -> np.ndarray:
