@@ -246,6 +246,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "p": Limit(gt=1, le=2, types=(float, _NONE), note="OM-ELM's norm, paper 000 eq. 12"),
         "p_sweep": Limit(gt=1, le=2, types=(float,), note="OM-ELM's norm, paper 000 eq. 12"),
         "om_elm_hidden": _COUNT,
+        "om_elm_hidden_layer": Limit(choices=("nystroem", "random")),
         "oselm_hidden": _COUNT,
         "curve_points": Limit(ge=2),
     },

@@ -59,6 +59,7 @@ def default_config() -> dict:
         "tactile_only": True,     # also run OM-ELM on the tactile cue alone (does fusion help?)
         "om_elm_hidden": 2000,    # L: the paper sets 2000 for its OS-ELM networks; at 300 the switch came before
                                   # the update set covered the bottles' grasps (bottles5: test accuracy 0.81, AER 0.32)
+        "om_elm_hidden_layer": "nystroem",  # or "random": neurons that keep grasps unlike S learnable (blurrier)
         "oselm_hidden": 2000,     # L = 2000 in the paper (section 4.2)
         "curve_points": 400,      # AER curve points kept in the JSON
     }
@@ -109,7 +110,8 @@ def make_learner(name: str, cue_dims, kernels, config: dict, seed: int, p: float
     from learners.oselm import OSELMEnsemble
 
     if name == "OM-ELM":
-        return OMELM(cue_dims, kernels, C=10.0, n_hidden=config["om_elm_hidden"], p=p, seed=seed)
+        return OMELM(cue_dims, kernels, C=10.0, n_hidden=config["om_elm_hidden"], p=p, seed=seed,
+                     hidden_layer=config.get("om_elm_hidden_layer", "nystroem"))
     if name == "OM-2":
         return OM2(cue_dims, kernels, seed=seed)
     if name == "OMCL":
