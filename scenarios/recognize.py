@@ -57,8 +57,8 @@ def default_config() -> dict:
         "p": None,                # OM-ELM sparsity parameter; None: 2 ln F / (2 ln F - 1)
         "p_sweep": [1.2, 1.5, 1.8, 2.0],   # extra OM-ELM runs (AER and accuracy) over p
         "tactile_only": True,     # also run OM-ELM on the tactile cue alone (does fusion help?)
-        "om_elm_hidden": 2000,    # L: the paper sets 2000 for its OS-ELM networks; at 300 the switch came before
-                                  # the update set covered the bottles' grasps (bottles5: test accuracy 0.81, AER 0.32)
+        "om_elm_hidden": 1000,    # L: at 300 the switch came before the update set covered the bottles' grasps
+                                  # (bottles5: AER 0.32); 2000 covers more but costs 4x per update
         "om_elm_hidden_layer": "nystroem",  # or "random": neurons that keep grasps unlike S learnable (blurrier)
         "oselm_hidden": 2000,     # L = 2000 in the paper (section 4.2)
         "curve_points": 400,      # AER curve points kept in the JSON
