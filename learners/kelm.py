@@ -181,13 +181,10 @@ class KernelELM:
         caller computes them for several cues together; nothing is memoised then (the caller keeps them).
         """
         if row is not None:
-            if self.feature_map is not None:  # random primal: the row is h(x)
-                return row @ self.beta
             if self.mode == "dual":
                 return row @ self._alpha[:self.store.n] if self.store.n else np.zeros(self.n_outputs)
-            if self.feature_map is None:
-                return row @ self._row_beta()  # k(x, A) T B: no L x L product per prediction
-            return row @ self.beta
+            # random primal: the row is h(x); Nystroem: k(x, A) T B, no L x L product per prediction
+            return row @ (self.beta if self.feature_map is not None else self._row_beta())
         key = (x.tobytes(), self.n_samples, self.n_outputs)
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
