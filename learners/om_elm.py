@@ -61,7 +61,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .base import ScoreClassifier, as_generator, check_finite_output
+from .base import ScoreClassifier, as_generator
 from .kelm import KernelELM
 from .kernels import Kernel, StackedSupportStore, check_cue_dims, split_cues
 from .random_features import StackedFeatureMaps
@@ -218,14 +218,6 @@ class OMELM(ScoreClassifier):
         """f(x, m) of eq 10 for every known class (order of ``classes_``)."""
         x = self._check_x(x)
         return self._combine(self._cue_scores(x)) if self.classes_ else np.zeros(0)
-
-    def predict_one(self, x: Any) -> Any:
-        # ScoreClassifier.predict_one without the calls between the scores and their argmax
-        x = self._check_x(x)
-        if not self.classes_:
-            return None
-        f = check_finite_output(self._combine(self._cue_scores(x)), type(self).__name__)
-        return self.classes_[int(f.argmax())]
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(x, y)
