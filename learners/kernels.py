@@ -38,6 +38,7 @@ __all__ = [
     "SupportStore",
     "StackedSupportStore",
     "check_cue_dims",
+    "consecutive_runs",
     "split_cues",
     "median_gamma",
 ]
@@ -312,17 +313,7 @@ class StackedSupportStore:
         self._aux = [None] * len(self.kernels)  # kernel.prepare of each cue's stored rows
         self.n = 0
         # runs of consecutive exponential chi-square cues: (first cue, last cue + 1)
-        self._runs: list[tuple[int, int]] = []
-        j = 0
-        while j < len(self.kernels):
-            if type(self.kernels[j]) is ExpChi2Kernel:
-                k = j
-                while k < len(self.kernels) and type(self.kernels[k]) is ExpChi2Kernel:
-                    k += 1
-                self._runs.append((j, k))
-                j = k
-            else:
-                j += 1
+        self._runs = consecutive_runs([True if type(k) is ExpChi2Kernel else None for k in self.kernels])
         self._in_run = {c for a, b in self._runs for c in range(a, b)}
         # per run: its columns, and each of its cues' index, columns in the run and columns in a sample
         b = [int(v) for v in self.bounds]
@@ -444,6 +435,25 @@ class StackedSupportStore:
         self.n_kernel_evaluations += n * len(self.kernels)
         self._memo = (key, n, out)
         return out
+
+
+def consecutive_runs(keys: Sequence) -> list[tuple[int, int]]:
+    """``(first, last + 1)`` of every run of consecutive equal keys that are not None.
+
+    >>> consecutive_runs([None, "a", "a", None, "b", "a", "a"])
+    [(1, 3), (4, 5), (5, 7)]
+    """
+    runs, j = [], 0
+    while j < len(keys):
+        if keys[j] is None:
+            j += 1
+            continue
+        k = j + 1
+        while k < len(keys) and keys[k] == keys[j]:
+            k += 1
+        runs.append((j, k))
+        j = k
+    return runs
 
 
 def check_cue_dims(cue_dims: Sequence[int], kernels: Sequence[Kernel] | None, owner: str) -> tuple[int, ...]:

@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 from .base import as_generator
-from .kernels import ExpChi2Kernel, Kernel, LinearKernel, NormalizedKernel, RBFKernel
+from .kernels import ExpChi2Kernel, Kernel, LinearKernel, NormalizedKernel, RBFKernel, consecutive_runs
 
 __all__ = ["FeatureMap", "RandomFourierFeatures", "AdditiveChi2Map", "StackedFeatureMaps", "feature_map"]
 
@@ -192,18 +192,8 @@ class StackedFeatureMaps:
         self.maps = list(maps)
         self.bounds = np.cumsum([0, *[int(d) for d in cue_dims]])
         b = [int(v) for v in self.bounds]
-        self._runs: list[tuple[int, int, AdditiveChi2Map]] = []
-        j = 0
-        while j < len(self.maps):
-            key = self._chi2_key(self.maps[j])
-            if key is None:
-                j += 1
-                continue
-            k = j
-            while k < len(self.maps) and self._chi2_key(self.maps[k]) == key:
-                k += 1
-            self._runs.append((j, k, AdditiveChi2Map(int(self.bounds[k] - self.bounds[j]), *key)))
-            j = k
+        keys = [self._chi2_key(m) for m in self.maps]
+        self._runs = [(lo, hi, AdditiveChi2Map(b[hi] - b[lo], *keys[lo])) for lo, hi in consecutive_runs(keys)]
         self._in_run = {c for lo, hi, _ in self._runs for c in range(lo, hi)}
         # the slices of a sample each run's joined map reads, and of its output each cue's projection reads
         self._run_parts = [(slice(b[lo], b[hi]), joined, [(j, slice((b[j] - b[lo]) * (2 * joined.n_terms + 1),
