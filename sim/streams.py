@@ -31,6 +31,7 @@ from typing import Any, Iterable
 import numpy as np
 
 __all__ = [
+    "all_valid",
     "Corruption",
     "CorruptionState",
     "StreamSpec",
@@ -57,6 +58,14 @@ MODALITIES = {
     "sound": "MIDI note events (note number, velocity) from key presses",
     "touch": "binarised pressure (0/1) of skin taxels and their mean (paper 002, eqs. 11-13)",
 }
+
+
+def all_valid(n: int) -> np.ndarray:
+    """``n`` True validity flags (filled in place: half the cost of ``np.ones`` for the one or two samples
+    a closed loop's tick makes, in every sensor, every tick)."""
+    valid = np.empty(n, dtype=bool)
+    valid.fill(True)
+    return valid
 
 
 def _as_float_array(value: Any) -> np.ndarray | float:
@@ -183,8 +192,7 @@ class CorruptionState:
                 out = (out / quantum_div).round() * quantum_div
             else:
                 out = np.where(quantum_on, (out / quantum_div).round() * quantum_div, out)
-        valid = np.empty(n, dtype=bool)
-        valid.fill(True)
+        valid = all_valid(n)
         if dropout_prob > 0:
             valid = self._dropout_rng.random(n) >= dropout_prob
             if self._last is None:

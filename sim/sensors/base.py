@@ -102,16 +102,22 @@ class Sensor:
 
     value_dtype: ClassVar[type] = np.float64
 
-    def instants(self, chunk: PhysicsChunk) -> np.ndarray:
-        """This stream's sample instants ``k / rate_hz`` that fall within the chunk, not sampled before."""
+    def _instant_range(self, chunk: PhysicsChunk) -> tuple[int, int]:
+        """``(k0, k1)``: the instants ``k / rate_hz``, k0 <= k < k1, within the chunk and not sampled before
+        (the stream's clock moves past them)."""
         rate = self.spec.rate_hz
         eps = TIME_TOLERANCE_S * rate
         k0 = math.ceil(chunk.t_s[0] * rate - eps) if self._next_k is None else self._next_k
         k1 = math.ceil(chunk.t_end_s * rate - eps)
         self._next_k = max(k0, k1)
+        return k0, k1
+
+    def instants(self, chunk: PhysicsChunk) -> np.ndarray:
+        """This stream's sample instants ``k / rate_hz`` that fall within the chunk, not sampled before."""
+        k0, k1 = self._instant_range(chunk)
         if k1 <= k0:
             return np.empty(0)   # no instant in this chunk (a slow stream between a closed loop's ticks)
-        return np.arange(k0, k1, dtype=np.int64) / rate
+        return np.arange(k0, k1, dtype=np.int64) / self.spec.rate_hz
 
     #: at most this many instants in a chunk of at most this many steps are placed from Python (a
     #: closed loop's ticks: a few numpy calls per chunk cost more than the search itself)
@@ -124,10 +130,7 @@ class Sensor:
             instants = self.instants(chunk)
             return instants, self.step_index(chunk, instants)
         rate = self.spec.rate_hz
-        eps = TIME_TOLERANCE_S * rate
-        k0 = math.ceil(chunk.t_s[0] * rate - eps) if self._next_k is None else self._next_k
-        k1 = math.ceil(chunk.t_end_s * rate - eps)
-        self._next_k = max(k0, k1)
+        k0, k1 = self._instant_range(chunk)
         n = chunk.n
         if k1 - k0 > self._FEW or n > self._FEW:
             instants = np.arange(k0, k1, dtype=np.int64) / rate

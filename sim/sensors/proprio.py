@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..streams import all_valid
 from .base import PhysicsChunk, Sensor, sensor_slice
 
 __all__ = ["ProprioSensor"]
@@ -83,9 +84,7 @@ class ProprioSensor(Sensor):
         truth[:, 2 * nj:3 * nj] = qacc[:, self.dof_idx]
         if n_effort:
             value[:, 3 * ne:] = truth[:, 3 * nj:] = chunk.sensordata[idx[:, None], self.effort_idx]
-        valid = np.empty(m, dtype=bool)
-        valid.fill(True)
-        return self.stream_data(instants, value, truth, valid)
+        return self.stream_data(instants, value, truth, all_valid(m))
 
     def _differences(self, x: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First and second backward differences of ``x`` at ``rows``, as

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..streams import all_valid
 from .base import PhysicsChunk, Sensor
 
 __all__ = ["TactileSensor", "TouchSensor", "CELL_OPTIONS", "cell_chain"]
@@ -63,9 +64,7 @@ class TactileSensor(Sensor):
             return self.stream_data(instants, value, np.asarray(truth), valid)
         reading = self.cells.read_series(truth)
         if self._plain:
-            valid = np.empty(len(instants), dtype=bool)
-            valid.fill(True)
-            return self.stream_data(instants, reading, np.asarray(truth), valid)
+            return self.stream_data(instants, reading, np.asarray(truth), all_valid(len(instants)))
         value, valid = self.corruption.apply(reading, instants)
         return self.stream_data(instants, value, np.asarray(truth), valid)
 
