@@ -13,10 +13,11 @@ The primal's hidden layer has two forms. ``hidden_layer="nystroem"`` (default): 
 that ``h(x) . h(x')`` is the Nystroem approximation of ``k(x, x')``: exact on the span of the centres,
 so the switch keeps the dual's classifier there; a sample far from every centre has ``h(x)`` near 0 and
 its class cannot be learned (a stream of grasps each unlike the last shows it). Predictions use
-``k(x, A) (T B)`` (T the whitening), so only learning pays the L x L product. ``hidden_layer="random"``
-draws L neurons from a continuous distribution whose inner products approximate the kernel everywhere
-(:mod:`learners.random_features`: random Fourier features for RBF, the same on an explicit chi-square
-map for the exponential chi-square kernel): every sample keeps a unit-length ``h(x)`` and stays
+``k(x, A) (T B)`` (T the whitening), and the recursive least squares runs on the kernel row itself
+(``P_k = T P T^T``, the same solution, since ``h = k T`` is linear), so no step multiplies by T.
+``hidden_layer="random"`` draws L neurons from a continuous distribution whose inner products approximate
+the kernel everywhere (:mod:`learners.random_features`: random Fourier features for RBF, the same on an
+explicit chi-square map for the exponential chi-square kernel): every sample keeps a unit-length ``h(x)`` and stays
 learnable, but the Monte Carlo error of order ``1/sqrt(L)`` is large beside narrow kernels (on the
 bottles' taxel cues, RBF widths of 1/120: test accuracy 0.65 against the dual's 0.97 on a stride-4
 stream). A kernel without a known random map uses the Nystroem layer. The first primal inverse is
@@ -122,10 +123,15 @@ class KernelELM:
         # primal_inverse_), beta
         self.feature_map: FeatureMap | None = None
         self.T: np.ndarray | None = None
-        self._t_beta: np.ndarray | None = None  # T B of the Nystroem primal, computed when first needed
-        self.P: np.ndarray | None = None
-        self.beta: np.ndarray | None = None
-        self.h_sum: np.ndarray | None = None  # sum of h(x_i) over learned samples, for new classes
+        self._T_pinv: np.ndarray | None = None  # Lambda^(1/2) U^T: T_pinv T = I, maps row space back to h space
+        # RLS state: P, B and the running sum of the learned vectors. The random layer keeps them on
+        # h(x); the Nystroem layer keeps them on the kernel row k(x, A), whose map h = k T is linear:
+        # Q = T P T^T, B' = T B, k_sum (h_sum = k_sum T). Learning then needs no product with T at all
+        # (one symmetric L x L pass and one rank-one update, against three passes before), and a
+        # prediction is k(x, A) B'. P, beta and h_sum are read back through the properties.
+        self._P: np.ndarray | None = None
+        self._B: np.ndarray | None = None
+        self._v_sum: np.ndarray | None = None
         self._memo: tuple | None = None  # (key, scores) of the latest query
         self._h_memo: tuple | None = None  # (key, h(x)) of the latest query, primal mode
 
@@ -144,8 +150,7 @@ class KernelELM:
             self._Y = np.hstack([self._Y, y_col])
             self._alpha = np.hstack([self._alpha, a_col])
         else:
-            self.beta = np.hstack([self.beta, (self._neg * _lower_matvec(self.P, self.h_sum))[:, None]])
-            self._t_beta = None
+            self._B = np.hstack([self._B, (self._neg * _lower_matvec(self._P, self._v_sum))[:, None]])
 
     # -- prediction --------------------------------------------------------------------------
     def hidden(self, x: np.ndarray, row: np.ndarray | None = None) -> np.ndarray:
@@ -183,8 +188,8 @@ class KernelELM:
         if row is not None:
             if self.mode == "dual":
                 return row @ self._alpha[:self.store.n] if self.store.n else np.zeros(self.n_outputs)
-            # random primal: the row is h(x); Nystroem: k(x, A) T B, no L x L product per prediction
-            return row @ (self.beta if self.feature_map is not None else self._row_beta())
+            # random primal: the row is h(x); Nystroem: k(x, A) (T B), no L x L product per prediction
+            return row @ self._B
         key = (x.tobytes(), self.n_samples, self.n_outputs)
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]
@@ -192,15 +197,33 @@ class KernelELM:
             s = self.store.n
             out = self.store.row(x) @ self._alpha[:s] if s else np.zeros(self.n_outputs)
         else:
-            out = self.hidden(x) @ self.beta if self.feature_map is not None else self.store.row(x) @ self._row_beta()
+            out = (self.hidden(x) if self.feature_map is not None else self.store.row(x)) @ self._B
         self._memo = (key, out)
         return out
 
-    def _row_beta(self) -> np.ndarray:
-        """``T B``: the Nystroem primal's output weights on the kernel row ``k(x, A)`` (kept until B changes)."""
-        if self._t_beta is None:
-            self._t_beta = self.T @ self.beta
-        return self._t_beta
+    # -- the primal solution of eq 7 ---------------------------------------------------------
+    @property
+    def beta(self) -> np.ndarray | None:
+        """B = P H^T Y of eq 7 (primal mode), shape (L, n_outputs); ``None`` before the switch."""
+        if self._B is None or self.T is None:
+            return self._B
+        return self._T_pinv @ self._B
+
+    @property
+    def P(self) -> np.ndarray | None:
+        """The RLS matrix on h(x) (only its lower triangle is current; :attr:`primal_inverse_` is whole)."""
+        if self._P is None or self.T is None:
+            return self._P
+        Q = np.tril(self._P) + np.tril(self._P, -1).T
+        out = self._T_pinv @ Q @ self._T_pinv.T
+        return 0.5 * (out + out.T)  # symmetric to the last bit, as the triangle it stands for
+
+    @property
+    def h_sum(self) -> np.ndarray | None:
+        """Sum of h(x_i) over the learned samples (for the exact column of a new class)."""
+        if self._v_sum is None or self.T is None:
+            return self._v_sum
+        return self._v_sum @ self.T
 
     # -- learning ----------------------------------------------------------------------------
     def target(self, index: int) -> np.ndarray:
@@ -226,9 +249,10 @@ class KernelELM:
             else:
                 self._add_dual(x, target, row, scores)
         else:
-            h = self.hidden(x, row)
-            self._add_primal(h, target, scores)
-            self.h_sum += h
+            # the RLS vector: h(x) for the random layer, the kernel row k(x, A) for the Nystroem layer
+            v = self.hidden(x, row) if self.feature_map is not None else (self.store.row(x) if row is None else row)
+            self._add_primal(v, target, scores)
+            self._v_sum += v
         self.n_samples += 1
         self._memo = None
 
@@ -319,38 +343,43 @@ class KernelELM:
         G = np.eye(H.shape[1]) / self.C + H.T @ H
         P = scipy.linalg.inv(G, check_finite=False)
         P = 0.5 * (P + P.T)
-        self.beta = P @ (H.T @ Y)
-        self.P = np.ascontiguousarray(P)
-        self.h_sum = H.sum(axis=0)
+        beta = P @ (H.T @ Y)
         if fmap is not None:
+            self._P = np.ascontiguousarray(P)
+            self._B = beta
+            self._v_sum = H.sum(axis=0)
             self.feature_map = fmap
             self.store.keep(np.zeros(0, dtype=int))  # the neurons do not depend on stored samples
         else:
             self.T = T
+            self._T_pinv = (U[:, keep] * np.sqrt(lam[keep])[None, :]).T
+            self._P = np.ascontiguousarray(T @ P @ T.T)
+            self._B = T @ beta
+            self._v_sum = K[:, centres].sum(axis=0)
             self.store.add(x)
             self.store.keep(centres)  # only the centres stay: they are the hidden neurons
         self.mode = "primal"
         self._K = self._Ainv = self._Y = self._alpha = None
         self._scratch = None
 
-    def _add_primal(self, h: np.ndarray, target: np.ndarray, scores: np.ndarray | None = None) -> None:
-        # recursive least squares: P <- P - P h h^T P / (1 + h^T P h), B <- B + P_new h (t - h^T B);
-        # P is symmetric, so one triangle is read and updated (half the memory traffic of the full matrix)
-        Ph = _lower_matvec(self.P, h)
-        denom = 1.0 + float(h @ Ph)
-        residual = target - (h @ self.beta if scores is None else scores)
-        _lower_rank1(self.P, Ph, -1.0 / denom)
-        step = Ph / denom
-        self.beta += step[:, None] * residual[None, :]  # np.outer's products, fewer calls
-        if self._t_beta is not None:  # T B follows B by the same rank-one step (T (L x L') times one vector)
-            self._t_beta += (self.T @ step)[:, None] * residual[None, :]
+    def _add_primal(self, v: np.ndarray, target: np.ndarray, scores: np.ndarray | None = None) -> None:
+        # recursive least squares: P <- P - P v v^T P / (1 + v^T P v), B <- B + P_new v (t - v^T B), with
+        # v = h(x) (random layer) or v = k(x, A) and P = T P_h T^T, B = T B_h (Nystroem: h = k T, so every
+        # product carries over). P is symmetric: one triangle is read and updated
+        Pv = _lower_matvec(self._P, v)
+        denom = 1.0 + float(v @ Pv)
+        residual = target - (v @ self._B if scores is None else scores)
+        _lower_rank1(self._P, Pv, -1.0 / denom)
+        Pv /= denom
+        self._B += Pv[:, None] * residual[None, :]  # np.outer's products, fewer calls
 
     @property
     def primal_inverse_(self) -> np.ndarray:
         """``P = (I/C + H^T H)^-1`` of eq 7 (primal mode only), the full symmetric (L, L) matrix."""
         if self.mode != "primal":
             raise RuntimeError("KernelELM.primal_inverse_: the primal solution exists only after the switch")
-        return np.tril(self.P) + np.tril(self.P, -1).T
+        P = self.P
+        return P if self.T is not None else np.tril(P) + np.tril(P, -1).T
 
     @property
     def dual_coef_(self) -> np.ndarray:
