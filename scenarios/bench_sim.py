@@ -158,14 +158,18 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
 
 
 def _bench_grasp(repeats: int, seed: int) -> list[dict]:
-    """The grasp scene: raw mj_step under random commands vs a closed-loop grasp episode (tactile at
-    25 Hz, no camera), per physics step; the episode's controller and tactile reads run in Python."""
-    from sim.grasp import build_grasp_scene, run_grasp_episode
+    """The grasp scene: a closed-loop grasp episode (tactile at 25 Hz, with and without the Kinect) per
+    physics step, against bare ``mj_step`` of the same episode's contacts (replayed from its scan states,
+    :func:`sim.grasp.replay_physics`: the baseline) and, for scale, against ``mj_step`` of the scene
+    under random commands, where the hand meets nothing and a step costs a fifth as much."""
+    from sim.grasp import build_grasp_scene, replay_physics, run_grasp_episode
 
     scene = build_grasp_scene(np.random.default_rng(seed), "can_1")
     model = scene.model
-    episode = run_grasp_episode("can_1", seed=seed, camera=False)
+    episode = run_grasp_episode("can_1", seed=seed, camera=False, keep_replay=True)
     n = int(round(episode.info["episode_s"] / model.opt.timestep))
+    replay = episode.replay
+    n_replay = replay_physics(replay)
     lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
     ctrl = np.random.default_rng(seed).uniform(lo, hi, size=(n // 100 + 1, model.nu))
 
@@ -176,15 +180,17 @@ def _bench_grasp(repeats: int, seed: int) -> list[dict]:
             mujoco.mj_step(model, d)
 
     raw_s = _best_of(raw_step, repeats)
+    replay_s = _best_of(lambda: replay_physics(replay), repeats) * n / n_replay  # per step, over the episode
     episode_s = _best_of(lambda: run_grasp_episode("can_1", seed=seed, camera=False), repeats)
     camera_s = _best_of(lambda: run_grasp_episode("can_1", seed=seed, camera=True), max(1, repeats - 1))
-    rows = [{"scene": "grasp", "run": "raw mj_step (baseline)", "seconds": raw_s},
+    rows = [{"scene": "grasp", "run": "mj_step replaying the episode's contacts (baseline)", "seconds": replay_s},
             {"scene": "grasp", "run": "grasp episode, tactile 25 Hz", "seconds": episode_s},
-            {"scene": "grasp", "run": "grasp episode + depth/RGB 15 Hz", "seconds": camera_s}]
+            {"scene": "grasp", "run": "grasp episode + depth/RGB 15 Hz", "seconds": camera_s},
+            {"scene": "grasp", "run": "mj_step, random commands, no contact", "seconds": raw_s}]
     for row in rows:
         row["steps"] = n
         row["steps_per_s"] = n / row["seconds"]
-        row["ratio_to_baseline"] = raw_s / row["seconds"]
+        row["ratio_to_baseline"] = replay_s / row["seconds"]
         row["realtime_factor"] = n * model.opt.timestep / row["seconds"]
     return rows
 
@@ -209,6 +215,9 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
              f"by CPU time (less sensitive to other work on the machine): without images "
              f"{plain['cpu_ratio_to_baseline']:.2f} of raw mj_step, with cameras {cams['cpu_ratio_to_baseline']:.2f} "
              "of raw rollout + bare renders",
+             f"grasp episode at {by_run['grasp episode, tactile 25 Hz']['ratio_to_baseline']:.2f} of bare mj_step "
+             f"replaying its own contacts ({by_run['grasp episode + depth/RGB 15 Hz']['ratio_to_baseline']:.2f} "
+             "with the Kinect); the controller and pad scans at 250 Hz run in Python between 2-step chunks",
              f"1-minute load average {load_before:.2f} before the bench, {load_after:.2f} after "
              f"({os.cpu_count()} CPUs)"]
     table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {10 * repeats} "

@@ -68,7 +68,7 @@ __all__ = [
     "object_class", "object_file", "individual_profile", "default_tactile_corruption",
     "CAMERA_RATE_HZ", "DEPTH_SIZE_PX", "RGB_SIZE_PX", "KinectCamera", "GraspController", "GraspPlan",
     "HandObservation", "Action", "instance_properties", "mixed_friction", "object_extent",
-    "CLASS_PALETTES", "grasp_streams", "bh8_transmission",
+    "CLASS_PALETTES", "grasp_streams", "bh8_transmission", "replay_physics",
 ]
 
 PHASES = ("approach", "close", "lift", "hold", "release")
@@ -929,6 +929,8 @@ class GraspEpisode:
     info: dict = field(default_factory=dict)
     link_force_n: np.ndarray | None = None   # (T, 4) N
     depth_true_m: np.ndarray | None = None   # (F, 50, 50) float32, m
+    # with keep_replay: what steps the episode's physics again without its sensors and controller
+    replay: dict | None = None
 
 
 class KinectCamera:
@@ -1051,7 +1053,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
                       window: str = "contact_to_lift", hold_s: float = 4.0, camera: bool = True,
                       recorder=None, corruption: Corruption | None = None,
                       depth_model: KinectDepthModel | None = None,
-                      tactile_model: TactileCellModel | None = None, stream_overrides=()) -> GraspEpisode:
+                      tactile_model: TactileCellModel | None = None, stream_overrides=(),
+                      keep_replay: bool = False) -> GraspEpisode:
     """Simulate one grasp of ``object_name`` and return its streams (see the module docstring).
 
     The episode is a ``sim.run.Run`` of the grasp scene with :class:`GraspPrimitive` in the loop. Its
@@ -1065,7 +1068,9 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     chain's figures. ``seed`` fixes everything random in the episode (scene draw, perception error,
     tremor, sensor noise); ``individual`` picks the grip style (``individual_profile``). With
     ``recorder`` (``sim.recorder.Recorder``) the hand, object and camera are logged in 3D, the pads as
-    tensors, the frames and the phase.
+    tensors, the frames and the phase. ``keep_replay`` keeps, in ``replay``, the episode's model and, at
+    every pad scan, its full physics state, controls and mount target (:func:`replay_physics` steps them
+    again: the bare physics cost of the same contacts).
     """
     from dataclasses import replace
 
@@ -1286,13 +1291,47 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         reading_valid=valid, max_load_n=float(max(controller.load_log_n, default=0.0)), episode_s=float(episode_s),
         mujoco_warnings=warnings_seen,
     )
+    replay = None
+    if keep_replay:
+        mount = tick_mount[_at(tick_t, scan_t)] if len(tick_t) else np.repeat(data.mocap_pos[None, mocap_id],
+                                                                              len(scan_t), axis=0)
+        replay = {"model": model, "states": states, "ctrl": ctrls, "mount_m": mount, "mocap_id": int(mocap_id),
+                  "mocap_pos": data.mocap_pos.copy(), "mocap_quat": data.mocap_quat.copy(),
+                  "scan_t_s": np.asarray(scan_t, dtype=np.float64), "episode_s": float(episode_s)}
     return GraspEpisode(
         object_name=object_name, object_class=object_class(object_name), individual=int(individual),
         seed=int(seed), tactile_t_s=tactile_t, tactile_n=tactile_n, tactile_reading=reading_arr, phase=phase,
         camera_t_s=camera_t, depth_m=depth_m, rgb=rgb, joint_t_s=tactile_t,
         joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(hand_joints)),
         joint_names=[n[len(HAND_PREFIX):] for n in hand_joints], lifted=lifted, info=info,
-        link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true)
+        link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true,
+        replay=replay)
+
+
+def replay_physics(replay: dict, data: mujoco.MjData | None = None) -> int:
+    """Step an episode's physics again from its kept scan states (``run_grasp_episode(keep_replay=True)``).
+
+    From each scan's full state, with that scan's controls and mount target, ``mj_step`` runs to the next
+    scan, so the steps meet the contacts the episode met; no sensor, controller or stream runs. (For can_1
+    at seed 0, stepped in order, 2252 of 2430 scan intervals land on the next scan's state bit for bit;
+    the kept state leaves out the solver's warm start, so a scan replayed alone lands within about 4e-5.)
+    Returns the number of steps taken (the episode's, from its first scan to its end).
+    """
+    model = replay["model"]
+    d = mujoco.MjData(model) if data is None else data
+    d.mocap_pos[:] = replay["mocap_pos"]
+    d.mocap_quat[:] = replay["mocap_quat"]
+    states, ctrl, mount, mid = replay["states"], replay["ctrl"], replay["mount_m"], replay["mocap_id"]
+    ends = np.append(replay["scan_t_s"][1:], replay["episode_s"])
+    counts = np.maximum(np.rint((ends - replay["scan_t_s"]) / model.opt.timestep).astype(int), 0)
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    for k in range(len(states)):
+        mujoco.mj_setState(model, d, states[k], full)
+        d.ctrl[:] = ctrl[k]
+        d.mocap_pos[mid] = mount[k]
+        for _ in range(int(counts[k])):
+            mujoco.mj_step(model, d)
+    return int(counts.sum())
 
 
 def _record_episode(rec, model: mujoco.MjModel, frames: dict, scans: StreamData, tick_t: np.ndarray,

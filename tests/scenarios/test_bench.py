@@ -10,9 +10,12 @@ def test_bench_sim_reports_ratios_for_every_scene(tmp_path):
     assert main(["bench", "sim", "--quick", "--json", str(out)]) == 0
     rows = json.loads(out.read_text())["rows"]
     assert {r["scene"] for r in rows} == {"identify", "grasp"}
-    for scene in ("identify", "grasp"):
-        baseline = [r for r in rows if r["scene"] == scene and r["run"].startswith("raw mj_step")]
+    for scene, name in (("identify", "raw mj_step"), ("grasp", "mj_step replaying the episode's contacts")):
+        baseline = [r for r in rows if r["scene"] == scene and r["run"].startswith(name)]
         assert len(baseline) == 1 and baseline[0]["ratio_to_baseline"] == 1.0
+    grasp = {r["run"]: r for r in rows if r["scene"] == "grasp"}
+    # stepping the episode's own contacts costs more per step than stepping a hand that touches nothing
+    assert grasp["mj_step, random commands, no contact"]["ratio_to_baseline"] > 1.0
     for r in rows:
         # a ratio is the baseline's time over this run's time, for the same number of steps
         assert abs(r["ratio_to_baseline"] - r.get("baseline_s", r["seconds"]) / r["seconds"]) < 1e-9 or \

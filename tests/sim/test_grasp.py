@@ -446,3 +446,30 @@ def test_tactile_frames_follow_the_stream_rate_and_the_scan_feeds_the_controller
     # the same scans: every second 25 Hz frame is a 12.5 Hz frame
     np.testing.assert_array_equal(b.tactile_reading, a.tactile_reading[::2][:len(b.tactile_t_s)])
     assert a.info["lift_end_s"] == b.info["lift_end_s"] and a.lifted == b.lifted
+
+
+def test_replay_steps_the_episodes_own_contacts_from_its_scan_states():
+    ep = run_grasp_episode("can_1", seed=0, camera=False, keep_replay=True)
+    rp = ep.replay
+    model = rp["model"]
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states, t = rp["states"], rp["scan_t_s"]
+    assert len(states) == len(t) == len(rp["ctrl"]) == len(rp["mount_m"])
+    d = mujoco.MjData(model)
+    reached = np.empty(mujoco.mj_stateSize(model, full))
+    contact_steps = 0
+    scans = np.linspace(0, len(t) - 2, 60).astype(int)
+    gaps = []
+    for k in scans:
+        # replay scan k alone: it must land on scan k + 1's kept state (up to the solver's warm start, which
+        # the kept state leaves out; without the scan's controls or mount target it misses by over 1)
+        part = {**rp, "states": states[k:k + 1], "ctrl": rp["ctrl"][k:k + 1], "mount_m": rp["mount_m"][k:k + 1],
+                "scan_t_s": t[k:k + 1], "episode_s": float(t[k + 1])}
+        assert grasp.replay_physics(part, d) == round((t[k + 1] - t[k]) / model.opt.timestep)
+        mujoco.mj_getState(model, d, reached, full)
+        gaps.append(np.abs(reached - states[k + 1]).max())
+        contact_steps += d.ncon > 0
+    assert np.median(gaps) < 1e-3, np.median(gaps)
+    # the hand is on the object for most of the episode: the replay meets contacts, unlike random commands
+    assert contact_steps >= 0.5 * len(scans), contact_steps
+    assert grasp.replay_physics(rp) == round((rp["episode_s"] - t[0]) / model.opt.timestep)
