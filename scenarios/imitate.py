@@ -51,6 +51,10 @@ def default_config() -> dict:
         "notes": [64, 67],
         "repeat": 50,
         "constrain": "shoulder_yaw",
+        # what the proprioceptive rows of eps are referenced to: "held" (only a constrained joint, to its start
+        # angle) or "demonstrated" (every joint, to the demonstrator's joint log re-solved with the held joint
+        # at its start angle: the paper's synthetic joint-angle target, section 4; sim.imitation)
+        "proprio_reference": "held",
         # normalised units, the paper's 0.3 (Fig. 12b). At seed 0, 50 trials: 11/50 successes at 0.3, 7/50
         # at 0.1; Fig. 12a's sweep (5 trials each) gave equal tracking errors from 0.1 to 0.5
         "radius": 0.3,
@@ -94,6 +98,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--repeat", type=int, default=None, metavar="N", help="number of trials (default 50)")
     parser.add_argument("--constrain", default=None, metavar="JOINT",
                         help="joint(s) held at the start angle: none, shoulder_pitch, shoulder_yaw (default), both")
+    parser.add_argument("--proprio-reference", default=None, metavar="KIND",
+                        help="reference of the joint rows: held (only the constrained joint, default) or "
+                             "demonstrated (every joint follows the demonstrator's joint trajectory)")
     parser.add_argument("--radius", type=float, default=None, help="range of the search (Fig. 12a; default 0.3)")
     parser.add_argument("--primitives", type=int, default=None, help="babbling primitives (default 80; Fig. 12b)")
     parser.add_argument("--notes", default=None, help="comma-separated MIDI notes or names (default 64,67)")
@@ -105,7 +112,7 @@ def config_from_args(config: dict, args) -> dict:
     from .play import _parse_notes
 
     config = dict(config)
-    for key in ("repeat", "constrain", "radius", "primitives"):
+    for key in ("repeat", "constrain", "proprio_reference", "radius", "primitives"):
         value = getattr(args, key, None)
         if value is not None:
             config[key] = value
@@ -166,15 +173,26 @@ def _nan_list(a) -> list:
     return [None if not np.isfinite(v) else float(v) for v in np.asarray(a, dtype=float)]
 
 
+def _joint_reference(scene, demo, experience, config, constrain):
+    """The synthetic joint-angle target for ``proprio_reference="demonstrated"`` (None for "held")."""
+    from sim.imitation import constrained_joints, demonstrated_joint_reference
+
+    if config["proprio_reference"] != "demonstrated":
+        return None
+    return demonstrated_joint_reference(scene, demo, constrained_joints(constrain), experience.joint_ranges)
+
+
 def _trials(scene, demo, experience, seeds, config, ctx, desc, *, constrain=None, model=None, **over):
     from sim.imitation import imitation_trial
 
     settings = _settings(config, **over)
+    constrain = config["constrain"] if constrain is None else constrain
+    joint_ref = _joint_reference(scene, demo, experience, config, constrain)
     out = []
     for seed in ctx.progress(list(seeds), desc=desc):
-        out.append(imitation_trial(scene, demo, experience, seed=int(seed),
-                                   constrain=config["constrain"] if constrain is None else constrain,
-                                   settings=settings, model=model, stream_overrides=config["stream_overrides"]))
+        out.append(imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain,
+                                   settings=settings, model=model, stream_overrides=config["stream_overrides"],
+                                   joint_reference=joint_ref))
     return out
 
 
@@ -316,11 +334,15 @@ def _table1(scene, demo, experience, config, ctx, seeds) -> dict:
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from sim.imitation import CONSTRAINTS, constrained_joints, demonstrate, experience_from_babbling
+    from sim.imitation import (CONSTRAINTS, PROPRIO_REFERENCES, constrained_joints, demonstrate,
+                               experience_from_babbling)
     from sim.keyboard import Demonstrator, build_keyboard_scene, run_keyboard_babbling
 
     if config["constrain"] not in CONSTRAINTS:
         constrained_joints(config["constrain"])  # names the valid choices
+    if config["proprio_reference"] not in PROPRIO_REFERENCES:
+        raise ConfigError(f"imitate: proprio_reference must be one of {', '.join(PROPRIO_REFERENCES)}, "
+                          f"got {config['proprio_reference']!r}")
     notes = [int(n) for n in config["notes"]]
     rng_scene, rng_seeds = ctx.rng.spawn(2)
     view = {}
@@ -403,6 +425,16 @@ def run(config: dict, ctx: RunContext) -> dict:
     t0 = time.perf_counter()
     trials = _trials(scene, demo, experience, seeds, config, ctx, "trials")
     trials_s = time.perf_counter() - t0
+    joint_ref = _joint_reference(scene, demo, experience, config, config["constrain"])
+    if joint_ref is not None:
+        out["demonstration"]["joint_reference"] = joint_ref.to_json()
+        gap = joint_ref.fingertip_gap_mm
+        notes_out.append(
+            "proprio_reference demonstrated: every joint's row referenced to the demonstrator's encoder log"
+            + (f", re-solved with {', '.join(joint_ref.held)} held at the start angle (the fingertip of the target "
+               f"pose is {np.mean(gap):.2f} mm on average, {np.max(gap):.2f} mm at most, from the demonstrator's)"
+               if joint_ref.resolved else "")
+            + "; the paper's synthetic joint-angle target (section 4)")
     s = _summary(trials)
     n_keep = int(config["steps_in_json"])
     out["trials"] = [t.to_json(with_steps=i < n_keep) for i, t in enumerate(trials)]
@@ -412,6 +444,7 @@ def run(config: dict, ctx: RunContext) -> dict:
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
                       "demonstrated_in_order": s["demonstrated_in_order"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
+                      "proprio_reference": config["proprio_reference"],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
     out["placement"] = _placement(trials)
     out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
@@ -419,7 +452,9 @@ def run(config: dict, ctx: RunContext) -> dict:
                                        "hover_along_ray_mm": p["hover_along_ray_mm"]}
                                    for n, p in out["placement"].items()}
     _record(ctx.recorder, demo, trials[:n_keep], experience.image_size)
-    rows = [[f"constrain {config['constrain']}", f"{s['successes']}/{s['trials']}",
+    label = f"constrain {config['constrain']}" + (", proprio demonstrated"
+                                                   if config["proprio_reference"] == "demonstrated" else "")
+    rows = [[label, f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
              s["explorations"], f"{s['mse_mean']['vision_x']:.5f}", f"{s['mse_mean']['vision_y']:.5f}",
              f"{s['mse_mean']['touch']:.3f}"]]

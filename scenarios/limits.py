@@ -204,6 +204,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
                        note="MIDI keys of the keyboard, C3-C5; reach is checked at the start"),
         "repeat": _COUNT,
         "constrain": Limit(choices="sim.imitation:CONSTRAINTS"),
+        "proprio_reference": Limit(choices="sim.imitation:PROPRIO_REFERENCES"),
         "radius": Limit(gt=0, note="range of the search in normalised units (paper 002, Fig. 12a)"),
         "primitives": _COUNT,
         "n_target": Limit(ge=2),

@@ -82,7 +82,8 @@ __all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Ex
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
            "merge_repeats", "constrained_joints", "DirectInverse", "fit_direct_inverse", "direct_training_set",
            "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M",
-           "reach_with_held_joints"]
+           "reach_with_held_joints", "PROPRIO_REFERENCES", "JointReference",
+           "demonstrated_joint_reference", "referenced_rows"]
 
 #: ``--constrain`` choices and the joints they hold (paper 002, Figs 11 and 13: q0 and q2)
 CONSTRAINTS: dict[str, tuple[str, ...]] = {
@@ -132,7 +133,10 @@ class Demonstration:
     ``t_s`` (n_target,): the demonstration time of each point; ``notes``: the note-ons the
     demonstrator's sound stream heard (repeats merged; the ground truth); ``vision_t_s`` /
     ``vision_uv``: the raw demonstrated vision samples (normalised); ``press_intervals_s``: where p* = 1;
-    ``hover_end_s``: when the demonstrator, settled at the hover point above each key, started to press.
+    ``hover_end_s``: when the demonstrator, settled at the hover point above each key, started to press;
+    ``q_rad`` (n_target, M): the demonstrator's encoder angles (its ``proprio`` stream, rad) at each
+    point, interpolated in time as the vision is: the recorded joint trajectory that a synthetic
+    proprioceptive reference is made of (:func:`demonstrated_joint_reference`); empty when not logged.
     """
 
     reference: np.ndarray
@@ -144,6 +148,7 @@ class Demonstration:
     vision_uv: np.ndarray
     press_intervals_s: list[tuple[float, float]]
     hover_end_s: list[float] = field(default_factory=list)
+    q_rad: np.ndarray = field(default_factory=lambda: np.zeros((0, len(ARM_JOINTS))))
 
     @property
     def n_target(self) -> int:
@@ -173,6 +178,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
     if "vision" not in run.specs:
         raise ConfigError("the imitation reference is the demonstrator's vision stream; do not disable it")
     vis = run.samples("vision")
+    prop = run.samples("proprio")
     width = float(run.specs["vision"].options.get("width", 320))
     height = float(run.specs["vision"].options.get("height", 240))
     run.close()
@@ -195,13 +201,19 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
                  zip(starts["press"], starts["hold"], starts["release"], starts["after"])]
     for a, b in intervals:
         ref[(t_ref >= a) & (t_ref <= b), 2] = 1.0
+    nj = len(ARM_JOINTS)
+    q_log = np.asarray(prop.value, dtype=float)[:, :nj]
+    q_ok = np.asarray(prop.valid, dtype=bool) & np.all(np.isfinite(q_log), axis=1)
+    if q_ok.sum() < 2:
+        raise SimulationError("the demonstrator's encoders gave fewer than 2 valid proprio samples")
+    q_ref = np.column_stack([np.interp(t_ref, prop.t_s[q_ok], q_log[q_ok, j]) for j in range(nj)])
     heard = merge_repeats(result.notes_played)
     if heard != merge_repeats(notes):
         raise SimulationError(f"the demonstrator was asked for {list(notes)} and its sound stream heard "
                               f"{result.notes_played}: no ground truth to imitate")
     return Demonstration(reference=ref, t_s=t_ref, notes=heard, notes_asked=[int(n) for n in notes],
                          duration_s=float(end_s), vision_t_s=np.asarray(vis.t_s[ok]), vision_uv=uv[ok],
-                         press_intervals_s=intervals, hover_end_s=list(starts["press"]))
+                         press_intervals_s=intervals, hover_end_s=list(starts["press"]), q_rad=q_ref)
 
 
 # -- the forward model ----------------------------------------------------------------------------
@@ -436,11 +448,16 @@ class Imitator:
     ``model``: a :class:`RangeSearchInverseModel` over the referenced rows (or a :class:`DirectInverse`);
     ``reference`` (n_target, 3): u, v, p*; ``ctrl0``: the servo set-points at the start (home, gravity
     offset included); ``rng``: draws the exploration primitives. Logs per imitation step in ``steps``.
+    ``joint_reference`` (n_target, M), normalised by joint range: a target for every joint's
+    proprioceptive row (``proprio_reference="demonstrated"``, :func:`demonstrated_joint_reference`); the
+    model's rows must then be u, v, p and every joint. A constrained joint's target stays its first
+    encoder reading either way. None: only the constrained joints' rows are referenced (to that reading).
     """
 
     def __init__(self, model, reference: np.ndarray, *, experience: Experience, constrained: Sequence[str],
                  settings: ImitationSettings, ctrl0: np.ndarray, ctrl_range: np.ndarray, rate_hz: float,
-                 rng: np.random.Generator, forward: ForwardEnsemble | None = None):
+                 rng: np.random.Generator, forward: ForwardEnsemble | None = None,
+                 joint_reference: np.ndarray | None = None):
         self.model = model
         self.reference = np.asarray(reference, dtype=float)
         self.exp = experience
@@ -451,6 +468,15 @@ class Imitator:
         self.forward = forward
         self.mask = np.array([j in constrained for j in ARM_JOINTS])
         self.c_idx = np.flatnonzero(self.mask)
+        self.joint_reference = None
+        if joint_reference is not None:
+            jr = np.asarray(joint_reference, dtype=float)
+            if jr.shape != (self.reference.shape[0], len(ARM_JOINTS)):
+                raise ConfigError(f"joint_reference must have one row of {len(ARM_JOINTS)} normalised joint "
+                                  f"angles per reference point ({self.reference.shape[0]}), got shape {jr.shape}")
+            self.joint_reference = jr
+        # the joints whose proprioceptive rows are referenced (in the order of the model's rows after u, v, p)
+        self.r_idx = self.c_idx if self.joint_reference is None else np.arange(len(ARM_JOINTS))
         self.ctrl = np.asarray(ctrl0, dtype=float).copy()
         self.ctrl_range = np.asarray(ctrl_range, dtype=float)
         self.supervisor = ImitationSupervisor(kappa_bar=int(settings.kappa_bar))
@@ -487,12 +513,17 @@ class Imitator:
         return x, obs.latest_time("proprio")
 
     def _ref_rows(self, x: np.ndarray) -> np.ndarray:
-        """x over the referenced dimensions: u, v, p, then the constrained joints."""
-        return np.concatenate([x[4:7], x[self.c_idx]])
+        """x over the referenced dimensions: u, v, p, then the referenced joints."""
+        return np.concatenate([x[4:7], x[self.r_idx]])
 
     def _target(self, k: int) -> np.ndarray:
-        r = self.reference[min(k, self._n_ref - 1)]
-        return np.concatenate([r, self.q_held[self.c_idx]])
+        k = min(k, self._n_ref - 1)
+        r = self.reference[k]
+        if self.joint_reference is None:
+            return np.concatenate([r, self.q_held[self.c_idx]])
+        q = self.joint_reference[k].copy()
+        q[self.c_idx] = self.q_held[self.c_idx]
+        return np.concatenate([r, q])
 
     def _note_between(self, obs, t0: float, t1: float) -> float:
         for e in obs.events("sound"):
@@ -719,6 +750,51 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     return out
 
 
+class _FreeJointFit:
+    """Free joints (inside their ranges) that bring the ``fingertip`` site closest to a point, held joints fixed.
+
+    Forward kinematics of the scene's model and a bounded least-squares fit on the free joints; the
+    held joints keep the angles of ``q_rad`` passed to :meth:`fit`.
+    """
+
+    def __init__(self, scene: Scene, held: Sequence[str]):
+        import mujoco
+
+        self._mujoco = mujoco
+        self.model = scene.model
+        self.data = mujoco.MjData(scene.model)
+        self.qi = scene.joint_qpos_indices()
+        self.ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+        self.free = [i for i, j in enumerate(ARM_JOINTS) if j not in set(held)]
+        self.site = scene.info["fingertip_site"]
+
+    def tip(self, q_rad: np.ndarray) -> np.ndarray:
+        self.data.qpos[self.qi] = q_rad
+        self._mujoco.mj_kinematics(self.model, self.data)
+        return self.data.site(self.site).xpos.copy()
+
+    def fit(self, target_m: np.ndarray, q_rad: np.ndarray, start: np.ndarray | None = None
+            ) -> tuple[np.ndarray, float]:
+        """(joint angles, distance in m from the fingertip to ``target_m``); ``start``: the free joints' first guess."""
+        import scipy.optimize
+
+        q0 = np.asarray(q_rad, dtype=float).copy()
+        free = self.free
+        if not free:
+            return q0, float(np.linalg.norm(self.tip(q0) - target_m))
+
+        def residual(z):
+            q = q0.copy()
+            q[free] = z
+            return self.tip(q) - target_m
+
+        lo, hi = self.ranges[free, 0], self.ranges[free, 1]
+        z0 = np.clip(q0[free] if start is None else np.asarray(start, dtype=float), lo, hi)
+        fit = scipy.optimize.least_squares(residual, z0, bounds=(lo, hi))
+        q0[free] = fit.x
+        return q0, float(np.linalg.norm(fit.fun))
+
+
 def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[str],
                            q_held: np.ndarray | None = None) -> dict[int, dict[str, float]]:
     """How close the fingertip can come to each key's hover and press points with ``held`` joints fixed.
@@ -729,38 +805,91 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
     joint, of which the held ones are used (default: the scene's home pose, where a trial starts).
     Returns per note the smallest distances in mm, ``{"hover_mm": .., "press_mm": ..}``; 0 when reachable.
     """
-    import mujoco
-    import scipy.optimize
-
     from .keyboard import HOVER_M, key_press_point
 
-    model = scene.model
-    data = mujoco.MjData(model)
-    qi = scene.joint_qpos_indices()
-    ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
     q0 = np.asarray(scene.info["home_qpos"] if q_held is None else q_held, dtype=float)
-    free = [i for i, j in enumerate(ARM_JOINTS) if j not in set(held)]
-    site = scene.info["fingertip_site"]
+    fitter = _FreeJointFit(scene, held)
 
     def closest(target: np.ndarray) -> float:
-        if not free:
-            data.qpos[qi] = q0
-            mujoco.mj_kinematics(model, data)
-            return float(np.linalg.norm(data.site(site).xpos - target))
-
-        def residual(z):
-            q = q0.copy()
-            q[free] = z
-            data.qpos[qi] = q
-            mujoco.mj_kinematics(model, data)
-            return data.site(site).xpos - target
-
-        start = np.clip(q0[free], ranges[free, 0], ranges[free, 1])
-        fit = scipy.optimize.least_squares(residual, start, bounds=(ranges[free, 0], ranges[free, 1]))
-        return float(np.linalg.norm(fit.fun))
+        return fitter.fit(target, q0)[1]
 
     return {int(n): {"hover_mm": closest(key_press_point(scene, n, depth_m=-HOVER_M)) * 1e3,
                      "press_mm": closest(key_press_point(scene, n)) * 1e3} for n in notes}
+
+
+#: ``proprio_reference`` choices: what the proprioceptive rows of the imitation error are referenced to
+PROPRIO_REFERENCES = ("held", "demonstrated")
+
+
+@dataclass
+class JointReference:
+    """The synthetic joint-angle target of ``proprio_reference="demonstrated"``, before any trial.
+
+    ``q_rad`` (n_target, M): the target angles; ``normalised``: the same by joint range, as the rows
+    ``dq_*`` of S are (:func:`sim.sensorimotor.normalise_state`); ``held``: the joints held at their
+    start angle; ``resolved``: True when the free joints were re-solved for a held joint;
+    ``fingertip_gap_mm`` (n_target,): how far the target pose's fingertip is from the demonstrator's
+    (0 where nothing was re-solved).
+    """
+
+    q_rad: np.ndarray
+    normalised: np.ndarray
+    held: tuple[str, ...]
+    resolved: bool
+    fingertip_gap_mm: np.ndarray
+
+    def to_json(self) -> dict:
+        gap = self.fingertip_gap_mm
+        return {"normalised": self.normalised.tolist(), "held": list(self.held), "resolved": self.resolved,
+                "fingertip_gap_mm": {"mean": float(np.mean(gap)), "max": float(np.max(gap))} if gap.size else None}
+
+
+def demonstrated_joint_reference(scene: Scene, demo: Demonstration, held: Sequence[str], joint_ranges: np.ndarray,
+                                 q_start_rad: np.ndarray | None = None) -> JointReference:
+    """The demonstrator's joint trajectory as a synthetic proprioceptive target (paper 002, section 4).
+
+    The paper leaves the acquisition of a joint-angle reference out of scope ("could be acquired for
+    example from motion capture systems") and inputs "synthetic target trajectories"; its Fig. 11
+    plots the proprioception error against the target trajectory's points. Here the recorded
+    trajectory is the demonstrator's own encoder log (:attr:`Demonstration.q_rad`), a recording made
+    before any trial; nothing of a trial's simulator state enters it.
+
+    A held joint cannot follow it: the scripted demonstrator solves its poses with all four joints
+    (:func:`sim.keyboard.fingertip_ik`), and plays E4 and G4 with the shoulder yaw about 0.06 rad
+    (2.5 % of its range) away from the home angle where a trial holds it. Keeping the demonstrator's
+    angles for the free joints with the held one at its start angle would put the fingertip 14 mm on
+    average (18 mm at most) from where the demonstrator's was, a pose nobody demonstrated (notes 64, 67,
+    seed 0; the clearance to a neighbour key is 5.5 mm). So with ``held``
+    joints the target is the demonstration re-solved with them held, as a motion-capture trajectory
+    is retargeted onto a robot: at each point the free joints (inside their ranges) that bring the
+    fingertip closest to the demonstrator's fingertip there (forward kinematics of its logged angles),
+    the held ones at ``q_start_rad`` (default: the scene's home pose, where a trial starts; the
+    imitator itself references a held joint to its first encoder reading, as without this reference).
+    Each point's fit starts from the previous point's solution, so the trajectory stays on one branch.
+    Without held joints the target is the log itself.
+    """
+    held = constrained_joints(held)
+    if demo.q_rad.shape != (demo.n_target, len(ARM_JOINTS)):
+        raise ConfigError(f"the demonstration holds no joint log at its {demo.n_target} reference points "
+                          f"(q_rad has shape {demo.q_rad.shape}); record it with demonstrate()")
+    ranges = np.asarray(joint_ranges, dtype=float)
+    q_demo = np.asarray(demo.q_rad, dtype=float)
+    q_out = q_demo.copy()
+    gap = np.zeros(len(q_demo))
+    if held:
+        fitter = _FreeJointFit(scene, held)
+        q_start = np.asarray(scene.info["home_qpos"] if q_start_rad is None else q_start_rad, dtype=float)
+        hidx = [ARM_JOINTS.index(j) for j in held]
+        start = None
+        for k, q in enumerate(q_demo):
+            q_k = q.copy()
+            q_k[hidx] = q_start[hidx]
+            q_out[k], dist = fitter.fit(fitter.tip(q), q_k, start)
+            start = q_out[k, fitter.free]
+            gap[k] = dist * 1e3
+    normalised = (q_out - ranges[:, 0]) / (ranges[:, 1] - ranges[:, 0])
+    return JointReference(q_rad=q_out, normalised=normalised, held=held, resolved=bool(held),
+                          fingertip_gap_mm=gap)
 
 
 # -- a trial --------------------------------------------------------------------------------------
@@ -821,6 +950,17 @@ class TrialResult:
         return out
 
 
+def referenced_rows(s_names: Sequence[str], constrained: Sequence[str], *, every_joint: bool = False) -> list[int]:
+    """Rows of S searched by the inverse model: hand u, v, touch, then the referenced joints in arm order.
+
+    The referenced joints are the constrained ones (``proprio_reference="held"``) or, with
+    ``every_joint``, all of them (``"demonstrated"``: every joint has a target).
+    """
+    names = list(s_names)
+    joints = [j for j in ARM_JOINTS if every_joint or j in constrained]
+    return [names.index(n) for n in ("du", "dv", "dp")] + [names.index(f"dq_{j}") for j in joints]
+
+
 def _errors(steps: list[dict], n_constrained: int) -> dict:
     vis, touch, prop = [], [], []
     for s in steps:
@@ -843,13 +983,15 @@ def _in_order(wanted: list[int], heard: list[int]) -> bool:
 def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *, seed: int,
                     constrain: str | Iterable[str] = "shoulder_yaw", settings: ImitationSettings | None = None,
                     model=None, stream_overrides: Iterable[str] = (), recorder=None,
-                    record_rate_hz: float = 10.0) -> TrialResult:
+                    record_rate_hz: float = 10.0, joint_reference: JointReference | None = None) -> TrialResult:
     """One imitation trial from the scene's home pose (module docstring).
 
     ``experience`` is copied (S, A and the forward ensemble), so trials are independent; ``seed``
     draws the streams' noise and the exploration primitives. ``model``: a direct inverse model
     (:class:`DirectInverse`, Table 1) instead of the range search, used without online learning or
-    exploration.
+    exploration. ``joint_reference``: a target for every joint's proprioceptive row
+    (:func:`demonstrated_joint_reference`; ``proprio_reference="demonstrated"``); None references only
+    the constrained joints, to their start angles.
     """
     from .run import Run
 
@@ -866,8 +1008,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
                               f"must equal the proprio rate ({rate_hz} Hz)")
     rng_streams, rng_explore = np.random.default_rng(seed).spawn(2)
     names = experience.s_names
-    rows = [names.index(n) for n in ("du", "dv", "dp")] + [names.index(f"dq_{j}") for j in
-                                                          [j for j in ARM_JOINTS if j in joints]]
+    rows = referenced_rows(names, joints, every_joint=joint_reference is not None)
     fwd = None
     if model is None:
         S, A = experience.S, experience.A
@@ -883,7 +1024,8 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     ctrl_range = np.array([scene.model.actuator(j).ctrlrange for j in ARM_JOINTS])
     imitator = Imitator(model, demo.reference, experience=experience, constrained=joints, settings=settings,
                         ctrl0=np.asarray(data.ctrl, dtype=float), ctrl_range=ctrl_range, rate_hz=rate_hz,
-                        rng=rng_explore, forward=fwd)
+                        rng=rng_explore, forward=fwd,
+                        joint_reference=None if joint_reference is None else joint_reference.normalised)
     run = Run(scene, specs, rng=rng_streams, data=data, recorder=recorder, record_rate_hz=record_rate_hz,
               keep_trace=False)
     # the reference, the settle steps and at most one exploration per kappa_bar steps, with margin
@@ -912,7 +1054,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         demonstrated_in_order=_in_order(list(demo.notes), played),
         empty_searches=int(imitator.empty_searches), n_steps=len(steps), n_explorations=len(imitator.explorations),
         n_columns_added=int(imitator.n_columns_added), duration_s=float(run.now_s), steps=steps,
-        errors=_errors(steps, len(joints)),
+        errors=_errors(steps, len(imitator.r_idx)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
         placement=placement, touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),

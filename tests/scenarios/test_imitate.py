@@ -12,6 +12,8 @@ from scenarios.cli import main
     (["--radius", "-0.1"], "radius"),
     (["--repeat", "0"], "repeat"),
     (["--constrain", "wrist"], "allowed: one of none, shoulder_pitch, shoulder_yaw, both"),
+    (["--proprio-reference", "mocap"], "allowed: one of held, demonstrated"),
+    (["--set", "proprio_reference=joints"], "proprio_reference"),
     (["--notes", "90"], "notes"),
     (["--primitives", "0"], "primitives"),
     (["--set", "camera_eye_m=[0.1,0.2]"], "camera_eye_m must be [x, y, z]"),

@@ -5,7 +5,8 @@ import pytest
 
 from sim.arm_scene import ARM_JOINTS
 from sim.errors import ConfigError
-from sim.imitation import (CONSTRAINTS, Experience, ImitationSettings, Imitator, constrained_joints, merge_repeats)
+from sim.imitation import (CONSTRAINTS, Experience, ImitationSettings, Imitator, constrained_joints, merge_repeats,
+                           referenced_rows)
 from sim.sensorimotor import SensorimotorData, contact_sensory_matrix, touch_contact
 from learners.inverse_model import RangeSearchInverseModel
 
@@ -76,16 +77,15 @@ def _drive(imitator, n_ticks, touch=lambda q: 0.0):
     return np.array(ctrls), measured
 
 
-def _imitator(reference, constrained=(), exp=None, **settings):
+def _imitator(reference, constrained=(), exp=None, joint_reference=None, **settings):
     exp = exp or _experience()
-    names = exp.s_names
-    rows = [names.index(n) for n in ("du", "dv", "dp")] + [names.index(f"dq_{j}") for j in ARM_JOINTS
-                                                          if j in constrained]
+    rows = referenced_rows(exp.s_names, constrained, every_joint=joint_reference is not None)
     s = ImitationSettings(**{"radius": 10.0, "n_explore": 0, "settle_steps": 0, **settings})
     model = RangeSearchInverseModel(exp.S.copy(), exp.A.copy(), radius=s.radius, rows=rows)
     q0 = RANGES.mean(axis=1)
     return Imitator(model, reference, experience=exp, constrained=constrained, settings=s, ctrl0=q0,
-                    ctrl_range=RANGES, rate_hz=RATE_HZ, rng=np.random.default_rng(0)), q0
+                    ctrl_range=RANGES, rate_hz=RATE_HZ, rng=np.random.default_rng(0),
+                    joint_reference=joint_reference), q0
 
 
 def test_the_imitator_tracks_a_reachable_image_target_through_one_tick_of_latency():
@@ -114,6 +114,49 @@ def test_a_constrained_joint_gets_zero_command_and_its_row_stays_in_the_search()
     assert all(s["v"][yaw] == 0.0 for s in imitator.steps)
     # the other joints still reach the image target (the plant sees two coordinates, three joints move)
     assert np.linalg.norm(_state(measured[max(measured)])[4:6] - goal[4:6]) < 1e-3
+
+
+def test_held_references_only_the_constrained_joint_and_to_its_first_encoder_reading():
+    q0 = RANGES.mean(axis=1)
+    goal = _state(q0 + np.array([0.05, -0.04, 0.03, 0.02]))
+    ref = np.tile(np.r_[goal[4:6], 0.0], (20, 1))
+    imitator, _ = _imitator(ref, constrained=("shoulder_yaw",))
+    assert imitator.model.rows.tolist() == [NAMES.index(n) for n in ("du", "dv", "dp", "dq_shoulder_yaw")]
+    _drive(imitator, 22)
+    yaw = ARM_JOINTS.index("shoulder_yaw")
+    for k in range(len(ref)):
+        np.testing.assert_array_equal(imitator._target(k), np.r_[ref[k], _state(q0)[yaw]])
+    assert referenced_rows(NAMES, ()) == [NAMES.index(n) for n in ("du", "dv", "dp")]
+
+
+def test_a_demonstrated_joint_reference_pulls_every_free_joint_to_it_and_the_held_one_stays_at_its_start():
+    q0 = RANGES.mean(axis=1)
+    yaw = ARM_JOINTS.index("shoulder_yaw")
+    # the camera sees two coordinates of three free joints: the image alone leaves a line of poses
+    q_goal = q0 + np.array([0.05, -0.04, 0.0, 0.06])
+    goal = _state(q_goal)
+    ref = np.tile(np.r_[goal[4:6], 0.0], (60, 1))
+    joint_ref = np.tile(goal[:4], (60, 1))
+    joint_ref[:, yaw] += 0.2  # a demonstrated yaw the held joint cannot follow
+    imitator, _ = _imitator(ref, constrained=("shoulder_yaw",), joint_reference=joint_ref, command_gain=3.0)
+    assert imitator.model.rows.tolist() == [NAMES.index(n) for n in ("du", "dv", "dp")] + \
+        [NAMES.index(f"dq_{j}") for j in ARM_JOINTS]
+    ctrls, measured = _drive(imitator, 62)
+    assert np.all(ctrls[:, yaw] == q0[yaw])
+    for k in range(len(ref)):
+        target = imitator._target(k)
+        assert target[3 + yaw] == _state(q0)[yaw]
+        np.testing.assert_array_equal(np.delete(target[3:], yaw), np.delete(goal[:4], yaw))
+    q_end = measured[max(measured)]
+    assert np.max(np.abs(q_end - q_goal)) < 1e-3
+    # with the image alone the same trial ends on another pose of the line, the image matched as well
+    held, _ = _imitator(ref, constrained=("shoulder_yaw",), command_gain=3.0)
+    _, measured_held = _drive(held, 62)
+    q_held_end = measured_held[max(measured_held)]
+    assert np.linalg.norm(_state(q_held_end)[4:6] - goal[4:6]) < 1e-3
+    assert np.max(np.abs(q_held_end - q_goal)) > 0.01
+    with pytest.raises(ConfigError, match="joint_reference"):
+        _imitator(ref, constrained=("shoulder_yaw",), joint_reference=joint_ref[:, :3])
 
 
 def test_executed_steps_enter_S_scaled_to_half_a_primitive_and_paired_by_measurement_time():
@@ -297,3 +340,67 @@ def test_reach_with_held_joints_is_zero_when_the_free_joints_suffice_and_measure
     both = reach_with_held_joints(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
     assert all(r["press_mm"] > 20.0 for r in both.values())
     assert all(r["press_mm"] <= frozen["press_mm"] + 1e-9 for r in [both[67]])
+
+
+def test_the_demonstrated_joint_reference_is_the_demonstrators_encoder_log_normalised_as_S(keyboard_scene):
+    from sim.imitation import demonstrate, demonstrated_joint_reference
+    from sim.keyboard import play_notes
+
+    scene = keyboard_scene
+    options = {"move_s": 1.0, "press_s": 0.25, "hold_timeout_s": 1.0, "rate_hz": 50.0}
+    demo = demonstrate(scene, [64], n_target=20, seed=3, move_s=1.0, press_s=0.25)
+    # the same demonstration again, its encoder log read here
+    run = play_notes(scene, [64], seed=3, demonstrator_options=options).run
+    log = run.samples("proprio")
+    run.close()
+    q_log = np.asarray(log.value)[:, :len(ARM_JOINTS)]
+    q_at = np.column_stack([np.interp(demo.t_s, log.t_s, q_log[:, j]) for j in range(len(ARM_JOINTS))])
+    np.testing.assert_array_equal(demo.q_rad, q_at)
+    ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+    ref = demonstrated_joint_reference(scene, demo, (), ranges)
+    np.testing.assert_allclose(ref.normalised, (q_at - ranges[:, 0]) / (ranges[:, 1] - ranges[:, 0]), rtol=0,
+                               atol=1e-15)
+    assert not ref.resolved and np.all(ref.fingertip_gap_mm == 0.0)
+
+
+def test_with_a_held_joint_the_demonstration_is_re_solved_to_the_demonstrators_fingertip(keyboard_scene):
+    import mujoco
+
+    from sim.imitation import Demonstration, demonstrated_joint_reference
+    from sim.keyboard import _key_targets
+
+    scene = keyboard_scene
+    ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+    home = np.asarray(scene.info["home_qpos"])
+    hover, press = _key_targets(scene, 67)
+    q_demo = np.array([home + (hover - home) * s for s in np.linspace(0.0, 1.0, 8)] + [press])
+    n = len(q_demo)
+    demo = Demonstration(reference=np.zeros((n, 3)), t_s=np.arange(n) * 0.2, notes=[67], notes_asked=[67],
+                         duration_s=0.2 * (n - 1), vision_t_s=np.zeros(0), vision_uv=np.zeros((0, 2)),
+                         press_intervals_s=[], q_rad=q_demo)
+    yaw = ARM_JOINTS.index("shoulder_yaw")
+    ref = demonstrated_joint_reference(scene, demo, ("shoulder_yaw",), ranges)
+    assert ref.resolved and ref.held == ("shoulder_yaw",)
+    np.testing.assert_array_equal(ref.q_rad[:, yaw], np.full(n, home[yaw]))
+    np.testing.assert_allclose(ref.normalised[:, yaw], (home[yaw] - ranges[yaw, 0]) / (ranges[yaw, 1] - ranges[yaw, 0]),
+                               rtol=0, atol=1e-15)
+    d = mujoco.MjData(scene.model)
+    qi = scene.joint_qpos_indices()
+
+    def tip(q):
+        d.qpos[qi] = q
+        mujoco.mj_kinematics(scene.model, d)
+        return d.site("fingertip").xpos.copy()
+
+    gaps = np.array([np.linalg.norm(tip(a) - tip(b)) for a, b in zip(ref.q_rad, q_demo)]) * 1e3
+    assert np.all(gaps < 0.01) and np.allclose(gaps, ref.fingertip_gap_mm, atol=1e-6)
+    assert np.all(ref.q_rad >= ranges[:, 0]) and np.all(ref.q_rad <= ranges[:, 1])
+    # the demonstrator's free-joint angles with the yaw put back to its start miss by more than a key's clearance
+    naive = q_demo.copy()
+    naive[:, yaw] = home[yaw]
+    assert np.linalg.norm(tip(naive[-1]) - tip(q_demo[-1])) * 1e3 > 10.0
+    with pytest.raises(ConfigError, match="no joint log"):
+        demonstrated_joint_reference(scene, Demonstration(reference=np.zeros((n, 3)), t_s=demo.t_s, notes=[67],
+                                                          notes_asked=[67], duration_s=1.0, vision_t_s=np.zeros(0),
+                                                          vision_uv=np.zeros((0, 2)), press_intervals_s=[]),
+                                     ("shoulder_yaw",), ranges)
