@@ -9,6 +9,13 @@ scene's streams, each from the home pose with its own copy of S, A and the ensem
 (drawn up front). A trial succeeds when the note-ons heard while imitating (repeats merged) equal the
 demonstrated ones. See :mod:`sim.imitation` for the controller and every choice the paper leaves open.
 
+``--proprio-reference`` (``proprio_reference``): ``held`` (default) references only the constrained
+joint's proprioceptive row, to its start angle; ``demonstrated`` references every joint to the
+demonstrator's recorded joint trajectory at the same 135 points, the paper's "synthetic target
+trajectories" (section 4) standing in for motion capture, re-solved with the held joint at its start
+angle so that the fingertip follows the demonstrator's (:func:`sim.imitation.demonstrated_joint_reference`);
+``demonstration.joint_reference`` in the JSON holds it.
+
 ``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
 encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
 the key row at first contact against the 5.5 mm that clears the neighbouring keys, and its offset from

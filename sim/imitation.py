@@ -7,7 +7,10 @@ The pieces, in the order a trial uses them:
   ``vision`` stream, resampled to ``n_target`` points, 135 by default, over the demonstration), a
   synthetic touch reference (``p* = 1`` while a key should be down, else 0: section 4, "designed as a
   piece-wise constant reference") and, for a constrained joint, its start angle. The notes the
-  demonstrator's sound stream heard are the ground truth.
+  demonstrator's sound stream heard are the ground truth. The demonstrator's encoder log at the same
+  points is kept too (:attr:`Demonstration.q_rad`): with ``proprio_reference="demonstrated"`` it becomes
+  a synthetic joint-angle target for every joint (:func:`demonstrated_joint_reference`), as the paper
+  inputs "synthetic target trajectories" where a real robot would need motion capture.
 - :class:`Experience`: what babbling gave (``S`` of eq. 5 with a binary touch row, ``A`` of eq. 6) and
   the forward-model ensemble (eqs 2-4) learned on the babbling steps; built once per run
   (:func:`experience_from_babbling`) and copied by every trial.
@@ -15,7 +18,8 @@ The pieces, in the order a trial uses them:
   run's observations only (proprio, vision, touch, and the sound events for bookkeeping), never the
   simulator's state. At each reference point k it forms ``eps = r_k - x`` over the referenced
   dimensions (hand u, v, binary touch, and the proprioceptive row of every constrained joint, whose
-  reference is its start angle), asks the inverse model for ``v*`` (eqs 7-9), and moves the position
+  reference is its start angle; with a joint reference, every joint's row, the constrained ones still
+  referenced to their start angles), asks the inverse model for ``v*`` (eqs 7-9), and moves the position
   servos' set-points by ``v* T`` (the iCub's velocity interface, as babbling does). Algorithm 1 runs
   beside it (:class:`learners.inverse_model.ImitationSupervisor`).
 - :func:`imitation_trial`: one trial from the scene's home pose (babbling's start pose); success when
@@ -51,10 +55,12 @@ Choices the paper leaves open, made here:
 - **What one camera leaves free.** The referenced rows (hand u, v, binary touch, held joints) fix the
   hand only up to the eye camera's line of sight: with three or four joints free, a pose whose hand
   image matches the demonstration may sit deeper along that line, and nothing in ``eps`` pulls it
-  back (it is the paper's method, not a defect of the search). :func:`fingertip_placement` measures
-  it per trial. From the iCub's left eye the played keys lie about 50 degrees to the side, so the line
-  runs 0.3-0.4 along the key row, and the hand's drift along it during the approach (about 2 cm)
-  puts the 7 mm fingertip on a neighbouring key (``testbed imitate``'s placement note).
+  back (it is the paper's method, not a defect of the search, when only the held joint has a
+  proprioceptive reference). :func:`fingertip_placement` measures it per trial. From the iCub's left
+  eye the played keys lie about 50 degrees to the side, so the line runs 0.3-0.4 along the key row,
+  and the hand's drift along it during the approach (about 2 cm) puts the 7 mm fingertip on a
+  neighbouring key (``testbed imitate``'s placement note). A joint-angle target for the free joints
+  (``proprio_reference="demonstrated"``) fixes the pose, and with it the depth along that line.
 - **Notes while exploring.** A babbling primitive near the keys can sound a note. Success counts the
   notes heard while imitating (``notes_played``); the notes heard while exploring are kept apart
   (``notes_exploring``) and :attr:`TrialResult.success_all_notes` counts every note.
