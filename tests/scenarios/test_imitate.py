@@ -33,14 +33,15 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
 
 @pytest.mark.slow
 @pytest.mark.xfail(raises=AssertionError, strict=False, reason=(
-    "the paper's 45/50 is not reproduced: measured 2/5, 0/5 and 2/5 successes at seeds 0, 1, 2 (11/50 over 50 "
-    "trials at seed 0). One camera image leaves the hand free along the eye's line of sight: at the hover before "
-    "each press the fingertip is 18-23 mm deeper along it than the demonstrator's while the hand image is within "
-    "about 1 px, and from the iCub left eye that line runs 0.39 along the key row, so the fingertip lands +7 to +14 "
-    "mm across the key row on average (5.5 mm clears the neighbours) and a neighbour sounds. With the eye moved "
-    "over the played keys (camera_eye_m experiment, not the iCub's head) no neighbour sounded, but the fingertip "
-    "pressed about 6 mm of the demonstrator's 9.8 and notes touched without sounding (the paper's own failure) "
-    "left 5/10"))
+    "the paper's 45/50 is not reproduced with the default proprio_reference=held: measured 1/5, 0/5 and 1/5 "
+    "successes at seeds 0, 1, 2 (11/50 over 50 trials at seed 0). One camera image leaves the hand free along "
+    "the eye's line of sight: at the hover before each press the fingertip is 18-21 mm deeper along it than the "
+    "demonstrator's while the hand image is within about 1 px, and from the iCub left eye that line runs 0.39 "
+    "along the key row, so the fingertip lands +6 to +22 mm across the key row on average (5.5 mm clears the "
+    "neighbours) and a neighbour sounds. With the eye moved over the played keys (camera_eye_m experiment, not "
+    "the iCub's head) no neighbour sounded, but the fingertip pressed about 6 mm of the demonstrator's 9.8 and "
+    "notes touched without sounding (the paper's own failure) left 5/10. With proprio_reference=demonstrated "
+    "(the test below) the same seeds give 5/5"))
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
     out = tmp_path / "q.json"
@@ -56,3 +57,22 @@ def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
     assert s["successes"] >= 3, res["notes"]
     assert s["empty_searches"] >= 0
     assert len(res["error_over_time"]["vision"]["mean"]) == res["demonstration"]["n_target"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_with_the_demonstrated_joint_reference_the_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
+    out = tmp_path / "q.json"
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out),
+               "--proprio-reference", "demonstrated"])
+    assert rc == 0
+    res = json.loads(out.read_text())
+    s = res["summary"]
+    assert s["proprio_reference"] == "demonstrated" and s["constrain"] == "shoulder_yaw"
+    ref = res["demonstration"]["joint_reference"]
+    assert len(ref["normalised"]) == res["demonstration"]["n_target"] and ref["held"] == ["shoulder_yaw"]
+    # the target pose's fingertip is the demonstrator's, so the hand no longer drifts along the line of sight
+    assert ref["fingertip_gap_mm"]["max"] < 0.1
+    for note in ("64", "67"):
+        assert abs(s["placement"][note]["hover_along_ray_mm"]["mean"]) < 5.0
+    assert s["successes"] >= 3, res["notes"]
