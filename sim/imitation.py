@@ -912,7 +912,8 @@ class TrialResult:
     confidences. ``placement``: per demonstrated note, the fingertip at first contact and at the hover
     before it (:func:`fingertip_placement`, evaluation only). ``errors``: per step the vision error
     (Euclidean, normalised image units), the touch
-    error |p* - p| and the constrained joints' error (normalised, Euclidean; None without constraint).
+    error |p* - p| and the referenced joints' error (normalised, Euclidean): the constrained joints, or
+    every joint with a joint reference (``proprio_reference="demonstrated"``); None when no joint is referenced.
     """
 
     seed: int
@@ -967,7 +968,7 @@ def referenced_rows(s_names: Sequence[str], constrained: Sequence[str], *, every
     return [names.index(n) for n in ("du", "dv", "dp")] + [names.index(f"dq_{j}") for j in joints]
 
 
-def _errors(steps: list[dict], n_constrained: int) -> dict:
+def _errors(steps: list[dict], n_referenced_joints: int) -> dict:
     vis, touch, prop = [], [], []
     for s in steps:
         e = s["e_r"]
@@ -976,7 +977,7 @@ def _errors(steps: list[dict], n_constrained: int) -> dict:
             continue
         vis.append(float(np.hypot(e[0], e[1])))
         touch.append(float(abs(e[2])))
-        prop.append(float(np.linalg.norm(e[3:])) if n_constrained else None)
+        prop.append(float(np.linalg.norm(e[3:])) if n_referenced_joints else None)
     return {"vision": vis, "touch": touch, "proprio": prop}
 
 
