@@ -439,7 +439,7 @@ def run(config: dict, ctx: RunContext) -> dict:
         notes_out.append(
             "proprio_reference demonstrated: every joint's row referenced to the demonstrator's encoder log"
             + (f", re-solved with {', '.join(joint_ref.held)} held at the start angle (the fingertip of the target "
-               f"pose is {np.mean(gap):.2f} mm on average, {np.max(gap):.2f} mm at most, from the demonstrator's)"
+               f"pose is {np.mean(gap):.2g} mm on average, {np.max(gap):.2g} mm at most, from the demonstrator's)"
                if joint_ref.resolved else "")
             + "; the paper's synthetic joint-angle target (section 4)")
     s = _summary(trials)
