@@ -2,19 +2,22 @@
 
 The run babbles once on the keyboard (``--primitives``, 80 by default: eq. 10, the paper's 1600
 points), learns the forward-model ensemble on the babbling steps, lets the scripted demonstrator play
-``--notes`` (64 then 67) and gives the imitator only its hand image trajectory (135 points), a
-synthetic touch reference and the constraint (``--constrain``: a joint held at its start angle, the
-shoulder yaw by default as in Fig. 11). Then ``--repeat`` trials (50) run closed loop through the
-scene's streams, each from the home pose with its own copy of S, A and the ensemble and its own seed
-(drawn up front). A trial succeeds when the note-ons heard while imitating (repeats merged) equal the
-demonstrated ones. See :mod:`sim.imitation` for the controller and every choice the paper leaves open.
+``--notes`` (64 then 67) and gives the imitator its hand image trajectory (135 points), a synthetic
+touch reference, a synthetic joint-angle reference (``--proprio-reference``, below) and the constraint
+(``--constrain``: a joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then
+``--repeat`` trials (50) run closed loop through the scene's streams, each from the home pose with its
+own copy of S, A and the ensemble and its own seed (drawn up front). A trial succeeds when the
+note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`sim.imitation`
+for the controller and every choice the paper leaves open.
 
-``--proprio-reference`` (``proprio_reference``): ``held`` (default) references only the constrained
-joint's proprioceptive row, to its start angle; ``demonstrated`` references every joint to the
+``--proprio-reference`` (``proprio_reference``): ``demonstrated`` (default) references every joint to the
 demonstrator's recorded joint trajectory at the same 135 points, the paper's "synthetic target
-trajectories" (section 4) standing in for motion capture, re-solved with the held joint at its start
-angle so that the fingertip follows the demonstrator's (:func:`sim.imitation.demonstrated_joint_reference`);
-``demonstration.joint_reference`` in the JSON holds it.
+trajectories" (section 4: joint-angle references "could be acquired ... from motion capture", which it
+leaves out of scope; Fig. 11 plots the proprioception error against them), re-solved with the held
+joint at its start angle so that the fingertip follows the demonstrator's
+(:func:`sim.imitation.demonstrated_joint_reference`); ``demonstration.joint_reference`` in the JSON holds
+it. ``held`` references only the constrained joint's proprioceptive row, to its start angle: the image
+and touch alone, where one camera leaves the hand free along the eye's line of sight (below).
 
 ``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
 encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
@@ -58,12 +61,15 @@ def default_config() -> dict:
         "notes": [64, 67],
         "repeat": 50,
         "constrain": "shoulder_yaw",
-        # what the proprioceptive rows of eps are referenced to: "held" (only a constrained joint, to its start
-        # angle) or "demonstrated" (every joint, to the demonstrator's joint log re-solved with the held joint
-        # at its start angle: the paper's synthetic joint-angle target, section 4; sim.imitation)
-        "proprio_reference": "held",
-        # normalised units, the paper's 0.3 (Fig. 12b). At seed 0, 50 trials: 11/50 successes at 0.3, 7/50
-        # at 0.1; Fig. 12a's sweep (5 trials each) gave equal tracking errors from 0.1 to 0.5
+        # what the proprioceptive rows of eps are referenced to: "demonstrated" (every joint, to the
+        # demonstrator's joint log re-solved with the held joint at its start angle: the paper inputs
+        # "synthetic target trajectories" for proprioception, section 4, and Fig. 11 plots the proprioception
+        # error against them; sim.imitation) or "held" (only a constrained joint, to its start angle: the hand
+        # image then fixes the hand only up to the eye's line of sight, 11/50 at seed 0)
+        "proprio_reference": "demonstrated",
+        # normalised units, the paper's 0.3 (Fig. 12b). With proprio_reference "held", seed 0, 50 trials:
+        # 11/50 successes at 0.3, 7/50 at 0.1; Fig. 12a's sweep (5 trials each) gave equal tracking errors
+        # from 0.1 to 0.5
         "radius": 0.3,
         "primitives": 80,
         "n_target": 135,

@@ -33,7 +33,7 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
 
 @pytest.mark.slow
 @pytest.mark.xfail(raises=AssertionError, strict=False, reason=(
-    "the paper's 45/50 is not reproduced with the default proprio_reference=held: measured 1/5, 0/5 and 1/5 "
+    "the paper's 45/50 is not reproduced with proprio_reference=held (image and touch only): measured 1/5, 0/5 and 1/5 "
     "successes at seeds 0, 1, 2 (11/50 over 50 trials at seed 0). One camera image leaves the hand free along "
     "the eye's line of sight: at the hover before each press the fingertip is 18-21 mm deeper along it than the "
     "demonstrator's while the hand image is within about 1 px, and from the iCub left eye that line runs 0.39 "
@@ -41,11 +41,12 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
     "neighbours) and a neighbour sounds. With the eye moved over the played keys (camera_eye_m experiment, not "
     "the iCub's head) no neighbour sounded, but the fingertip pressed about 6 mm of the demonstrator's 9.8 and "
     "notes touched without sounding (the paper's own failure) left 5/10. With proprio_reference=demonstrated "
-    "(the test below) the same seeds give 5/5"))
+    "(the default, the test below) the same seeds give 5/5"))
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
+def test_with_only_the_held_joint_referenced_the_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
     out = tmp_path / "q.json"
-    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out)])
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out),
+               "--proprio-reference", "held"])
     assert rc == 0
     res = json.loads(out.read_text())
     s = res["summary"]
@@ -61,10 +62,10 @@ def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_with_the_demonstrated_joint_reference_the_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
+def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
+    # the defaults: shoulder yaw held, every joint referenced to the demonstrated joint trajectory
     out = tmp_path / "q.json"
-    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out),
-               "--proprio-reference", "demonstrated"])
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out)])
     assert rc == 0
     res = json.loads(out.read_text())
     s = res["summary"]
