@@ -276,7 +276,7 @@ def _placement_note(placement: dict) -> str:
     return "fingertip placement (forward kinematics of the encoders, evaluation only): " + "; ".join(parts) + tail
 
 
-def _record(rec, demo, trials, image_size) -> None:
+def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
     if not rec.enabled:
         return
     w, h = image_size
@@ -286,6 +286,8 @@ def _record(rec, demo, trials, image_size) -> None:
         rec.log_points2d("imitation/demonstrated/vision", np.array([[r[0] * w, r[1] * h]]), radii=-4.0,
                          color=(40, 40, 200))
         rec.log_scalars("imitation/demonstrated/touch", [float(r[2])], names=["p*"])
+        if joint_ref is not None:
+            rec.log_scalars("imitation/demonstrated/q", joint_ref.normalised[i], names=["q0*", "q1*", "q2*", "q3*"])
     for n, trial in enumerate(trials):
         base = f"imitation/trial_{n:02d}"
         for s in trial.steps:
@@ -297,8 +299,10 @@ def _record(rec, demo, trials, image_size) -> None:
             rec.log_scalars(f"{base}/command", s["v"], names=["v0", "v1", "v2", "v3"])
             if s["e_r"] is not None:
                 e = s["e_r"]
-                rec.log_scalars(f"{base}/error", [float(np.hypot(e[0], e[1])), float(abs(e[2]))],
-                                names=["vision", "touch"])
+                # the proprio error over the referenced joints, as error_over_time has it
+                extra = [float(np.linalg.norm(e[3:]))] if len(e) > 3 else []
+                rec.log_scalars(f"{base}/error", [float(np.hypot(e[0], e[1])), float(abs(e[2]))] + extra,
+                                names=["vision", "touch"] + (["proprio"] if extra else []))
         for e in trial.events:
             rec.set_time(float(e["t_s"]))
             rec.log_text(f"{base}/sound", f"{'note_on' if e['on'] else 'note_off'} {e['note']}"
@@ -311,7 +315,8 @@ def _record(rec, demo, trials, image_size) -> None:
     plots = [{"name": "touch: demonstrated p* and executed p (first trial)",
               "paths": ["imitation/demonstrated/touch"] + ([f"{first}/touch"] if has_steps else [])}]
     if has_steps:
-        plots += [{"name": "joint angles, normalised (first trial)", "paths": [f"{first}/q"]},
+        plots += [{"name": "joint angles, normalised (first trial)" + (", and the joint target" if joint_ref else ""),
+                   "paths": [f"{first}/q"] + (["imitation/demonstrated/q"] if joint_ref is not None else [])},
                   {"name": "velocity commands (first trial)", "paths": [f"{first}/command"]}]
     if has_error:
         plots.append({"name": "Fig. 11 tracking error per modality (first trial)", "paths": [f"{first}/error"]})
@@ -464,7 +469,7 @@ def run(config: dict, ctx: RunContext) -> dict:
                                        "contact_lateral_mm": p["contact_lateral_mm"],
                                        "hover_along_ray_mm": p["hover_along_ray_mm"]}
                                    for n, p in out["placement"].items()}
-    _record(ctx.recorder, demo, trials[:n_keep], experience.image_size)
+    _record(ctx.recorder, demo, trials[:n_keep], experience.image_size, joint_ref)
     label = f"constrain {config['constrain']}" + (", proprio demonstrated"
                                                    if config["proprio_reference"] == "demonstrated" else "")
     rows = [[label, f"{s['successes']}/{s['trials']}",
