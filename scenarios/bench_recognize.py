@@ -441,8 +441,8 @@ def run_bench(n_samples: int | None = None, seed: int = 0, quick: bool = False,
         "Kernel rows are inside our times (mostly in predict: learning reuses the row); the paper excluded "
         "kernel pre-computation.",
         "stored = samples kept over all cues (supports), which sets the cost per sample of the dual solutions; "
-        "OM-ELM stores none after its switch to L random hidden neurons per cue, whose cost per sample is fixed "
-        "(its kernel ms then times the hidden layer).",
+        "after its switch OM-ELM keeps the L centres of its Nystroem neurons per cue (none with random "
+        "features), so its cost per sample stops growing (its kernel ms then times the hidden layer).",
     ]
     if n_blas == 0:
         notes.append("BLAS threads could not be limited: timings include thread oversubscription.")
