@@ -239,6 +239,7 @@ def _placement(trials) -> dict:
                           "press_depth_mm": ({"mean": float(np.mean(depth)), "std": float(np.std(depth))}
                                              if depth else None),
                           "demonstrated_depth_mm": ps[0].get("demonstrated_depth_mm") if ps else None,
+                          "demonstrator_reached_mm": ps[0].get("demonstrator_reached_mm") if ps else None,
                           "within_clearance": int(sum(c["within_clearance"] for c in con)),
                           "contact_lateral_mm": stat(con, "lateral_mm"),
                           "contact_image_error_px": stat(con, "image_error_px"),
@@ -269,7 +270,10 @@ def _placement_note(placement: dict) -> str:
                      f"row (image {px_c:.1f} px off), {p['within_clearance']}/{p['touched']} within the "
                      f"{LATERAL_CLEARANCE_M * 1e3:.1f} mm that clears the neighbours; deepest "
                      f"{p['press_depth_mm']['mean']:.1f} +- {p['press_depth_mm']['std']:.1f} mm below the key's top "
-                     f"(the demonstrator aims {p['demonstrated_depth_mm']:.1f} mm)")
+                     + (f"(the demonstrator reached {p['demonstrator_reached_mm']:.1f} mm, aiming at "
+                        f"{p['demonstrated_depth_mm']:.1f} mm, past the key's stop)"
+                        if p.get("demonstrator_reached_mm") is not None else
+                        f"(the demonstrator aims {p['demonstrated_depth_mm']:.1f} mm)"))
     ray = next((p["ray_key_row_component"]["mean"] for p in placement.values() if p["ray_key_row_component"]), None)
     tail = (f"; the eye's line of sight to these keys runs {ray:.2f} along the key row: a hand that matches the "
             f"image d mm deeper along it is {ray:.2f} d mm off across the keys" if ray is not None else "")

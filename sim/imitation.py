@@ -697,7 +697,9 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     it, and the image error (px) of the hand there. ``within_clearance``: |lateral| <=
     :data:`LATERAL_CLEARANCE_M`. ``press_depth_mm``: how far below the key's resting top the fingertip
     went in the interval (and the settle steps after it), beside ``demonstrated_depth_mm``, where the
-    demonstrator aims (past the bottom of the key's travel there).
+    demonstrator aims (past the bottom of the key's travel there), and ``demonstrator_reached_mm``, how
+    deep the demonstrator's own fingertip went over the same reference points (forward kinematics of its
+    encoder log, :attr:`Demonstration.q_rad`; None without it).
     """
     import mujoco
 
@@ -718,6 +720,11 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
         mujoco.mj_kinematics(model, data)
         return data.site(site).xpos.copy()
 
+    def tip_rad(q):
+        data.qpos[qi] = q
+        mujoco.mj_kinematics(model, data)
+        return data.site(site).xpos.copy()
+
     def image_px(s):
         return float(np.hypot((s["x"][4] - s["reference"][0]) * w, (s["x"][5] - s["reference"][1]) * h))
 
@@ -735,6 +742,9 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
         top_z = float(key_press_point(scene, note, depth_m=0.0)[2])
         entry["press_depth_mm"] = max(((top_z - tip(s["x"])[2]) * 1e3 for s in window), default=None)
         entry["demonstrated_depth_mm"] = float(top_z - press[2]) * 1e3
+        logged = demo.q_rad[ka:last] if demo.q_rad.shape[0] == demo.n_target else demo.q_rad[:0]
+        entry["demonstrator_reached_mm"] = (max((top_z - tip_rad(q)[2]) * 1e3 for q in logged)
+                                            if len(logged) else None)
         if contact is not None:
             ft = tip(contact["x"])
             lat = float(ft[1] - press[1])

@@ -275,6 +275,16 @@ def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_th
     # the fingertip went to the demonstrator's press point: as deep below the key's top as it aims
     assert p["press_depth_mm"] == pytest.approx(p["demonstrated_depth_mm"], abs=0.5)
     assert 5.0 < p["demonstrated_depth_mm"] < 15.0
+    assert p["demonstrator_reached_mm"] is None  # no encoder log in this demonstration
+    # with the demonstrator's log (hovering, then at its press pose from the interval on), how deep its
+    # own fingertip went over the press's reference points
+    from dataclasses import replace
+
+    logged = replace(demo, q_rad=np.array([hover_64] * 5 + [press_64] * 5, dtype=float))
+    p_logged = fingertip_placement(scene, logged, on_key, ranges, (320, 240))[0]
+    assert p_logged["demonstrator_reached_mm"] == pytest.approx(p["demonstrated_depth_mm"], abs=0.5)
+    hovering = replace(demo, q_rad=np.array([hover_64] * 10, dtype=float))
+    assert fingertip_placement(scene, hovering, on_key, ranges, (320, 240))[0]["demonstrator_reached_mm"] < 0
     # the same press one key higher (F4, 23.5 mm toward -y): outside the clearance, sign toward -y
     off_key = on_key[:5] + [_step(6, press_65, ranges, 1.0, ref)]
     p = fingertip_placement(scene, demo, off_key, ranges, (320, 240))[0]
