@@ -124,11 +124,12 @@ class KernelELM:
         self.feature_map: FeatureMap | None = None
         self.T: np.ndarray | None = None
         self._T_pinv: np.ndarray | None = None  # Lambda^(1/2) U^T: T_pinv T = I, maps row space back to h space
-        # RLS state: P, B and the running sum of the learned vectors. The random layer keeps them on
-        # h(x); the Nystroem layer keeps them on the kernel row k(x, A), whose map h = k T is linear:
-        # Q = T P T^T, B' = T B, k_sum (h_sum = k_sum T). Learning then needs no product with T at all
-        # (one symmetric L x L pass and one rank-one update, against three passes before), and a
-        # prediction is k(x, A) B'. P, beta and h_sum are read back through the properties.
+        # RLS state _P, _B and _v_sum, the running sum of the learned vectors. The random layer keeps
+        # them on h(x) (they are P, beta and h_sum); the Nystroem layer keeps them on the kernel row
+        # k(x, A), whose map h = k T is linear: _P = T P T^T, _B = T beta, _v_sum = sum of k (h_sum =
+        # _v_sum T). Learning then needs no product with T at all (one symmetric L x L pass and one
+        # rank-one update), and a prediction is k(x, A) _B. P, beta and h_sum are read back through
+        # the properties.
         self._P: np.ndarray | None = None
         self._B: np.ndarray | None = None
         self._v_sum: np.ndarray | None = None
@@ -164,13 +165,7 @@ class KernelELM:
         if row is not None and self.feature_map is not None:
             return row
         if row is not None:
-            # the caller hands the same row object for predicting and learning one sample
-            memo = getattr(self, "_h_row_memo", None)
-            if memo is not None and memo[0] is row:
-                return memo[1]
-            h = row @ self.T
-            self._h_row_memo = (row, h)
-            return h
+            return row @ self.T
         key = x.tobytes()  # the hidden layer is fixed after the switch: h(x) can be kept for the latest x
         if self._h_memo is not None and self._h_memo[0] == key:
             return self._h_memo[1]
