@@ -112,8 +112,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--constrain", default=None, metavar="JOINT",
                         help="joint(s) held at the start angle: none, shoulder_pitch, shoulder_yaw (default), both")
     parser.add_argument("--proprio-reference", default=None, metavar="KIND",
-                        help="reference of the joint rows: held (only the constrained joint, default) or "
-                             "demonstrated (every joint follows the demonstrator's joint trajectory)")
+                        help="reference of the joint rows: demonstrated (every joint follows the demonstrator's "
+                             "joint trajectory, default) or held (only the constrained joint)")
     parser.add_argument("--radius", type=float, default=None, help="range of the search (Fig. 12a; default 0.3)")
     parser.add_argument("--primitives", type=int, default=None, help="babbling primitives (default 80; Fig. 12b)")
     parser.add_argument("--notes", default=None, help="comma-separated MIDI notes or names (default 64,67)")
@@ -195,12 +195,15 @@ def _joint_reference(scene, demo, experience, config, constrain):
     return demonstrated_joint_reference(scene, demo, constrained_joints(constrain), experience.joint_ranges)
 
 
-def _trials(scene, demo, experience, seeds, config, ctx, desc, *, constrain=None, model=None, **over):
+def _trials(scene, demo, experience, seeds, config, ctx, desc, *, constrain=None, model=None, joint_ref=None,
+            **over):
+    """``joint_ref``: the joint target for ``constrain`` when the caller has made it already."""
     from sim.imitation import imitation_trial
 
     settings = _settings(config, **over)
     constrain = config["constrain"] if constrain is None else constrain
-    joint_ref = _joint_reference(scene, demo, experience, config, constrain)
+    if joint_ref is None:
+        joint_ref = _joint_reference(scene, demo, experience, config, constrain)
     out = []
     for seed in ctx.progress(list(seeds), desc=desc):
         out.append(imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain,
@@ -444,10 +447,11 @@ def run(config: dict, ctx: RunContext) -> dict:
         return out
 
     seeds = rng_seeds.integers(0, 2**31 - 1, size=int(config["repeat"]))
-    t0 = time.perf_counter()
-    trials = _trials(scene, demo, experience, seeds, config, ctx, "trials")
-    trials_s = time.perf_counter() - t0
+    # the re-solve (a least-squares fit per reference point) is made once, for the trials and the JSON
     joint_ref = _joint_reference(scene, demo, experience, config, config["constrain"])
+    t0 = time.perf_counter()
+    trials = _trials(scene, demo, experience, seeds, config, ctx, "trials", joint_ref=joint_ref)
+    trials_s = time.perf_counter() - t0
     if joint_ref is not None:
         out["demonstration"]["joint_reference"] = joint_ref.to_json()
         gap = joint_ref.fingertip_gap_mm
