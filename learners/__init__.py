@@ -1,7 +1,7 @@
 """Online learners of the testbed: one module per algorithm family, one small protocol (``learners.base``)."""
 
-# One BLAS thread unless the user set a count (sim/blas.py says why); before anything loads numpy.
-from sim.blas import default_to_one_blas_thread
+# One BLAS thread unless the user set a count (common/blas.py says why); before anything loads numpy.
+from common.blas import default_to_one_blas_thread
 
 default_to_one_blas_thread()
 

@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.errors import TestbedError
+from common.errors import TestbedError
 
 __all__ = [
     "LearnerError",

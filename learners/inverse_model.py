@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 import scipy.spatial
 
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 from .base import check_array
 

@@ -72,7 +72,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 from .base import OnlineRegressor, as_generator, check_array
 

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from sim.controllers import VelocityPrimitiveBabbling
-from sim.errors import ConfigError
+from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
 from sim.runner import StreamedRun, arm_streams
 from sim.scenes import ARM_JOINTS, build_identify_scene, mujoco_warnings

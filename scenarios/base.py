@@ -24,9 +24,10 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from sim.atomic import atomic_write
-from sim.errors import ConfigError
-from sim.keyvalue import split_assignment, split_list
+from common.atomic import atomic_write
+from common.errors import ConfigError
+from common.jsonable import to_jsonable
+from common.keyvalue import split_assignment, split_list
 
 from .limits import RELATIONS, Limit, check_stream_override, limits_for
 
@@ -317,23 +318,6 @@ def describe_config(config: dict, scenario: str | None = None) -> str:
         allowed = limit.describe() if limit is not None else "any"
         lines.append(f"{key} = {json.dumps(to_jsonable(value))}  ({kind}; allowed: {allowed})")
     return "\n".join(lines)
-
-
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars/arrays (and tuples, Paths) into plain JSON types; NaN becomes None."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return to_jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 def write_json_atomic(path: str | os.PathLike, payload: Any) -> Path:

@@ -18,9 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from sim.atomic import check_output_dir, check_output_path, remove_stale_temporaries
-from sim.errors import ConfigError, OutputError, TestbedError
-from sim.keyvalue import split_assignment
+from common.atomic import check_output_dir, check_output_path, remove_stale_temporaries
+from common.errors import ConfigError, OutputError, TestbedError
+from common.keyvalue import split_assignment
 
 from .base import (RunContext, apply_config_overrides, check_config, describe_config, format_table, merge_config,
                    write_json_atomic)

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 from .base import RunContext
 

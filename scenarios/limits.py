@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 __all__ = ["Limit", "LIMITS", "RELATIONS", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
            "check_stream_override"]

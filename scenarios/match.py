@@ -33,7 +33,7 @@ from learners.offline import (PAPER_GAMMA_RANGE, KernelSVM, LinearSVM, LogisticR
                               select_kernel_parameter)
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights
 from sim.datasets import ensure
-from sim.keyvalue import split_list
+from common.keyvalue import split_list
 from sim.recorder import blueprint_for
 
 from .base import RunContext

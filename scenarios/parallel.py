@@ -29,7 +29,7 @@ import os
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
-from sim.blas import BLAS_ENV_VARS
+from common.blas import BLAS_ENV_VARS
 
 __all__ = ["parallel_map", "parallel_imap", "draw_seeds", "check_workers", "blas_thread_counts", "BLAS_ENV_VARS"]
 

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 from .base import RunContext
 

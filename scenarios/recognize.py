@@ -32,7 +32,7 @@ from learners.evaluation import accuracy, epoch_accuracy, progressive_validation
 from learners.features import recognition_cues, uses_images
 from learners.kernels import ExpChi2Kernel, RBFKernel, median_gamma
 from sim.datasets import ensure
-from sim.keyvalue import split_list
+from common.keyvalue import split_list
 from sim.recorder import blueprint_for
 
 from .base import RunContext

@@ -30,7 +30,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from sim.keyvalue import split_list
+from common.keyvalue import split_list
 
 from .base import RunContext, apply_config_overrides, format_table, merge_config, to_jsonable, write_json_atomic
 from .parallel import BLAS_ENV_VARS

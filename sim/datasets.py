@@ -73,8 +73,9 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from . import errors
-from .atomic import atomic_write
+from common import errors
+from common.atomic import atomic_write
+from common.jsonable import to_jsonable
 
 __all__ = [
     "DATASETS",
@@ -231,9 +232,11 @@ def _spec_json(spec: Any) -> dict[str, Any]:
     """A stream spec as the manifest records it: rate (Hz), latency (s), corruption fields, options."""
     from dataclasses import fields as dc_fields
 
-    corruption = {f.name: _jsonable(getattr(spec.corruption, f.name)) for f in dc_fields(spec.corruption)}
+    corruption = {f.name: to_jsonable(getattr(spec.corruption, f.name), reproducible=True)
+                  for f in dc_fields(spec.corruption)}
     return {"modality": spec.modality, "rate_hz": float(spec.rate_hz), "delay_s": float(spec.delay_s),
-            "enabled": bool(spec.enabled), "corruption": corruption, "options": _jsonable(dict(spec.options))}
+            "enabled": bool(spec.enabled), "corruption": corruption, "options": to_jsonable(dict(spec.options),
+                                                                                   reproducible=True)}
 
 
 def _object_labels(config: dict[str, Any]) -> list[str]:
@@ -426,21 +429,6 @@ def _check_manifest_fields(path: Path, manifest: Manifest) -> None:
                                    f"not an index into its {len(manifest.class_names)} class names")
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    # only the type: a repr may carry a memory address, which would break bit-for-bit reproducibility
-    return f"<{type(value).__name__}>"
-
-
 def _episode_arrays(episode: Any, plan_entry: dict, label: int, class_name: str, seed: int,
                     config: dict[str, Any]) -> dict[str, np.ndarray]:
     """The arrays of one episode file, checked for the shapes the loader relies on."""
@@ -497,7 +485,8 @@ def _episode_arrays(episode: Any, plan_entry: dict, label: int, class_name: str,
         seed=np.array(seed, dtype=np.int64),
         lifted=np.array(bool(episode.lifted)),
         phase_names=np.array(config["phase_names"], dtype=np.str_),
-        info_json=np.array(json.dumps(_jsonable(getattr(episode, "info", {}) or {}), sort_keys=True)),
+        info_json=np.array(json.dumps(to_jsonable(getattr(episode, "info", {}) or {}, reproducible=True),
+                                      sort_keys=True)),
     )
     return arrays
 

@@ -549,10 +549,10 @@ def episode_streams(*, tactile_rate_hz: float = 25.0, camera: bool = True, overr
     """The streams of a grasp episode: the scene's (``grasp_streams``), the tactile stream recording at
     ``tactile_rate_hz`` (its pads still scanned at ``options["scan_rate_hz"]``), the cameras only with
     ``camera``, then the ``STREAM.FIELD=VALUE`` overrides. A bad override raises
-    :class:`sim.errors.ConfigError` naming it."""
+    :class:`common.errors.ConfigError` naming it."""
     from dataclasses import replace
 
-    from sim.errors import ConfigError
+    from common.errors import ConfigError
     from sim.sensors.tactile import cell_chain
     from sim.streams import select_streams
 

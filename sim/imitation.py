@@ -80,7 +80,7 @@ from learners.inverse_model import (DEFAULT_KAPPA_BAR, ImitationSupervisor, Inve
                                     RangeSearchInverseModel)
 
 from .arm_scene import ARM_JOINTS
-from .errors import ConfigError, SimulationError
+from common.errors import ConfigError, SimulationError
 from .scene import Scene
 from .sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, normalise_state, touch_contact
 

@@ -50,7 +50,7 @@ from models import model_path
 from .arm_scene import (ARM_ARMATURE_KG_M2, ARM_JOINTS, _restore_home_key, _take_home_key,
                         set_actuator_mode)
 from .controllers import VelocityPrimitiveBabbling, minimum_jerk
-from .errors import ConfigError
+from common.errors import ConfigError
 from .run import Action, Run
 from .scene import Scene, load_spec, look_at_quat
 from .sensorimotor import (SensorimotorData, actuation_matrix, primitive_notes, sensory_matrix,

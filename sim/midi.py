@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
+from common.atomic import atomic_write
 
 __all__ = ["note_name", "note_number", "note_frequency_hz", "write_midi", "read_midi", "TICKS_PER_BEAT",
            "TEMPO_US_PER_BEAT"]

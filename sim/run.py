@@ -21,8 +21,8 @@ loop's minimum latency of one physics step.
 A run can be continued: ``advance(t1)`` then ``advance(t2)`` gives bit for bit the samples and the
 physics of one ``advance(t2)`` (time, noise, drift, filters and the solver's warm start all
 continue). Every chunk is checked: non-finite or exploding joint state, a MuJoCo warning, or a
-stream whose values turn non-finite stops the run with a :class:`sim.errors.SimulationError` or
-:class:`sim.errors.StreamError` naming the time, the quantity and a likely cause.
+stream whose values turn non-finite stops the run with a :class:`common.errors.SimulationError` or
+:class:`common.errors.StreamError` naming the time, the quantity and a likely cause.
 
 >>> import numpy as np
 >>> from sim.scenes import build_scene
@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from .errors import SimulationError, StreamError
+from common.errors import SimulationError, StreamError
 from .scene import Scene, mujoco_warnings
 from .sensors import PhysicsChunk, Sensor, make_sensor
 from .streams import TIME_TOLERANCE_S, StreamData, StreamSpec, sample_instants

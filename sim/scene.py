@@ -18,7 +18,7 @@ from typing import Callable, Iterable
 import mujoco
 import numpy as np
 
-from .atomic import atomic_write
+from common.atomic import atomic_write
 from .streams import StreamSpec, select_streams
 
 __all__ = ["Scene", "mujoco_warnings", "load_spec", "look_at_quat"]

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
-from .errors import DatasetError
+from common.atomic import atomic_write
+from common.errors import DatasetError
 from .streams import StreamData
 
 __all__ = ["SensorimotorData", "state_from_streams", "primitive_notes", "sensory_matrix", "actuation_matrix",

@@ -355,8 +355,8 @@ _CORRUPTION_FIELDS = {f.name for f in fields(Corruption)}
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
-    """Split ``"stream.field=value"`` into (stream, field, parsed value) (``sim.keyvalue``, as ``--set``)."""
-    from .keyvalue import literal, split_assignment
+    """Split ``"stream.field=value"`` into (stream, field, parsed value) (``common.keyvalue``, as ``--set``)."""
+    from common.keyvalue import literal, split_assignment
 
     parts, raw = split_assignment(text, what="stream override", min_parts=2,
                                   form="STREAM.FIELD=VALUE, e.g. wrench.rate_hz=500")

@@ -10,7 +10,7 @@ from learners.om2 import OM2
 from learners.om_elm import OMELM
 from learners.omcl import OMCL
 from learners.oselm import OSELM
-from sim import errors
+from common import errors
 
 
 def test_the_magnitude_bound_is_inclusive_and_named():

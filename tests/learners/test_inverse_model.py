@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from learners.inverse_model import (ImitationSupervisor, RangeSearchInverseModel, confidence, expected_change)
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 
 def _linear_system(seed, n_sensors=3, n_joints=4, n_primitives=60, scale=0.1):

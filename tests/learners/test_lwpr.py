@@ -3,7 +3,7 @@ import pytest
 
 from learners.checks import check_learner
 from learners.lwpr import LWPR, bench_lwpr
-from sim.errors import ConfigError
+from common.errors import ConfigError
 
 
 # -- a field-by-field reference, written from the library's per-field routines ---------------------

@@ -153,7 +153,7 @@ def test_scene_xml_is_a_directory(tmp_path, capsys):
 
 
 def test_stale_temporaries_of_the_target_are_removed(tmp_path):
-    from sim.atomic import remove_stale_temporaries
+    from common.atomic import remove_stale_temporaries
 
     target = tmp_path / "b.rrd"
     stale = [tmp_path / ".b.rrd.1a2b3c4d.part", tmp_path / ".b.rrd.p999999999.abc.tmp", tmp_path / ".b.rrd.xyz.tmp"]

@@ -113,7 +113,7 @@ def test_values_are_coerced_to_the_type_of_their_default(raw, default, expected)
 ])
 def test_values_of_the_wrong_type_name_the_key(raw, default):
     from scenarios.base import coerce_value
-    from sim.errors import ConfigError
+    from common.errors import ConfigError
 
     with pytest.raises(ConfigError, match="k"):
         coerce_value("k", raw, default)

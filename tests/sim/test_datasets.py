@@ -406,7 +406,7 @@ def test_a_malformed_manifest_is_a_dataset_error(fake, tmp_path, text):
 
 
 def test_manifest_hash_covers_its_content_and_dataset_errors_share_the_root():
-    from sim.errors import DatasetError, TestbedError
+    from common.errors import DatasetError, TestbedError
 
     assert issubclass(datasets.DatasetFileError, DatasetError) and issubclass(DatasetError, TestbedError)
     doc = {"format_version": 2, "episodes": [{"label": 1}], "n_failed": 0}

@@ -422,7 +422,7 @@ def test_grasp_primitive_acts_on_the_streams_it_is_given():
 
 
 def test_episode_streams_take_overrides_and_refuse_bad_ones():
-    from sim.errors import ConfigError
+    from common.errors import ConfigError
     from sim.grasp import episode_streams
     specs = episode_streams(tactile_rate_hz=25.0, overrides=["tactile.rate_hz=12.5", "tactile.hysteresis_rel=0"])
     assert specs["tactile"].rate_hz == 12.5 and specs["tactile"].options["scan_rate_hz"] == 250.0

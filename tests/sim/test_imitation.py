@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim.arm_scene import ARM_JOINTS
-from sim.errors import ConfigError
+from common.errors import ConfigError
 from sim.imitation import (CONSTRAINTS, Experience, ImitationSettings, Imitator, constrained_joints, merge_repeats,
                            referenced_rows)
 from sim.sensorimotor import SensorimotorData, contact_sensory_matrix, touch_contact

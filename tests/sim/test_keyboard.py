@@ -6,7 +6,7 @@ import pytest
 
 import sim  # noqa: F401  (sets MUJOCO_GL before anything renders)
 from models import model_path
-from sim.errors import ConfigError
+from common.errors import ConfigError
 from sim.keyboard import (KEY_TRAVEL_RAD, N_TAXELS, Demonstrator, build_keyboard_scene, play_notes,
                           reachable_notes, run_keyboard_babbling)
 from sim.scenes import build_scene

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim.controllers import MinimumJerkPointToPoint
-from sim.errors import SimulationError, StreamError
+from common.errors import SimulationError, StreamError
 from sim.run import Action, Run
 from sim.scenes import ARM_JOINTS, SCENES, build_scene
 

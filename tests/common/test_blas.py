@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.blas import BLAS_ENV_VARS
+from common.blas import BLAS_ENV_VARS
 
 ROOT = Path(__file__).resolve().parents[2]
 COUNT = ("import json; from threadpoolctl import threadpool_info; "

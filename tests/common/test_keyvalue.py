@@ -6,7 +6,7 @@ import pytest
 
 from scenarios import match, recognize
 from scenarios.base import coerce_value
-from sim.keyvalue import split_list
+from common.keyvalue import split_list
 
 
 @pytest.mark.parametrize("text, items", [
