@@ -5,8 +5,7 @@ from common.blas import default_to_one_blas_thread
 
 default_to_one_blas_thread()
 
-from .base import (OnlineClassifier, OnlineLearner, OnlineRegressor, ScoreClassifier,  # noqa: E402
-                   load_checkpoint, save_checkpoint)
+from .base import OnlineClassifier, OnlineLearner, OnlineRegressor, ScoreClassifier, load_checkpoint, save_checkpoint  # noqa: E402
 
 # Learner modules are imported on demand (``from learners.om_elm import OMELM``), so that importing the
 # protocol stays cheap. What is where:

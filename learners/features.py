@@ -399,7 +399,7 @@ def _tactile_cue(name: str, tactile: np.ndarray, hmp: dict[str, Any]) -> np.ndar
 def recognition_cues(dataset: Any, name: str | None = None, *, truth: bool = False,
                      hmp: dict[str, Any] | None = None, image_frames: str = "episode"
                      ) -> tuple[np.ndarray, np.ndarray, list[int], list[str], np.ndarray]:
-    """Per-frame samples for the multi-kernel learners from a loaded ``sim.datasets.GraspDataset``.
+    """Per-frame samples for the multi-kernel learners from a loaded ``agents.datasets.GraspDataset``.
 
     ``name`` is a key of :data:`CUE_SETS` (default: the dataset's name). Every tactile frame is one
     sample. Its image cues are, with ``image_frames="episode"``, those of its episode's one camera

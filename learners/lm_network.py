@@ -89,8 +89,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg.blas import dsyrk as _dsyrk, dtrsm as _dtrsm, dtrsv as _dtrsv
-from scipy.linalg.lapack import dpotrf as _dpotrf, dpotrs as _dpotrs
+from scipy.linalg.blas import dsyrk as _dsyrk
+from scipy.linalg.blas import dtrsm as _dtrsm
+from scipy.linalg.blas import dtrsv as _dtrsv
+from scipy.linalg.lapack import dpotrf as _dpotrf
+from scipy.linalg.lapack import dpotrs as _dpotrs
 
 from .base import as_generator, check_array, check_batch_xy
 from .lssvm import MinMaxScaler

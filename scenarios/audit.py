@@ -20,12 +20,11 @@ The last table row reports chance (1 / classes).
 
 from __future__ import annotations
 
-
 import numpy as np
 
+from agents.datasets import ensure
 from learners.features import image_cues, raw_taxels
 from learners.kernels import chi2_distance
-from sim.datasets import ensure
 
 from .collect import dataset_dir
 
@@ -208,7 +207,7 @@ def _record(rec, ds, baselines: dict[str, float]) -> None:
     if not rec.enabled:
         return
     from sim.recorder import blueprint_for
-    from sim.tactile import PADS
+    from sim.sensors.tactile import PADS
 
     frames = np.arange(ds.n_frames)
     sums = ds.tactile_true_n.reshape(ds.n_frames, len(PADS), -1).sum(axis=2)

@@ -14,7 +14,7 @@ fingertip starting 2 cm above E4, n = 80 primitives of D = 4 s with speeds unifo
 (``keyboard.*`` in the configuration), streams proprio, vision, touch and sound at 5 Hz. The results
 hold the per-stream sample counts, how many primitives touched a key / moved one / sounded a note,
 the distinct notes heard, and the shapes of S (eq. 5) and A (eq. 6); ``keyboard.save_npz`` writes the
-sensorimotor data (``sim.sensorimotor.SensorimotorData``). The recording shows the velocity commands,
+sensorimotor data (``agents.sensorimotor.SensorimotorData``). The recording shows the velocity commands,
 joint angles, key angles, notes, touch and the hand's trajectory in the image (paper 002, Fig. 4).
 """
 
@@ -25,7 +25,7 @@ import time
 import mujoco
 import numpy as np
 
-from sim.controllers import VelocityPrimitiveBabbling
+from agents.primitives import VelocityPrimitiveBabbling
 from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
 from sim.runner import StreamedRun, arm_streams
@@ -217,7 +217,8 @@ def run_keyboard(config: dict, ctx: RunContext) -> dict:
     """Babbling on the keyboard (see the module docstring)."""
     from pathlib import Path
 
-    from sim.keyboard import build_keyboard_scene, run_keyboard_babbling
+    from agents.babbling import run_keyboard_babbling
+    from sim.scenes.keyboard import build_keyboard_scene
 
     kb = config["keyboard"]
     rec = ctx.recorder

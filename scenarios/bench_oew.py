@@ -174,8 +174,14 @@ def run_tables(seed: int = 0, quick: bool = False) -> dict:
     heavier on the bottle), L-SVM, P-SVM (degree searched over 2..4), G-SVM. Offline times include
     fitting and prediction for the selected parameter; ``search_s`` is the parameter search.
     """
-    from learners.offline import (PAPER_GAMMA_RANGE, KernelSVM, LinearSVM, LogisticRegression, dictionary_samples,
-                                  select_kernel_parameter)
+    from learners.offline import (
+        PAPER_GAMMA_RANGE,
+        KernelSVM,
+        LinearSVM,
+        LogisticRegression,
+        dictionary_samples,
+        select_kernel_parameter,
+    )
 
     M, n_objects, n_individuals = 20, 15, 3
     low, high = np.log10(PAPER_GAMMA_RANGE)

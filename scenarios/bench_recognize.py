@@ -38,8 +38,8 @@ from typing import Any, Callable
 import numpy as np
 
 from learners.evaluation import progressive_validation
-from learners.om_elm import OMELM
 from learners.kernels import ExpChi2Kernel, RBFKernel, StackedSupportStore, SupportStore, median_gamma
+from learners.om_elm import OMELM
 from learners.random_features import StackedFeatureMaps
 
 __all__ = ["synthetic_objects10", "make_learners", "run_bench", "default_config", "quick_config", "run",

@@ -32,7 +32,7 @@ import time
 import mujoco
 import numpy as np
 
-from sim.controllers import VelocityPrimitiveBabbling
+from agents.primitives import VelocityPrimitiveBabbling
 from sim.render import camera_renderer
 from sim.run import Run
 from sim.scenes import ARM_JOINTS, build_identify_scene
@@ -160,9 +160,10 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
 def _bench_grasp(repeats: int, seed: int) -> list[dict]:
     """The grasp scene: a closed-loop grasp episode (tactile at 25 Hz, with and without the Kinect) per
     physics step, against bare ``mj_step`` of the same episode's contacts (replayed from its scan states,
-    :func:`sim.grasp.replay_physics`: the baseline) and, for scale, against ``mj_step`` of the scene
+    :func:`sim.scenes.grasp.replay_physics`: the baseline) and, for scale, against ``mj_step`` of the scene
     under random commands, where the hand meets nothing and a step costs a fifth as much."""
-    from sim.grasp import build_grasp_scene, replay_physics, run_grasp_episode
+    from agents.grasp import replay_physics, run_grasp_episode
+    from sim.scenes.grasp import build_grasp_scene
 
     scene = build_grasp_scene(np.random.default_rng(seed), "can_1")
     model = scene.model

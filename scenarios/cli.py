@@ -22,8 +22,15 @@ from common.atomic import check_output_dir, check_output_path, remove_stale_temp
 from common.errors import ConfigError, OutputError, TestbedError
 from common.keyvalue import split_assignment
 
-from .base import (RunContext, apply_config_overrides, check_config, describe_config, format_table, merge_config,
-                   write_json_atomic)
+from .base import (
+    RunContext,
+    apply_config_overrides,
+    check_config,
+    describe_config,
+    format_table,
+    merge_config,
+    write_json_atomic,
+)
 from .registry import BENCHMARKS, SCENARIOS, get_benchmark, get_scenario
 
 log = logging.getLogger("testbed")
@@ -185,9 +192,9 @@ def _run_scenario(args: argparse.Namespace) -> int:
 
 
 def _write_scene(args: argparse.Namespace) -> int:
-    from sim.scenes import build_scene
-
     import numpy as np
+
+    from sim.scenes import build_scene
 
     _check_seed("--seed", args.seed)
     check_output_path(args.xml, "--xml")

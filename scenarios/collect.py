@@ -24,7 +24,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from sim.datasets import DATASETS, collect
+from agents.datasets import DATASETS, collect
 from sim.recorder import blueprint_for, model_bounds
 
 from .base import RunContext

@@ -1,15 +1,15 @@
 """``testbed forward``: forward models by an online heterogeneous ensemble (paper 002, sections 3.1 and 5.1).
 
-Training data: motor babbling on the keyboard scene (``sim.keyboard.run_keyboard_babbling``, eq. 10:
+Training data: motor babbling on the keyboard scene (``sim.scenes.keyboard.run_keyboard_babbling``, eq. 10:
 80 primitives of 4 s at 5 Hz, 1600 points). Each point is ``u = [x, m]`` and its target ``x'``: ``x``
 the normalised multimodal state (joint angles by joint range, hand pixel by image size, mean touch,
-note / 127; :func:`sim.sensorimotor.state_from_streams`), ``m`` the joint velocity command (rad/s).
+note / 127; :func:`agents.sensorimotor.state_from_streams`), ``m`` the joint velocity command (rad/s).
 
-Test data: runs of the scripted keyboard demonstrator (``sim.keyboard.Demonstrator``, closed loop
+Test data: runs of the scripted keyboard demonstrator (``sim.scenes.keyboard.Demonstrator``, closed loop
 from the home pose) on the note sequences of ``test_notes``, trajectories the babbling never made.
 Their states come from their streams through the same normalisation. The demonstrator commands
 position set-points; its ``m`` is the set-point's rate of change over each sample interval,
-``(c(t_(k+1)) - c(t_k)) / 0.2 s`` (:func:`sim.sensorimotor.setpoint_velocity`), which is exactly
+``(c(t_(k+1)) - c(t_k)) / 0.2 s`` (:func:`agents.sensorimotor.setpoint_velocity`), which is exactly
 babbling's ``m``: babbling's servos track ``q_home + integral of v + a constant gravity sag``. (The
 demonstrator's gravity offset follows the pose, so its ``m`` also carries the offset's change: between
 the keys C4-G4 the offset moves by at most 0.008 rad in a 2 s move, 0.004 rad/s, against commands of
@@ -63,7 +63,7 @@ def default_config() -> dict:
     return {
         "n_primitives": 80,              # paper 002 sec. 5.1: 80 babbling primitives
         "primitive_duration_s": 4.0,     # D of eq. 10
-        "v_max_rad_s": 0.1,              # babbling speeds U(-v_max, v_max) (sim.keyboard's default)
+        "v_max_rad_s": 0.1,              # babbling speeds U(-v_max, v_max) (sim.scenes.keyboard's default)
         "test_notes": [[64, 67], [60, 64, 67], [65, 62], [67, 65, 64]],
         "demonstrator": {"rate_hz": 50.0, "move_s": 2.0, "press_s": 1.0, "hold_timeout_s": 1.0},
         "modalities": ["proprio", "vision", "touch"],  # of x: the paper's RMSE is over these (sec. 5.1)
@@ -89,7 +89,7 @@ def quick_config() -> dict:
     }
 
 
-#: the modality of each state dimension of :func:`sim.sensorimotor.state_from_streams`
+#: the modality of each state dimension of :func:`agents.sensorimotor.state_from_streams`
 MODALITIES = ("proprio", "vision", "touch", "sound")
 
 
@@ -119,13 +119,13 @@ class _LoggedController:
 def demonstration(scene, notes: list[int], seed: int, options: dict, stream_overrides=()) -> dict:
     """One closed-loop demonstrator run on ``notes``: its per-step ``t_s``, ``x``, ``m`` (rad/s), ``x_next``.
 
-    ``x`` as babbling's (:func:`sim.sensorimotor.state_from_streams`), ``m`` from the set-points
-    (:func:`sim.sensorimotor.setpoint_velocity`). Also ``notes_played`` and ``x_names``.
+    ``x`` as babbling's (:func:`agents.sensorimotor.state_from_streams`), ``m`` from the set-points
+    (:func:`agents.sensorimotor.setpoint_velocity`). Also ``notes_played`` and ``x_names``.
     """
-    from sim.arm_scene import ARM_JOINTS
-    from sim.keyboard import Demonstrator
+    from agents.demonstrator import Demonstrator
+    from agents.sensorimotor import setpoint_velocity, state_from_streams
     from sim.run import Run
-    from sim.sensorimotor import setpoint_velocity, state_from_streams
+    from sim.scenes.arm import ARM_JOINTS
 
     demo = Demonstrator(scene, list(notes), **options)
     logged = _LoggedController(demo)
@@ -295,10 +295,12 @@ def _claims(out: dict, x_names: list[str], y_test: np.ndarray) -> tuple[list[lis
 
 
 def run(config: dict, ctx: RunContext) -> dict:
+    from agents.babbling import run_keyboard_babbling
+    from agents.demonstrator import Demonstrator
+    from agents.sensorimotor import forward_sequences
     from learners.forward_eval import run_forward_experiment
     from learners.forward_pool import build_pool
-    from sim.keyboard import Demonstrator, build_keyboard_scene, run_keyboard_babbling
-    from sim.sensorimotor import forward_sequences
+    from sim.scenes.keyboard import build_keyboard_scene
 
     _check_test_notes(config["test_notes"])
     exp_cfg = {"alpha": config["alpha"], "families": list(config["families"]),

@@ -30,13 +30,13 @@ import time
 
 import numpy as np
 
+from agents.identification import ARM_PRESETS, collect_identification_data, push_schedule
 from learners.linear_id import RecursiveLeastSquares, weighted_least_squares
 from learners.lm_network import LMNetwork
 from learners.lssvm import LSSVMRegressor
 from learners.metrics import nmse, nmse_per_axis
 from learners.subsample import euclidean_subset_of_size
 from sim.arm_dynamics import ArmDynamics
-from sim.identification import ARM_PRESETS, collect_identification_data, push_schedule
 from sim.recorder import blueprint_for
 
 from .base import RunContext
@@ -49,7 +49,7 @@ AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
 def default_config() -> dict:
     return {
-        "arm": "realistic",  # "rigid": the rigid-body model is exact; "realistic": see sim.identification
+        "arm": "realistic",  # "rigid": the rigid-body model is exact; "realistic": see agents.identification
         "n_samples": 40000,
         "rate_hz": 50.0,
         "move_duration_s": 4.0,

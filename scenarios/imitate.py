@@ -7,7 +7,7 @@ touch reference, a synthetic joint-angle reference (``--proprio-reference``, bel
 (``--constrain``: a joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then
 ``--repeat`` trials (50) run closed loop through the scene's streams, each from the home pose with its
 own copy of S, A and the ensemble and its own seed (drawn up front). A trial succeeds when the
-note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`sim.imitation`
+note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
 for the controller and every choice the paper leaves open.
 
 ``--proprio-reference`` (``proprio_reference``): ``demonstrated`` (default) references every joint to the
@@ -15,7 +15,7 @@ demonstrator's recorded joint trajectory at the same 135 points, the paper's "sy
 trajectories" (section 4: joint-angle references "could be acquired ... from motion capture", which it
 leaves out of scope; Fig. 11 plots the proprioception error against them), re-solved with the held
 joint at its start angle so that the fingertip follows the demonstrator's
-(:func:`sim.imitation.demonstrated_joint_reference`); ``demonstration.joint_reference`` in the JSON holds
+(:func:`agents.imitation.demonstrated_joint_reference`); ``demonstration.joint_reference`` in the JSON holds
 it. ``held`` references only the constrained joint's proprioceptive row, to its start angle: the image
 and touch alone, where one camera leaves the hand free along the eye's line of sight (below).
 
@@ -64,7 +64,7 @@ def default_config() -> dict:
         # what the proprioceptive rows of eps are referenced to: "demonstrated" (every joint, to the
         # demonstrator's joint log re-solved with the held joint at its start angle: the paper inputs
         # "synthetic target trajectories" for proprioception, section 4, and Fig. 11 plots the proprioception
-        # error against them; sim.imitation) or "held" (only a constrained joint, to its start angle: the hand
+        # error against them; agents.imitation) or "held" (only a constrained joint, to its start angle: the hand
         # image then fixes the hand only up to the eye's line of sight, 11/50 at seed 0)
         "proprio_reference": "demonstrated",
         # normalised units, the paper's 0.3 (Fig. 12b). With proprio_reference "held", seed 0, 50 trials:
@@ -142,7 +142,7 @@ def config_from_args(config: dict, args) -> dict:
 
 
 def _settings(config: dict, **over):
-    from sim.imitation import ImitationSettings
+    from agents.imitation import ImitationSettings
 
     kw = dict(radius=float(config["radius"]), kappa_bar=int(config["kappa_bar"]), n_explore=int(config["n_explore"]),
               explore_duration_s=float(config["explore_duration_s"]), command_gain=float(config["command_gain"]),
@@ -188,7 +188,7 @@ def _nan_list(a) -> list:
 
 def _joint_reference(scene, demo, experience, config, constrain):
     """The synthetic joint-angle target for ``proprio_reference="demonstrated"`` (None for "held")."""
-    from sim.imitation import constrained_joints, demonstrated_joint_reference
+    from agents.imitation import constrained_joints, demonstrated_joint_reference
 
     if config["proprio_reference"] != "demonstrated":
         return None
@@ -198,7 +198,7 @@ def _joint_reference(scene, demo, experience, config, constrain):
 def _trials(scene, demo, experience, seeds, config, ctx, desc, *, constrain=None, model=None, joint_ref=None,
             **over):
     """``joint_ref``: the joint target for ``constrain`` when the caller has made it already."""
-    from sim.imitation import imitation_trial
+    from agents.imitation import imitation_trial
 
     settings = _settings(config, **over)
     constrain = config["constrain"] if constrain is None else constrain
@@ -255,7 +255,7 @@ def _placement(trials) -> dict:
 
 
 def _placement_note(placement: dict) -> str:
-    from sim.imitation import LATERAL_CLEARANCE_M
+    from agents.imitation import LATERAL_CLEARANCE_M
 
     parts = []
     for note, p in placement.items():
@@ -336,7 +336,7 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
 
 
 def _table1(scene, demo, experience, config, ctx, seeds) -> dict:
-    from sim.imitation import fit_direct_inverse
+    from agents.imitation import fit_direct_inverse
 
     data = experience.babbling
     results, rows = {}, []
@@ -359,9 +359,16 @@ def _table1(scene, demo, experience, config, ctx, seeds) -> dict:
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from sim.imitation import (CONSTRAINTS, PROPRIO_REFERENCES, constrained_joints, demonstrate,
-                               experience_from_babbling)
-    from sim.keyboard import Demonstrator, build_keyboard_scene, run_keyboard_babbling
+    from agents.babbling import run_keyboard_babbling
+    from agents.demonstrator import Demonstrator
+    from agents.imitation import (
+        CONSTRAINTS,
+        PROPRIO_REFERENCES,
+        constrained_joints,
+        demonstrate,
+        experience_from_babbling,
+    )
+    from sim.scenes.keyboard import build_keyboard_scene
 
     if config["constrain"] not in CONSTRAINTS:
         constrained_joints(config["constrain"])  # names the valid choices
@@ -386,7 +393,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     if config["sweeps"]:
         n_prim = max([n_prim] + [int(n) for n in config["sweep_primitives"]])
     if config["babbling_path"]:
-        from sim.sensorimotor import SensorimotorData
+        from agents.sensorimotor import SensorimotorData
 
         data = SensorimotorData.load(config["babbling_path"])
         if int(data.info.get("n_primitives", 0)) != n_prim or int(data.info.get("seed", -1)) != ctx.data_seed:
@@ -528,7 +535,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     notes_out.append(_placement_note(out["placement"]))
     held = constrained_joints(config["constrain"])
     if held:
-        from sim.imitation import reach_with_held_joints
+        from agents.imitation import reach_with_held_joints
 
         reach = reach_with_held_joints(scene, notes, held)
         out["reach_with_held_joints"] = {str(n): r for n, r in reach.items()}

@@ -145,7 +145,7 @@ def _prior_problem(value: Any) -> str | None:
 
 
 def _note_lists_problem(value: Any) -> str | None:
-    from sim.keyboard import KEYBOARD_NOTES
+    from sim.scenes.keyboard import KEYBOARD_NOTES
 
     for i, notes in enumerate(value if isinstance(value, list) else []):
         if not isinstance(notes, list) or not notes:
@@ -176,7 +176,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "record_rate_hz": _RATE,
     },
     "identify": {
-        "arm": Limit(choices="sim.identification:ARM_PRESETS"),
+        "arm": Limit(choices="agents.identification:ARM_PRESETS"),
         "n_samples": _COUNT,
         "rate_hz": _RATE,
         "move_duration_s": _POSITIVE,
@@ -203,8 +203,8 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "notes": Limit(ge=48, le=72, min_length=1,
                        note="MIDI keys of the keyboard, C3-C5; reach is checked at the start"),
         "repeat": _COUNT,
-        "constrain": Limit(choices="sim.imitation:CONSTRAINTS"),
-        "proprio_reference": Limit(choices="sim.imitation:PROPRIO_REFERENCES"),
+        "constrain": Limit(choices="agents.imitation:CONSTRAINTS"),
+        "proprio_reference": Limit(choices="agents.imitation:PROPRIO_REFERENCES"),
         "radius": Limit(gt=0, note="range of the search in normalised units (paper 002, Fig. 12a)"),
         "primitives": _COUNT,
         "n_target": Limit(ge=2),
@@ -213,7 +213,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "explore_duration_s": _POSITIVE,
         "command_gain": _POSITIVE,
         "max_speed_rad_s": _POSITIVE,
-        "step_columns": Limit(choices="sim.imitation:STEP_COLUMNS"),
+        "step_columns": Limit(choices="agents.imitation:STEP_COLUMNS"),
         "settle_steps": Limit(ge=0),
         "forward_families": Limit(choices="learners.forward_pool:FAMILIES"),
         "demo_move_s": _POSITIVE,
@@ -226,11 +226,11 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "steps_in_json": Limit(ge=0),
     },
     "collect": {
-        "dataset": Limit(choices="sim.datasets:DATASETS"),
+        "dataset": Limit(choices="agents.datasets:DATASETS"),
         "dir": Limit(types=(str, _NONE)),
     },
     "audit": {
-        "dataset": Limit(choices="sim.datasets:DATASETS"),
+        "dataset": Limit(choices="agents.datasets:DATASETS"),
         "loaded_n": _POSITIVE,
         "rel_tol": _PROBABILITY_OPEN,
         "fingertip_n": _POSITIVE,

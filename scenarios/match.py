@@ -27,13 +27,19 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.datasets import ensure
+from common.keyvalue import split_list
 from learners.evaluation import stream_order
 from learners.features import PAD_NAMES, dictionary_arrays
-from learners.offline import (PAPER_GAMMA_RANGE, KernelSVM, LinearSVM, LogisticRegression, dictionary_samples,
-                              select_kernel_parameter)
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights
-from sim.datasets import ensure
-from common.keyvalue import split_list
+from learners.offline import (
+    PAPER_GAMMA_RANGE,
+    KernelSVM,
+    LinearSVM,
+    LogisticRegression,
+    dictionary_samples,
+    select_kernel_parameter,
+)
 from sim.recorder import blueprint_for
 
 from .base import RunContext

@@ -2,7 +2,7 @@
 
 ``--notes 64,67`` (MIDI numbers or names such as E4,G4) are pressed in order with the fingertip:
 inverse kinematics (``dm_control.utils.inverse_kinematics``) gives the hover and press poses, and
-the :class:`sim.keyboard.Demonstrator` runs closed loop through the scene's streams (proprio to wait
+the :class:`sim.scenes.keyboard.Demonstrator` runs closed loop through the scene's streams (proprio to wait
 for the arm, sound to know the note sounded). ``notes_played`` are the note-ons of the sound stream;
 ``--midi PATH`` writes the performance as a MIDI file. A note outside the keyboard or out of reach
 is refused with the reachable keys listed. This demonstrator is the imitation target.
@@ -73,8 +73,9 @@ def config_from_args(config: dict, args) -> dict:
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from sim.keyboard import build_keyboard_scene, play_notes
+    from agents.demonstrator import play_notes
     from sim.midi import note_name, write_midi
+    from sim.scenes.keyboard import build_keyboard_scene
 
     notes = _parse_notes(config["notes"])
     rng_scene, _ = ctx.rng.spawn(2)

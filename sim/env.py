@@ -23,8 +23,8 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from .run import Run
-from .scenes import build_scene
+from sim.run import Run
+from sim.scenes import build_scene
 
 __all__ = ["SceneEnvironment", "make_env"]
 

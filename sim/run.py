@@ -45,9 +45,9 @@ import numpy as np
 from mujoco import rollout
 
 from common.errors import SimulationError, StreamError
-from .scene import Scene, mujoco_warnings
-from .sensors import PhysicsChunk, Sensor, make_sensor
-from .streams import TIME_TOLERANCE_S, StreamData, StreamSpec, sample_instants
+from sim.scenes.base import Scene, mujoco_warnings
+from sim.sensors import PhysicsChunk, Sensor, make_sensor
+from sim.streams import TIME_TOLERANCE_S, StreamData, StreamSpec, sample_instants
 
 __all__ = ["Run", "Action", "Controller", "Observations", "RunResult", "MAX_JOINT_SPEED"]
 
@@ -531,7 +531,7 @@ class Run:
 
     def result(self, wrench_sensors: tuple[str, ...] = ("ft_force", "ft_torque")) -> RunResult:
         """The run so far as a :class:`RunResult` (streams and physics-rate truth)."""
-        from .sensors import sensor_slice
+        from sim.sensors import sensor_slice
 
         tr = self.trace()
         try:

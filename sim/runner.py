@@ -3,7 +3,7 @@
 ``StreamedRun(scene, specs, rng).run(commands, duration_s)`` simulates a fresh run from ``data`` (or the
 scene's ``home`` key) with open-loop commands and returns a :class:`sim.run.RunResult`; for closed
 loops and runs that continue, use :class:`sim.run.Run` directly. ``arm_streams`` gives the arm scene's
-declared streams with overrides (``sim.arm_scene.ARM_STREAMS``).
+declared streams with overrides (``sim.scenes.arm.ARM_STREAMS``).
 """
 
 from __future__ import annotations
@@ -13,11 +13,16 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from .arm_scene import (ARM_JOINTS, ARM_STREAMS, ENCODER_RESOLUTION_RAD,  # noqa: F401
-                        MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM)
-from .run import Run, RunResult
-from .scene import Scene
-from .streams import StreamData, StreamSpec, select_streams
+from sim.run import Run, RunResult
+from sim.scenes.arm import (  # noqa: F401
+    ARM_JOINTS,
+    ARM_STREAMS,
+    ENCODER_RESOLUTION_RAD,
+    MINI45_FORCE_RESOLUTION_N,
+    MINI45_TORQUE_RESOLUTION_NM,
+)
+from sim.scenes.base import Scene
+from sim.streams import StreamData, StreamSpec, select_streams
 
 __all__ = ["ARM_STREAMS", "StreamedRun", "RunResult", "arm_streams", "log_streams"]
 

@@ -4,9 +4,9 @@ import argparse
 
 import pytest
 
+from common.keyvalue import split_list
 from scenarios import match, recognize
 from scenarios.base import coerce_value
-from common.keyvalue import split_list
 
 
 @pytest.mark.parametrize("text, items", [

@@ -21,8 +21,7 @@ import numpy as np
 import pytest
 
 import learners
-from learners.base import (OnlineClassifier, OnlineLearner, OnlineRegressor, ScoreClassifier, check_array,
-                           check_label)
+from learners.base import OnlineClassifier, OnlineLearner, OnlineRegressor, ScoreClassifier, check_array, check_label
 from learners.checks import check_learner
 
 BASES = {OnlineLearner, OnlineClassifier, OnlineRegressor, ScoreClassifier}

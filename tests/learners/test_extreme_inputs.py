@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from common import errors
 from learners.base import MAX_ABS_INPUT, LearnerError, ScoreClassifier, check_array, check_label
 from learners.kernels import RBFKernel
 from learners.offline import KernelSVM, LinearSVM, LogisticRegression
@@ -10,7 +11,6 @@ from learners.om2 import OM2
 from learners.om_elm import OMELM
 from learners.omcl import OMCL
 from learners.oselm import OSELM
-from common import errors
 
 
 def test_the_magnitude_bound_is_inclusive_and_named():

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agents.datasets import GraspDataset
 from learners import features as F
-from sim.datasets import GraspDataset
 
 
 # -- tactile --------------------------------------------------------------------------------------

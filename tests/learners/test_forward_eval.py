@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import learners.forward_pool as forward_pool
-from learners.forward_eval import run_forward_experiment, synthetic_arm_sequences
 from learners.ensemble import EnsembleWeights
+from learners.forward_eval import run_forward_experiment, synthetic_arm_sequences
 from learners.forward_pool import build_pool
 from learners.rarx import RARX
 

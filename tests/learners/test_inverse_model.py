@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from learners.inverse_model import (ImitationSupervisor, RangeSearchInverseModel, confidence, expected_change)
 from common.errors import ConfigError
+from learners.inverse_model import ImitationSupervisor, RangeSearchInverseModel, confidence, expected_change
 
 
 def _linear_system(seed, n_sensors=3, n_joints=4, n_primitives=60, scale=0.1):

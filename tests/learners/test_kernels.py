@@ -1,8 +1,16 @@
 import numpy as np
 import pytest
 
-from learners.kernels import (ExpChi2Kernel, LinearKernel, NormalizedKernel, RBFKernel, SupportStore,
-                              check_cue_dims, median_gamma, split_cues)
+from learners.kernels import (
+    ExpChi2Kernel,
+    LinearKernel,
+    NormalizedKernel,
+    RBFKernel,
+    SupportStore,
+    check_cue_dims,
+    median_gamma,
+    split_cues,
+)
 
 
 def test_rbf_matches_hand_computed_values():

@@ -2,8 +2,13 @@ import numpy as np
 import pytest
 
 from learners.checks import check_learner
-from learners.linear_id import (RecursiveLeastSquares, independent_columns, ordinary_least_squares,
-                                residual_variance, weighted_least_squares)
+from learners.linear_id import (
+    RecursiveLeastSquares,
+    independent_columns,
+    ordinary_least_squares,
+    residual_variance,
+    weighted_least_squares,
+)
 
 P = 10  # parameters of one rigid body (mass, first moments, inertia), as in a one-link regressor
 

@@ -2,8 +2,17 @@ import numpy as np
 import pytest
 
 import learners.lm_network as lm_network
-from learners.lm_network import (LMNetwork, _BlockSolver, _normal_blocks, _normal_equations, _ResidualSystem,
-                                 levenberg_marquardt, n_network_params, network_forward, nguyen_widrow_init)
+from learners.lm_network import (
+    LMNetwork,
+    _BlockSolver,
+    _normal_blocks,
+    _normal_equations,
+    _ResidualSystem,
+    levenberg_marquardt,
+    n_network_params,
+    network_forward,
+    nguyen_widrow_init,
+)
 
 
 def _teacher(n, n_in, n_hidden, n_out, seed):

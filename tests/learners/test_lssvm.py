@@ -2,8 +2,16 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from learners.lssvm import (DEFAULT_C_GRID, DEFAULT_GAMMA_GRID, LSSVMRegressor, MinMaxScaler, loo_grid,
-                            lssvm_loo_residuals, lssvm_solve, rbf_kernel)
+from learners.lssvm import (
+    DEFAULT_C_GRID,
+    DEFAULT_GAMMA_GRID,
+    LSSVMRegressor,
+    MinMaxScaler,
+    loo_grid,
+    lssvm_loo_residuals,
+    lssvm_solve,
+    rbf_kernel,
+)
 
 
 def _problem(n, seed, d=3):

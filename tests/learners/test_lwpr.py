@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from common.errors import ConfigError
 from learners.checks import check_learner
 from learners.lwpr import LWPR, bench_lwpr
-from common.errors import ConfigError
 
 
 # -- a field-by-field reference, written from the library's per-field routines ---------------------

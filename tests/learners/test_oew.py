@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from learners.checks import check_learner
-from learners.oew import (ExponentialWeights, OptimisticExponentialWeights, adaptive_step_size,
-                          rounds_to_concentrate)
+from learners.oew import ExponentialWeights, OptimisticExponentialWeights, adaptive_step_size, rounds_to_concentrate
 from scenarios.bench_oew import scaled_copy, synthetic_grasps
 
 

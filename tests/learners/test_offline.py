@@ -3,8 +3,15 @@ import warnings
 import numpy as np
 import pytest
 
-from learners.offline import (KernelSVM, LinearSVM, LogisticRegression, dictionary_samples,
-                              select_kernel_parameter, stratified_subsample, vote_probabilities)
+from learners.offline import (
+    KernelSVM,
+    LinearSVM,
+    LogisticRegression,
+    dictionary_samples,
+    select_kernel_parameter,
+    stratified_subsample,
+    vote_probabilities,
+)
 
 CENTRES = np.array([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]])
 

@@ -2,8 +2,13 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from learners.scale_invariant import (combine_by_object, normalise_inf, normalised_object_loss, optimal_scale,
-                                      scale_invariant_loss)
+from learners.scale_invariant import (
+    combine_by_object,
+    normalise_inf,
+    normalised_object_loss,
+    optimal_scale,
+    scale_invariant_loss,
+)
 
 
 def _numeric_min(x, y):

@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist
 
-from learners.subsample import (euclidean_subset, euclidean_subset_of_size, min_pairwise_distance,
-                                standardise_inputs)
+from learners.subsample import euclidean_subset, euclidean_subset_of_size, min_pairwise_distance, standardise_inputs
 
 
 def _reference_greedy(z, t, order):

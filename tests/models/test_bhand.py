@@ -98,7 +98,7 @@ def test_random_controls_two_seconds_stable(hand):
 def test_torque_switch_blocked_proximal_stops_distal_keeps_closing(hand):
     """A post blocks finger 3's proximal link at about 60 deg; the motor keeps turning: the proximal
     link stays at the post while the distal link closes on to 1/3 of the motor angle."""
-    from sim.grasp import bh8_transmission
+    from agents.grasp import bh8_transmission
 
     spec = mujoco.MjSpec.from_file(str(HAND_XML))
     spec.option.gravity = [0.0, 0.0, 0.0]

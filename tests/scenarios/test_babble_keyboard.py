@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
+from agents.sensorimotor import SensorimotorData
 from scenarios.cli import main
 from sim.recorder import read_recording
-from sim.sensorimotor import SensorimotorData
 
 
 @pytest.fixture(scope="module")

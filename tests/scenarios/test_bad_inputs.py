@@ -182,7 +182,7 @@ def test_malformed_manifest(text, tmp_path, capsys):
 
 
 def _write_manifest(directory: Path, name: str, edit=None, file_bytes: bytes | None = b"truncated") -> None:
-    from sim import datasets
+    from agents import datasets
 
     config = datasets.dataset_config(name, quick=True, seed=0)
     plan = datasets._episode_plan(config)

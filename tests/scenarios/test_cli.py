@@ -112,8 +112,8 @@ def test_values_are_coerced_to_the_type_of_their_default(raw, default, expected)
     ("[1, \"a\"]", [0.5]), ('{"nope": 1}', {"max_epochs": 1}), ("5", {"max_epochs": 1}),
 ])
 def test_values_of_the_wrong_type_name_the_key(raw, default):
-    from scenarios.base import coerce_value
     from common.errors import ConfigError
+    from scenarios.base import coerce_value
 
     with pytest.raises(ConfigError, match="k"):
         coerce_value("k", raw, default)
@@ -126,7 +126,7 @@ def test_run_seed_and_data_seed_reach_the_scenario_apart(monkeypatch, tmp_path):
 
     def fake_collect(name, directory, *, quick, seed, progress, recorder, repair, streams=(), episode_map=None):
         seen.update(name=name, seed=seed, repair=repair)
-        from sim.datasets import Manifest
+        from agents.datasets import Manifest
         return Manifest(dataset=name, config={}, class_names=[], n_episodes=0)
 
     monkeypatch.setattr(collect, "collect", fake_collect)

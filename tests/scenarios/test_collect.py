@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.datasets import read_manifest
 from scenarios.cli import main
-from sim.datasets import read_manifest
 from sim.recorder import read_recording
 
 

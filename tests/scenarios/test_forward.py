@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from agents.sensorimotor import forward_sequences, setpoint_velocity
 from scenarios.cli import main
-from sim.sensorimotor import forward_sequences, setpoint_velocity
 
 # wall-clock times and the recording's path: the only values two runs of one seed may differ in
 _TIMES = ("wall_time_s", "data_s", "learn_s", "learn_ms_per_sample", "recording")

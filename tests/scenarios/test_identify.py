@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
+from agents.identification import collect_identification_data
 from learners.linear_id import RecursiveLeastSquares, weighted_least_squares
 from scenarios.cli import main
 from sim.arm_dynamics import ArmDynamics
-from sim.identification import collect_identification_data
 from sim.scenes import ARM_JOINTS, build_identify_scene
 
 

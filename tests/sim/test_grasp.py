@@ -5,10 +5,20 @@ import numpy as np
 import pytest
 
 import sim  # noqa: F401  (headless rendering backend)
-import sim.grasp as grasp
-from sim.grasp import (CAMERA_NAME, CLASS_PALETTES, DATASET_OBJECTS, DEPTH_SIZE_PX, OBJECT_PREFIX, PHASES,
-                       GraspController, GraspPlan, HandObservation, KinectCamera, build_grasp_scene,
-                       instance_properties, object_class, object_extent, run_grasp_episode)
+import sim.scenes.grasp as grasp
+from agents.grasp import PHASES, GraspController, GraspPlan, HandObservation, run_grasp_episode
+from sim.scenes.grasp import (
+    CAMERA_NAME,
+    CLASS_PALETTES,
+    DATASET_OBJECTS,
+    DEPTH_SIZE_PX,
+    OBJECT_PREFIX,
+    KinectCamera,
+    build_grasp_scene,
+    instance_properties,
+    object_class,
+    object_extent,
+)
 
 CLASSES10 = ["can", "bottle", "box", "ball", "mug", "cone", "spray", "block", "tube", "sponge"]
 
@@ -266,7 +276,7 @@ def test_every_class_lifts_over_ten_seeds(cls):
 
 
 def test_individuals_grip_harder_or_softer():
-    from sim.grasp import individual_profile
+    from agents.grasp import individual_profile
     # two individuals with clearly different grip strength
     profiles = {i: individual_profile(i)["grip_scale"] for i in range(1, 9)}
     soft, hard = min(profiles, key=profiles.get), max(profiles, key=profiles.get)
@@ -303,7 +313,7 @@ def test_recorder_gets_hand_object_camera_pads_and_phase(tmp_path):
 
 
 def test_tremor_shows_in_the_hold_spectrum():
-    from sim.grasp import individual_profile
+    from agents.grasp import individual_profile
     profiles = {i: individual_profile(i) for i in range(1, 9)}
     ind = max(profiles, key=lambda i: profiles[i]["tremor_rel"])
     ep = run_grasp_episode("can_1", seed=5, individual=ind, tactile_rate_hz=250.0, window="hold", camera=False)
@@ -349,9 +359,7 @@ def test_tactile_cell_chain_continues_across_chunks_bit_for_bit():
     anywhere, the readings are those of one long chunk, and they are the chain read sample by sample."""
     from dataclasses import replace
 
-    from sim.sensor_models import TactileCellModel
-    from sim.sensors.tactile import TactileSensor
-    from sim.tactile import TactileReader
+    from sim.sensors.tactile import TactileCellModel, TactileReader, TactileSensor
     scene = build_grasp_scene(np.random.default_rng(0), "can_1")
     m = scene.model
     spec = scene.streams["tactile"]
@@ -383,7 +391,8 @@ def test_tactile_cell_chain_continues_across_chunks_bit_for_bit():
 def test_grasp_primitive_acts_on_the_streams_it_is_given():
     """``GraspPrimitive`` builds the hand's observation from the run's streams only: a palm load in the
     tactile stream ends the approach, whatever the simulator holds."""
-    from sim.grasp import FINGER_JOINTS, GraspPrimitive
+    from agents.grasp import GraspPrimitive
+    from sim.scenes.grasp import FINGER_JOINTS
     scene = build_grasp_scene(np.random.default_rng(0), "can_1")
     m = scene.model
     data = scene.make_data(keyframe=None)
@@ -423,7 +432,7 @@ def test_grasp_primitive_acts_on_the_streams_it_is_given():
 
 def test_episode_streams_take_overrides_and_refuse_bad_ones():
     from common.errors import ConfigError
-    from sim.grasp import episode_streams
+    from sim.scenes.grasp import episode_streams
     specs = episode_streams(tactile_rate_hz=25.0, overrides=["tactile.rate_hz=12.5", "tactile.hysteresis_rel=0"])
     assert specs["tactile"].rate_hz == 12.5 and specs["tactile"].options["scan_rate_hz"] == 250.0
     assert specs["tactile"].options["hysteresis_rel"] == 0

@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 import sim  # noqa: F401  (sets MUJOCO_GL before anything renders)
-from models import model_path
+from agents.babbling import run_keyboard_babbling
+from agents.demonstrator import Demonstrator, play_notes
 from common.errors import ConfigError
-from sim.keyboard import (KEY_TRAVEL_RAD, N_TAXELS, Demonstrator, build_keyboard_scene, play_notes,
-                          reachable_notes, run_keyboard_babbling)
+from models import model_path
 from sim.scenes import build_scene
+from sim.scenes.keyboard import KEY_TRAVEL_RAD, N_TAXELS, build_keyboard_scene, reachable_notes
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +141,7 @@ def test_same_seed_same_s_and_a(babble):
 
 
 def test_sensorimotor_data_saves_and_loads(babble, tmp_path):
-    from sim.sensorimotor import SensorimotorData
+    from agents.sensorimotor import SensorimotorData
 
     data, _ = babble
     back = SensorimotorData.load(data.save(tmp_path / "sm.npz"))

@@ -503,8 +503,8 @@ def test_views_without_data_names_a_plot_whose_data_are_on_another_timeline(tmp_
 def test_babble_layout_views_all_have_data(tmp_path):
     """Every view of the babble layout matches entities with rows on its timeline, the vision
     view holds the camera image and the hand point, and the 3D view is framed on the arm."""
-    from scenarios.base import RunContext
     from scenarios.babble import default_config, quick_config, run
+    from scenarios.base import RunContext
     from sim.recorder import views_without_data
 
     out = tmp_path / "b.rrd"

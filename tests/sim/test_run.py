@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sim.controllers import MinimumJerkPointToPoint
+from agents.primitives import MinimumJerkPointToPoint
 from common.errors import SimulationError, StreamError
 from sim.run import Action, Run
 from sim.scenes import ARM_JOINTS, SCENES, build_scene
@@ -211,7 +211,7 @@ def test_advance_backwards_is_refused():
 
 
 def test_controller_receives_note_events_only_after_their_latency():
-    from sim.keyboard import Demonstrator
+    from agents.demonstrator import Demonstrator
 
     scene = build_scene("keyboard", np.random.default_rng(0))
     specs = scene.stream_specs(["sound.delay_s=0.05"])

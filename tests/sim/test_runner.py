@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.controllers import MinimumJerkPointToPoint
-from sim.runner import arm_streams, StreamedRun
+from agents.primitives import MinimumJerkPointToPoint
+from sim.runner import StreamedRun, arm_streams
 from sim.scenes import ARM_JOINTS, build_identify_scene
 from sim.streams import backward_difference_error_bound
 

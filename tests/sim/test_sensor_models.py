@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sim.sensor_models import (KINECT_BASELINE_M, KINECT_FOCAL_PX, KinectDepthModel, TactileCellModel,
-                               kinect_axial_std_m)
+from sim.sensors.kinect import KINECT_BASELINE_M, KINECT_FOCAL_PX, KinectDepthModel, kinect_axial_std_m
+from sim.sensors.tactile import TactileCellModel
 
 
 @pytest.mark.parametrize("z_m", [0.6, 1.5, 3.0])

@@ -7,7 +7,7 @@ import pytest
 import sim  # noqa: F401  (sets MUJOCO_GL before anything renders)
 from models import model_path
 from sim.run import Run
-from sim.scene import Scene
+from sim.scenes.base import Scene
 from sim.sensors import PhysicsChunk
 from sim.sensors.sound import SoundSensor, midi_velocity
 from sim.streams import StreamSpec

@@ -1,8 +1,16 @@
 import numpy as np
 import pytest
 
-from sim.streams import (Corruption, StreamSpec, apply_overrides, backward_difference,
-                         backward_difference_error_bound, interpolate_trace, sample_instants, sample_stream)
+from sim.streams import (
+    Corruption,
+    StreamSpec,
+    apply_overrides,
+    backward_difference,
+    backward_difference_error_bound,
+    interpolate_trace,
+    sample_instants,
+    sample_stream,
+)
 
 DT = 1e-3
 

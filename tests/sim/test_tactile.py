@@ -6,7 +6,7 @@ import pytest
 
 import sim  # noqa: F401  (headless rendering backend before mujoco renders anything)
 from models import model_path
-from sim.tactile import PADS, TactileReader, read_taxels, spread_kernel
+from sim.sensors.tactile import PADS, TactileReader, read_taxels, spread_kernel
 
 
 def _press(kind: str, pad: str, force_n: float, offset_m=(0.0, 0.0)):

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from harness import chromium_executable, serve_web, shoot_until  # noqa: E402
 from panels import coloured_fraction, find_panels  # noqa: E402
 

@@ -4,8 +4,8 @@ A scene owns its sensors' stream specifications the way a dm_control composer en
 observables: ``scene.streams`` maps a stream name to its :class:`sim.streams.StreamSpec` (modality,
 rate, latency, corruption). A scene whose sensors need their own reading chains (the grasp scene's
 Kinect) names them in ``sensor_factory(spec, scene, rng) -> Sensor | None``, which ``sim.run.Run``
-asks before the default sensor of each modality. Builders live beside the models they compose (``sim.arm_scene``,
-``sim.grasp``, ``sim.keyboard``); ``sim.scenes`` is the registry.
+asks before the default sensor of each modality. Builders live beside the models they compose (``sim.scenes.arm``,
+``sim.scenes.grasp``, ``sim.scenes.keyboard``); ``sim.scenes`` is the registry.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from common.atomic import atomic_write
-from .streams import StreamSpec, select_streams
+from sim.streams import StreamSpec, select_streams
 
 __all__ = ["Scene", "mujoco_warnings", "load_spec", "look_at_quat"]
 

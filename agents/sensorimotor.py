@@ -29,7 +29,7 @@ import numpy as np
 
 from common.atomic import atomic_write
 from common.errors import DatasetError
-from .streams import StreamData
+from sim.streams import StreamData
 
 __all__ = ["SensorimotorData", "state_from_streams", "primitive_notes", "sensory_matrix", "actuation_matrix",
            "NOTE_SCALE", "setpoint_velocity", "forward_sequences", "touch_contact", "normalise_state",

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .controllers import MinimumJerkPointToPoint
-from .runner import MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM, arm_streams, StreamedRun
-from .scenes import ARM_JOINTS, Scene, build_identify_scene
-from .streams import TIME_TOLERANCE_S, Corruption, interpolate_trace
+from agents.primitives import MinimumJerkPointToPoint
+from sim.runner import MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM, StreamedRun, arm_streams
+from sim.scenes import ARM_JOINTS, Scene, build_identify_scene
+from sim.streams import TIME_TOLERANCE_S, Corruption, interpolate_trace
 
 __all__ = ["ARM_PRESETS", "IdentificationData", "collect_identification_data", "Push", "push_schedule",
            "identification_streams", "collision_free_move"]

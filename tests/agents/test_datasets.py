@@ -1,7 +1,7 @@
 """Datasets on disk: reproducibility, resumption, verification, config checks, loading.
 
 The physics is replaced by a fast stand-in episode generator of the same shape as
-``sim.grasp.run_grasp_episode``, so these tests exercise only the dataset machinery.
+``sim.scenes.grasp.run_grasp_episode``, so these tests exercise only the dataset machinery.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import datasets
+from agents import datasets
 
 PHASES = ("approach", "close", "lift", "hold", "release")
 CLASSES10 = [f"thing{i}" for i in range(10)]
@@ -55,7 +55,7 @@ class FakeEpisode:
 
 
 class FakeGrasp:
-    """Stand-in for ``sim.grasp``: episodes are seeded noise; ``fail_after`` simulates a crash."""
+    """Stand-in for ``sim.scenes.grasp``: episodes are seeded noise; ``fail_after`` simulates a crash."""
 
     PHASES = PHASES
     DATASET_OBJECTS = OBJECTS
@@ -346,7 +346,7 @@ def test_crash_between_episode_file_and_manifest_leaves_a_resumable_directory(fa
 @pytest.mark.slow
 def test_real_grasp_episodes_are_stored_exactly(tmp_path):
     """With the physics: a quick bottles5 collection loads back as the episodes that produced it."""
-    grasp = pytest.importorskip("sim.grasp")
+    grasp = pytest.importorskip("sim.scenes.grasp")
     manifest = datasets.collect("bottles5", tmp_path, quick=True, seed=0)
     ds = datasets.load("bottles5", tmp_path, include_failed=True)
     assert ds.n_episodes == manifest.n_episodes == 20

@@ -1,33 +1,23 @@
-"""Grasp scene and grasp controller of the Barrett-style hand: episodes of tactile, depth and RGB data.
+"""The grasp controller of the Barrett-style hand and the grasp episode: tactile, depth and RGB data.
 
-The scene (``build_grasp_scene``) is composed in code with MjSpec: a table, the hand of
-``models/bhand/bhand.xml`` on a position-controlled mount (a free body welded to a mocap body: the arm
-that carries the hand in paper 000 is a stiff position-controlled 7-DoF manipulator), one object from
-``models/objects/`` with its instance's drawn properties (``instance_properties``: colour from its
-class palette, size, mass, friction, compliance) placed with seeded pose jitter, a Kinect-like camera
-and a seeded light. What the scene changes in the models: the object's geoms are scaled, recoloured and
-re-massed per instance; hand-object contacts are explicit contact pairs whose friction mixes both
-materials (``mixed_friction``: the geometric mean, the rule of Box2D and of PhysX's "average" mode, so
-an object's friction changes slip; MuJoCo's own rule, the larger of the two, would always take the
-pads' 1.2); the hand and the object keep their solref/solimp, averaged as MuJoCo's solmix does.
-
-The grasp is a closed loop: ``GraspController.act(now_s, obs)`` sees only what the robot observes
-(``HandObservation``: the latest tactile reading, hand joint positions, velocities and servo efforts,
-the wrist force and the arm's own commanded position) and returns an ``Action`` (proximal and distal
-servo targets, the mount position the arm is sent to, ``done``). Phases: a guarded approach with the
-palm facing the object and the hand preshaped (it stops at the first palm-pad load), close (each
-finger's motor turns until its fingertip pad reads a load or its distal link stalls; a proximal link
-blocked on the way stops at the TorqueSwitch breakaway while its distal link keeps closing, so the hand
-wraps the object and loads the fingertip pads), squeeze with torque targets, lift 10 cm, hold,
-release. Finger 3 squeezes with twice the torque of fingers 1 and 2, which it opposes together. The
-squeeze follows the grip-load coupling of human and robot grasping (the grip force rises with the load
-felt at the wrist). Each simulated "individual" (paper 001: "person A generally grasping objects more
-firmly than person B, or person A experiencing more hand tremors") has a grip-strength factor, a tremor
-and a slow drift. ``run_grasp_episode`` runs the grasp scene in a ``sim.run.Run`` with the controller in
-the loop (``GraspPrimitive``, 250 Hz, one tick per pad scan): the hand observes the scene's streams
-(``grasp_streams``: the pads scanned at 250 Hz through their cells' reading chain, the finger encoders
-and servo efforts, the wrist force), never the simulator; the episode records the tactile stream at its
-``rate_hz`` (the newest scan at each instant) and keeps the Kinect's depth and RGB frames.
+The scene is :func:`sim.scenes.grasp.build_grasp_scene`. The grasp is a closed loop:
+``GraspController.act(now_s, obs)`` sees only what the robot observes (``HandObservation``: the latest
+tactile reading, hand joint positions, velocities and servo efforts, the wrist force and the arm's own
+commanded position) and returns an ``Action`` (proximal and distal servo targets, the mount position the
+arm is sent to, ``done``). Phases: a guarded approach with the palm facing the object and the hand
+preshaped (it stops at the first palm-pad load), close (each finger's motor turns until its fingertip
+pad reads a load or its distal link stalls; a proximal link blocked on the way stops at the TorqueSwitch
+breakaway while its distal link keeps closing, so the hand wraps the object and loads the fingertip
+pads), squeeze with torque targets, lift 10 cm, hold, release. Finger 3 squeezes with twice the torque
+of fingers 1 and 2, which it opposes together. The squeeze follows the grip-load coupling of human and
+robot grasping (the grip force rises with the load felt at the wrist). Each simulated "individual"
+(paper 001: "person A generally grasping objects more firmly than person B, or person A experiencing
+more hand tremors") has a grip-strength factor, a tremor and a slow drift. ``run_grasp_episode`` runs
+the grasp scene in a ``sim.run.Run`` with the controller in the loop (``GraspPrimitive``, 250 Hz, one
+tick per pad scan): the hand observes the scene's streams (``grasp_streams``: the pads scanned at 250 Hz
+through their cells' reading chain, the finger encoders and servo efforts, the wrist force), never the
+simulator; the episode records the tactile stream at its ``rate_hz`` (the newest scan at each instant)
+and keeps the Kinect's depth and RGB frames.
 
 Windows (what the tactile arrays of an episode cover):
 * ``"contact_to_lift"``: from the first contact until the lift ends (paper 000, section 4.1, 25 Hz);
@@ -44,142 +34,208 @@ weight.
 from __future__ import annotations
 
 import functools
-import xml.etree.ElementTree as ET
-import zlib
 from dataclasses import dataclass, field
-from typing import Any
 
 import mujoco
 import numpy as np
 
-from models import MODELS_DIR, model_path
-from sim.controllers import minimum_jerk
-from sim.render import camera_renderer
+from agents.primitives import minimum_jerk
 from sim.run import Action as RunAction
-from sim.scene import Scene, look_at_quat
-from sim.sensor_models import KinectDepthModel, TactileCellModel
-from sim.sensors.camera import DepthSensor, RgbSensor
-from sim.sensors.tactile import TactileSensor
-from sim.streams import Corruption, StreamData, StreamSpec
-from sim.tactile import PADS, TactileReader
+from sim.run import Run
+from sim.scenes.grasp import (
+    CAMERA_NAME,
+    DEPTH_SIZE_PX,
+    FINGER_JOINTS,
+    FINGERS,
+    HAND_PREFIX,
+    OBJECT_PREFIX,
+    PHYSICS_DT_S,
+    RGB_SIZE_PX,
+    build_grasp_scene,
+    episode_streams,
+    object_class,
+    object_extent,
+)
+from sim.sensors.kinect import KINECT_OPTIONS, KinectDepthModel
+from sim.sensors.tactile import PADS, TactileCellModel, TactileReader
+from sim.streams import Corruption, StreamData
 
 __all__ = [
-    "PHASES", "WINDOWS", "GraspEpisode", "run_grasp_episode", "build_grasp_scene", "DATASET_OBJECTS",
-    "object_class", "object_file", "individual_profile", "default_tactile_corruption",
-    "CAMERA_RATE_HZ", "DEPTH_SIZE_PX", "RGB_SIZE_PX", "KinectCamera", "GraspController", "GraspPlan",
-    "HandObservation", "Action", "instance_properties", "mixed_friction", "object_extent",
-    "CLASS_PALETTES", "grasp_streams", "bh8_transmission", "replay_physics",
+    "PHASES", "WINDOWS", "GraspEpisode", "run_grasp_episode", "individual_profile", "GraspController", "GraspPlan",
+    "HandObservation", "Action", "GraspPrimitive", "bh8_transmission", "replay_physics",
 ]
 
+
 PHASES = ("approach", "close", "lift", "hold", "release")
+
+
+
 WINDOWS = ("contact_to_lift", "contact_to_release", "hold")
 
-HAND_PREFIX = "hand/"
-OBJECT_PREFIX = "obj/"
-CAMERA_NAME = "kinect"
-#: Kinect v1 colour and depth stream run at 30 Hz; the testbed keeps every second frame (15 Hz)
-CAMERA_RATE_HZ = 15.0
-#: the paper's depth images are 50 x 50 pixels (paper 000, Table 1)
-DEPTH_SIZE_PX = (50, 50)
-#: RGB frame (height, width): 640 x 480 Kinect colour binned by 8, enough for hue histograms
-RGB_SIZE_PX = (60, 80)
-# Vertical field of view, deg. Paper 000 does not say how its 50 x 50 depth frames were cut from the
-# Kinect's 43 deg view; the testbed renders an object-centred crop: 22 deg at 0.6 m frames a 0.23 m
-# square around the object.
-CAMERA_FOVY_DEG = 22.0
-# Kinect v1 depth range, m (public specification: 0.8-4 m default mode, 0.4 m in near mode)
-DEPTH_MIN_M = 0.4
-DEPTH_MAX_M = 4.0
+
 
 # Physics-side numbers of the primitive (estimates for a BH8-280 on a position-controlled arm)
 SETTLE_S = 0.3                 # object settles on the table before the approach
+
+
+
 APPROACH_S = 1.0
+
+
+
 APPROACH_CLEARANCE_M = 0.06    # palm starts this far in front of the object
+
+
+
 PALM_PRESS_M = 0.004           # guarded palm move aims this far past the near face
+
+
+
 CLOSE_SPEED_RAD_S = 1.5        # BH8-280 closes 140 deg in about 1 s
+
+
+
 CLOSE_TIMEOUT_S = 2.5
+
+
+
 CONTACT_FORCE_N = 0.05         # pad force that counts as a touch
+
+
+
 CELL_TOUCH_N = 0.03            # a cell counts toward the pad force above this (3 x its noise)
+
+
+
 STALL_SPEED_RAD_S = 0.2        # ... when it has (nearly) stopped
+
+
+
 SQUEEZE_SETTLE_S = 0.8
+
+
+
 GRASP_Z_MAX_M = 0.09          # grasp at 45 % of the object's height, at most this high
+
+
+
 LIFT_S = 3.0                   # a slow, careful lift by the arm
+
+
+
 GRASP_Z_MIN_M = 0.04          # palm half height 35 mm + 5 mm above the table
+
+
+
 LIFT_HEIGHT_M = 0.10
+
+
+
 RELEASE_S = 0.6
+
+
+
 OPEN_SPEED_RAD_S = 3.0         # fingers open faster than they close (BH8-280 opens in about 0.5 s)
+
+
+
 FLEX_MAX_RAD = 2.44            # 140 deg, the flexion limit (bhand.xml)
+
+
+
 DIST_MAX_RAD = 0.8377          # 48 deg, the distal limit (bhand.xml)
+
+
+
 PRESHAPE_RAD = 0.8             # motor angle of the open hand on the approach: fingers 46 deg up, tips 17 cm apart
+
+
+
 DIST_STALL_TORQUE_NM = 0.15    # distal servo effort that counts as a distal link blocked by the object
+
+
+
 DIST_LEVER_M = 0.03            # distal joint to the pad centre (56 mm / 2)
+
+
+
 MAX_DIST_TORQUE_NM = 0.95      # below the distal servos' 1.0 N m force range
+
+
+
 IN_HAND_M = 0.2                # object origin within this distance of the palm: still in the hand
+
+
+
 PARK_POS_M = (-0.5, 0.0, 0.3)  # hand out of the way while the object settles
-POSE_JITTER_M = 0.008
-YAW_JITTER_RAD = np.radians(10.0)
-CAMERA_DISTANCE_M = 0.6
+
+
+
 GRIP_LEVER_M = 0.10            # flexion axis to the pad centre, about (70 mm + 56 mm / 2)
+
+
+
 BASE_GRIP_FORCE_N = 4.0        # nominal squeeze per finger
+
+
+
 GRIP_SPREAD_REL = 0.10         # log-normal spread of the squeeze from grasp to grasp (estimate)
+
+
+
 GRIP_LOAD_RATIO = 0.6          # extra grip force per newton of load, per finger (grip-load coupling)
+
+
+
 # finger 3 opposes fingers 1 and 2 together: twice their torque balances the squeeze on the object
 OPPOSITION = np.array([1.0, 1.0, 2.0])
+
+
+
 MAX_GRIP_TORQUE_NM = 1.45      # below the proximal servos' 1.5 N m range (the breakaway torque)
+
+
+
 PERCEPTION_STD_M = 0.002       # error of the object position the hand is sent to (from the depth camera)
+
+
+
 LIFT_SUCCESS_M = 0.05          # "lifted": the object rose at least this much and stayed in the hand ...
+
+
+
 # ... and the pads carried its weight: the taxel caps' mean vertical force on the object over the hold
 # is at least this share of m g, i.e. the pads carry the larger part (the rest may pass through the
 # proximal links or the palm housing, which carry no taxels; a grasp held mostly by those is not a
 # grasp its tactile data describes)
 PAD_SUPPORT_MIN_REL = 0.5
+
+
+
 PAD_LOADED_N = 0.05            # a fingertip pad is loaded when its true taxel sum exceeds this ...
+
+
+
 PAD_LOADED_SHARE = 0.9         # ... in at least this share of the hold samples
+
+
+
 GRAVITY_M_S2 = 9.81
-#: the pads are scanned at 250 Hz (the rate paper 001 samples its tactile glove at)
-SCAN_RATE_HZ = 250.0
+
+
+
 #: the hand's control loop acts on each pad scan: between two scans it has no new touch to react to
 CONTROL_RATE_HZ = 250.0
+
+
+
 #: control period of the hand loop, s
 CONTROL_DT_S = 1.0 / CONTROL_RATE_HZ
-#: the physics step the grasp scene runs at (models/bhand/bhand.xml), s
-PHYSICS_DT_S = 0.002
+
+
+
 HOLD_CHECK_S = 0.04            # the lift check samples the hold every 40 ms
 
-_OBJECT_FILES = {"objects10": "objects10.xml", "bottles5": "bottles5.xml", "dictionary15": "dictionary15.xml"}
-
-
-def _object_names(file_name: str) -> list[str]:
-    root = ET.parse(MODELS_DIR / "objects" / file_name).getroot()
-    return [b.get("name") for b in root.find("worldbody").findall("body")]
-
-
-#: dataset key -> object instance names (the bodies of models/objects/<key>.xml)
-DATASET_OBJECTS: dict[str, list[str]] = {key: _object_names(f) for key, f in _OBJECT_FILES.items()}
-_FILE_OF = {name: f for key, f in _OBJECT_FILES.items() for name in DATASET_OBJECTS[key]}
-_DATASET_OF = {name: key for key in _OBJECT_FILES for name in DATASET_OBJECTS[key]}
-
-
-def object_file(name: str):
-    """Path of the MJCF file that holds object instance ``name``."""
-    if name not in _FILE_OF:
-        raise KeyError(f"unknown object {name!r}; known objects: {', '.join(sorted(_FILE_OF))}")
-    return model_path("objects", _FILE_OF[name])
-
-
-def object_class(name: str) -> str:
-    """Recognition label of an object instance.
-
-    objects10: the class before the instance index (``"can_2"`` -> ``"can"``); bottles5: ``"empty"`` or
-    ``"full"`` (BDH-5 asks whether the bottle holds water); dictionary15: the object itself.
-    """
-    if name not in _FILE_OF:
-        raise KeyError(f"unknown object {name!r}; known objects: {', '.join(sorted(_FILE_OF))}")
-    if name in DATASET_OBJECTS["objects10"]:
-        return name.rsplit("_", 1)[0]
-    if name in DATASET_OBJECTS["bottles5"]:
-        return name.rsplit("_", 1)[1]
-    return name
 
 
 @functools.lru_cache(maxsize=None)
@@ -205,522 +261,12 @@ def individual_profile(individual: int) -> dict[str, float]:
     }
 
 
-def default_tactile_corruption(rng: np.random.Generator) -> Corruption:
-    """Reading chain of a capacitive taxel array (estimates in the range of the BH8-280 pads).
-
-    Per-taxel offset N(0, 0.02 N) drawn per episode, white noise 0.01 N, saturation at 0..10 N, counts of
-    5 mN.
-    """
-    return Corruption(noise_std=0.01, bias=rng.normal(0.0, 0.02, size=(len(PADS), 3, 8)),
-                      quantum=0.005, saturation=(0.0, 10.0))
-
-
-
-
-# -- instance variability -----------------------------------------------------------------------------
-
-#: named colours (linear RGB 0-1) of household objects
-COLOURS = {
-    "red": (0.80, 0.15, 0.10), "orange": (0.95, 0.50, 0.10), "yellow": (0.90, 0.80, 0.15),
-    "green": (0.20, 0.60, 0.25), "blue": (0.15, 0.30, 0.80), "pink": (0.90, 0.45, 0.60),
-    "white": (0.90, 0.90, 0.88), "grey": (0.55, 0.55, 0.57), "black": (0.12, 0.12, 0.13),
-    "brown": (0.50, 0.32, 0.18),
-}
-#: colours each objects10 class comes in: real cans, balls, mugs ... are sold in many colours, and every
-#: colour here is shared by at least three classes, so colour alone does not give the class
-CLASS_PALETTES = {
-    "can": ("red", "blue", "green", "white", "yellow", "black", "grey"),
-    "bottle": ("green", "blue", "white", "brown", "grey"),
-    "box": ("yellow", "white", "red", "brown", "blue", "green"),
-    "ball": ("yellow", "green", "orange", "red", "pink", "white"),
-    "mug": ("white", "blue", "red", "black", "yellow", "pink"),
-    "cone": ("orange", "red", "white", "yellow", "green"),
-    "spray": ("white", "blue", "green", "orange", "black", "pink", "grey"),
-    "block": ("red", "blue", "yellow", "green", "brown", "orange"),
-    "tube": ("white", "red", "blue", "grey", "orange"),
-    "sponge": ("yellow", "green", "pink", "blue", "orange"),
-}
-# instance scales written into objects10.xml (``<class>_k``: size, mass); instance_properties replaces them
-_XML_SIZE_SCALE = (0.9, 1.0, 1.1)
-_XML_MASS_SCALE = (0.85, 1.0, 1.2)
-# spreads of a real object set, per instance (estimates): size +-15 %, mass +-15 % on top of the size's
-# cube, friction coefficient of the surface material 0.5-1.0 (paper, cardboard, plastics, painted metal
-# against rubber-like skins), contact time constant x0.8-1.25 (how hard the surface is)
-SIZE_RANGE = (0.85, 1.15)
-MASS_RANGE = (0.85, 1.15)
-FRICTION_RANGE = (0.5, 1.0)
-COMPLIANCE_RANGE = (0.8, 1.25)
-# Opposing knuckles are 100 mm apart (82 mm between the links): a drawn size may not make an object
-# wider than this across the grasp (74 mm leaves 4 mm a side)
-MAX_GRASP_WIDTH_M = 0.074
-
-
-def _instance_key(name: str) -> str:
-    """The physical object an instance name stands for (an empty and a full bottle share one shell)."""
-    if _DATASET_OF.get(name) == "bottles5":
-        return name.rsplit("_", 1)[0]
-    return name
-
-
-@functools.lru_cache(maxsize=None)
-def instance_properties(name: str) -> dict[str, Any]:
-    """The drawn properties of object instance ``name``, deterministic in the name.
-
-    ``size_scale`` and ``mass_scale`` (relative to the catalogue's nominal object of the class),
-    ``friction`` (sliding coefficient of its surface), ``compliance_scale`` (multiplies its contact time
-    constant) and, for objects10, ``colour`` (a name from its class palette) with ``rgb`` slightly
-    jittered. An empty and a full bottle of bottles5 are one shell: same draw.
-    """
-    if name not in _FILE_OF:
-        raise KeyError(f"unknown object {name!r}; known objects: {', '.join(sorted(_FILE_OF))}")
-    key = _instance_key(name)
-    rng = np.random.default_rng(np.random.SeedSequence([zlib.crc32(key.encode()), 0x1D5]))
-    props: dict[str, Any] = {
-        "size_scale": float(rng.uniform(*SIZE_RANGE)),
-        "mass_scale": float(rng.uniform(*MASS_RANGE)),
-        "friction": float(rng.uniform(*FRICTION_RANGE)),
-        "compliance_scale": float(rng.uniform(*COMPLIANCE_RANGE)),
-    }
-    if _DATASET_OF[name] == "objects10":
-        cls = name.rsplit("_", 1)[0]
-        colour = CLASS_PALETTES[cls][int(rng.integers(len(CLASS_PALETTES[cls])))]
-        props["colour"] = colour
-        props["rgb"] = np.clip(np.array(COLOURS[colour]) + rng.uniform(-0.05, 0.05, 3), 0, 1).tolist()
-    else:
-        # bottles5 look alike (paper 000) and dictionary15 objects are one instance each: the catalogue's
-        # sizes and colours stay; the spreads of size are halved so the bottles stay similar
-        props["size_scale"] = float(1.0 + 0.5 * (props["size_scale"] - 1.0))
-    return props
-
-
-def mixed_friction(mu_hand: np.ndarray, mu_object: np.ndarray) -> np.ndarray:
-    """Friction coefficients (sliding, torsional, rolling) of a hand-object contact: geometric mean."""
-    return np.sqrt(np.asarray(mu_hand, dtype=float) * np.asarray(mu_object, dtype=float))
-
-
-# -- scene ------------------------------------------------------------------------------------------
-
-def _grasp_width_m(geoms: list) -> float:
-    """Width (m) across the grasp (world y, before the yaw jitter) of an object's colliding geoms."""
-    width = 0.0
-    for g in geoms:
-        if g.type in (mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE):
-            half = g.size[0]
-        elif g.type == mujoco.mjtGeom.mjGEOM_BOX:
-            half = g.size[1]
-        elif g.type == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-            half = g.size[1]
-        else:
-            continue
-        width = max(width, 2.0 * (abs(g.pos[1]) + half))
-    return width
-
-
-def _apply_instance(body, name: str) -> dict[str, Any]:
-    """Scale, re-mass, recolour and re-surface the attached object body per ``instance_properties``."""
-    props = instance_properties(name)
-    geoms = list(body.geoms)
-    solid = [g for g in geoms if g.contype != 0]
-    if _DATASET_OF[name] == "objects10":
-        k = int(name.rsplit("_", 1)[1])
-        geo = props["size_scale"] / _XML_SIZE_SCALE[k]
-        mass_factor = geo**3 * props["mass_scale"] * _XML_SIZE_SCALE[k] ** 3 / _XML_MASS_SCALE[k]
-    else:
-        geo = props["size_scale"]
-        mass_factor = geo**3 * props["mass_scale"]
-    width = _grasp_width_m(solid) * geo
-    if width > MAX_GRASP_WIDTH_M:
-        geo *= MAX_GRASP_WIDTH_M / width
-    main_rgba = np.array(solid[0].rgba) if solid else None
-    for g in geoms:
-        g.size = np.asarray(g.size) * geo
-        g.pos = np.asarray(g.pos) * geo
-        if g.mass > 0:
-            g.mass = g.mass * mass_factor
-        if g.contype != 0:
-            g.friction = [props["friction"], g.friction[1], g.friction[2]]
-            g.solref = [g.solref[0] * props["compliance_scale"], g.solref[1]]
-            if "rgb" in props and np.allclose(g.rgba, main_rgba):
-                g.rgba = [*props["rgb"], g.rgba[3]]
-    return {"instance": dict(props), "geometry_scale": float(geo)}
-
-
-def _add_hand_object_pairs(spec: mujoco.MjSpec, object_geoms: list) -> int:
-    """Explicit contact pairs between every colliding hand geom and every colliding object geom.
-
-    The hand and the object no longer collide through contype/conaffinity (the caller clears the bits),
-    so each hand-object contact comes from one pair whose friction mixes both materials
-    (``mixed_friction``) and whose solref/solimp are the average of the two geoms' (MuJoCo's solmix rule
-    with equal weights). Returns the number of pairs.
-    """
-    hand_geoms = [g for g in spec.geoms if g.name.startswith(HAND_PREFIX) and g.contype != 0]
-    n = 0
-    for hg in hand_geoms:
-        for og in object_geoms:
-            pair = spec.add_pair()
-            pair.geomname1 = hg.name
-            pair.geomname2 = og.name
-            mu = mixed_friction(hg.friction, og.friction)
-            pair.friction = [mu[0], mu[0], mu[1], mu[2], mu[2]]
-            pair.condim = max(int(hg.condim), int(og.condim))
-            pair.solref = 0.5 * (np.asarray(hg.solref) + np.asarray(og.solref))
-            pair.solimp = 0.5 * (np.asarray(hg.solimp) + np.asarray(og.solimp))
-            n += 1
-    for hg in hand_geoms:
-        hg.conaffinity = 0   # the hand still touches the table (hand contype 2 & table conaffinity 3)
-    for og in object_geoms:
-        og.conaffinity = 1   # the object still touches the table (table contype 1), not the hand (contype 2)
-    return n
-
-
-def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, jitter: bool = True) -> Scene:
-    """The grasp scene with ``object_name`` on the table; pose, per-grasp mass and friction spread and
-    light drawn from ``rng``; the instance's own properties from ``instance_properties``.
-
-    The object's origin is at its base; the table top is z = 0. ``scene.info`` holds what was drawn.
-    """
-    hand_spec = mujoco.MjSpec.from_file(str(model_path("bhand")))
-    spec = mujoco.MjSpec()
-    spec.modelname = "grasp"
-    # same physics options as the hand model (attach keeps the parent's)
-    spec.option.timestep = hand_spec.option.timestep
-    spec.option.integrator = hand_spec.option.integrator
-    spec.option.cone = hand_spec.option.cone
-    spec.option.impratio = hand_spec.option.impratio
-    spec.visual.global_.offwidth = 320
-    spec.visual.global_.offheight = 240
-
-    info: dict[str, Any] = {"object_name": object_name}
-    # table: 0.8 x 0.8 m top at z = 0, 4 cm thick; friction 0.6 (laminate, estimate)
-    table = spec.worldbody.add_body(name="table")
-    table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.4, 0.4, 0.02], pos=[0, 0, -0.02],
-                   rgba=[0.55, 0.45, 0.35, 1], friction=[0.6, 0.005, 0.0001], contype=1, conaffinity=3)
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.1], pos=[0, 0, -0.75],
-                            rgba=[0.3, 0.3, 0.32, 1], contype=0, conaffinity=0)
-
-    # hand on a mocap mount: hand z (palm normal) -> world +x, hand x -> world +y, hand y -> world +z
-    mount = spec.worldbody.add_body(name="mount", mocap=True, pos=[-0.3, 0, 0.1])
-    hand_rot = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, hand_rot.flatten())
-    mount.quat = q
-    # The hand is a free body welded to the mocap mount: a mocap body moves by teleporting, which
-    # friction does not see, while a weld gives the hand real velocities that drag the object along.
-    carrier = spec.worldbody.add_body(name="carrier", pos=[-0.3, 0, 0.1], quat=q)
-    carrier.add_freejoint(name="carrier_free")
-    carrier.add_frame().attach_body(hand_spec.body("palm"), HAND_PREFIX, "")
-    weld = spec.add_equality(name="mount_weld", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                             name1="carrier", name2="mount")
-    weld.solref = [0.01, 1.0]   # 10 ms: a stiff arm, still well above 2 timesteps
-    # wrist force sensor: force between the palm and the mount, in the palm frame
-    palm = spec.body(HAND_PREFIX + "palm")
-    palm.add_site(name="wrist", pos=[0, 0, -0.08], size=[0.005, 0, 0])
-    spec.add_sensor(name="wrist_force", type=mujoco.mjtSensor.mjSENS_FORCE,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="wrist")
-    # the finger servos' efforts, as their motor controllers report them (sensors do not change the physics)
-    for joint in FINGER_JOINTS:
-        spec.add_sensor(name=_effort_sensor(joint), type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
-                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=joint)
-
-    # object
-    obj_spec = mujoco.MjSpec.from_file(str(object_file(object_name)))
-    # placement jitter (paper 000: "different ... object placement"): +/-8 mm, +/-10 deg; the
-    # hand is sent to the perceived position, so the jitter shows in the images, not as failed grasps
-    pos_jit = rng.uniform(-POSE_JITTER_M, POSE_JITTER_M, size=2) if jitter else np.zeros(2)
-    yaw = float(rng.uniform(-YAW_JITTER_RAD, YAW_JITTER_RAD)) if jitter else 0.0
-    frame = spec.worldbody.add_frame(pos=[pos_jit[0], pos_jit[1], 0.0],
-                                     quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-    body = frame.attach_body(obj_spec.body(object_name), OBJECT_PREFIX, "")
-    body.pos = [0.0, 0.0, 0.0]
-    body.add_freejoint(name=OBJECT_PREFIX + "free")
-    info.update(_apply_instance(body, object_name))
-    # grasp-to-grasp spread of the same instance: mass +/-5 % (contents, dirt), surface friction
-    # +/-10 % (humidity, dust) (estimates)
-    mass_scale = float(rng.uniform(0.95, 1.05)) if jitter else 1.0
-    fric_scale = float(rng.uniform(0.9, 1.1)) if jitter else 1.0
-    solid = []
-    for k, geom in enumerate(body.geoms):
-        if geom.mass > 0:
-            geom.mass = geom.mass * mass_scale
-        if geom.contype != 0:
-            geom.friction = [geom.friction[0] * fric_scale, geom.friction[1], geom.friction[2]]
-            if not geom.name:
-                geom.name = f"{OBJECT_PREFIX}geom{k}"
-            solid.append(geom)
-    info.update(position_jitter_m=pos_jit.tolist(), yaw_rad=yaw, mass_scale=mass_scale, friction_scale=fric_scale)
-    info["n_contact_pairs"] = _add_hand_object_pairs(spec, solid)
-
-    # Kinect-like camera 0.6 m from the object, in front and above it, looking at its middle
-    target = np.array([pos_jit[0], pos_jit[1], 0.08])
-    # 0.6 m (above the Kinect's 0.4 m near limit), 40 deg down, from the front right of the hand; the
-    # viewpoint moves by a few centimetres from grasp to grasp (the camera is re-placed between sessions)
-    view_dir = np.array([0.55, -0.55, 0.63]) + (rng.uniform(-0.08, 0.08, 3) if jitter else 0.0)
-    cam_pos = target + CAMERA_DISTANCE_M * view_dir / np.linalg.norm(view_dir)
-    spec.worldbody.add_camera(name=CAMERA_NAME, pos=cam_pos, quat=look_at_quat(cam_pos, target),
-                              fovy=CAMERA_FOVY_DEG)
-    info["camera_pos_m"] = cam_pos.tolist()
-
-    # light: seeded direction, intensity and colour temperature (paper 000: "different illumination
-    # conditions"): daylight to warm incandescent
-    azim = float(rng.uniform(0, 2 * np.pi)) if jitter else 0.8
-    # elevation 35-80 deg, diffuse intensity 0.3-1.1 (of MuJoCo's unit light): dim to bright room
-    elev = float(rng.uniform(np.radians(35), np.radians(80))) if jitter else np.radians(60)
-    intensity = float(rng.uniform(0.3, 1.1)) if jitter else 0.7
-    warmth = float(rng.uniform(0.0, 1.0)) if jitter else 0.0
-    tint = np.array([1.0, 1.0 - 0.12 * warmth, 1.0 - 0.3 * warmth])
-    light_dir = -np.array([np.cos(elev) * np.cos(azim), np.cos(elev) * np.sin(azim), np.sin(elev)])
-    spec.worldbody.add_light(name="lamp", pos=(-2.0 * light_dir).tolist(), dir=light_dir.tolist(),
-                             diffuse=(intensity * tint).tolist(), specular=[0.2, 0.2, 0.2], castshadow=False)
-    ambient = float(rng.uniform(0.15, 0.35)) if jitter else 0.25
-    spec.visual.headlight.ambient = [ambient] * 3
-    spec.visual.headlight.diffuse = [0.2, 0.2, 0.2]
-    info["light"] = {"azimuth_rad": azim, "elevation_rad": elev, "diffuse": intensity, "warmth": warmth,
-                     "ambient": ambient}
-
-    model = spec.compile()
-    obj_id = model.body(OBJECT_PREFIX + object_name).id
-    info["mass_kg"] = float(model.body_subtreemass[obj_id])
-    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == obj_id and model.geom_contype[g]]
-    info["friction"] = float(np.mean(model.geom_friction[geoms, 0]))
-    info["joints"] = [model.joint(j).name for j in range(model.njnt) if model.joint(j).name.startswith(HAND_PREFIX)]
-    return Scene("grasp", spec, model, info, streams=grasp_streams(info["joints"]), sensor_factory=grasp_sensor)
-
-
-FINGERS = ("f1", "f2", "f3")
-#: the finger joints the hand's controller reads, in the proprio stream's order (efforts follow it)
-FINGER_JOINTS = tuple(HAND_PREFIX + f"{f}_{k}" for k in ("flex", "dist") for f in FINGERS)
-#: the Kinect reading chain's settings a depth stream's options may carry (``KinectDepthModel`` fields)
-KINECT_OPTIONS = ("noise", "quantise", "min_m", "max_m", "edge_jump_m", "edge_dropout_prob", "dropout_prob")
-
-
-def _effort_sensor(joint: str) -> str:
-    return f"effort_{joint[len(HAND_PREFIX):]}"
-
-
-def grasp_streams(hand_joints: list[str]) -> dict[str, StreamSpec]:
-    """The grasp scene's sensor streams for ``sim.run.Run`` (what the hand and the Kinect deliver).
-
-    ``proprio``: hand joint encoders at 250 Hz (quantum 0.5 mrad, estimate for the BH8-280's motor
-    encoders seen through the gear train), the finger joints first (proximal, then distal), the
-    velocities the servo loops estimate (``derivatives = "simulator"``: the hand's motor controllers
-    differentiate at their own kHz loop, finer than the 2 ms physics step) and the six finger servos'
-    efforts (N m);
-    ``tactile``: the pads scanned at 250 Hz through the capacitive cells' reading chain
-    (``reading_chain = "cells"``: ``sim.sensor_models.TactileCellModel`` at BH8-280 figures, see
-    ``sim.sensors.tactile``); ``depth`` and ``rgb``: the Kinect at 15 Hz, 33 ms latency, 50 x 50 depth
-    through ``sim.sensor_models.KinectDepthModel`` (axial noise, disparity steps, edge dropout, the
-    0.4-4 m range) and 80 x 60 RGB with 3 counts of noise; ``wrench``: the wrist force at 500 Hz (noise
-    0.05 N, estimate for a 6-axis F/T sensor of the arm's size).
-    """
-    from sim.sensors.tactile import CELL_OPTIONS
-
-    cells = TactileCellModel()
-    kinect = KinectDepthModel()
-    proprio_joints = list(FINGER_JOINTS) + [j for j in hand_joints if j not in FINGER_JOINTS]
-    return {
-        "proprio": StreamSpec("proprio", "proprio", rate_hz=250.0, delay_s=0.0,
-                              corruption=Corruption(quantum=5e-4),
-                              options={"joints": proprio_joints, "derivatives": "simulator",
-                                       "effort_sensors": [_effort_sensor(j) for j in FINGER_JOINTS]}),
-        "tactile": StreamSpec("tactile", "tactile", rate_hz=SCAN_RATE_HZ, delay_s=0.0,
-                              options={"reading_chain": "cells", "scan_rate_hz": SCAN_RATE_HZ,
-                                       **{k: float(getattr(cells, k)) for k in CELL_OPTIONS}}),
-        "depth": StreamSpec("depth", "depth", rate_hz=CAMERA_RATE_HZ, delay_s=0.033,
-                            options={"camera": CAMERA_NAME, "width": DEPTH_SIZE_PX[1], "height": DEPTH_SIZE_PX[0],
-                                     "depth_range_m": [DEPTH_MIN_M, DEPTH_MAX_M], "reading_chain": "kinect",
-                                     **{k: getattr(kinect, k) for k in KINECT_OPTIONS}}),
-        "rgb": StreamSpec("rgb", "rgb", rate_hz=CAMERA_RATE_HZ, delay_s=0.033,
-                          corruption=Corruption(noise_std=kinect.rgb_noise_std),
-                          options={"camera": CAMERA_NAME, "width": RGB_SIZE_PX[1], "height": RGB_SIZE_PX[0]}),
-        "wrench": StreamSpec("wrench", "wrench", rate_hz=500.0, delay_s=0.0, corruption=Corruption(noise_std=0.05),
-                             options={"force_sensor": "wrist_force", "torque_sensor": None}),
-    }
-
-
-@functools.lru_cache(maxsize=None)
-def _hand_joints() -> tuple[str, ...]:
-    """The hand's joint names as the grasp scene has them (prefixed, model order)."""
-    model = mujoco.MjModel.from_xml_path(str(model_path("bhand")))
-    return tuple(HAND_PREFIX + model.joint(j).name for j in range(model.njnt) if model.joint(j).name)
-
-
-def episode_streams(*, tactile_rate_hz: float = 25.0, camera: bool = True, overrides=(),
-                    base: dict[str, StreamSpec] | None = None) -> dict[str, StreamSpec]:
-    """The streams of a grasp episode: the scene's (``grasp_streams``), the tactile stream recording at
-    ``tactile_rate_hz`` (its pads still scanned at ``options["scan_rate_hz"]``), the cameras only with
-    ``camera``, then the ``STREAM.FIELD=VALUE`` overrides. A bad override raises
-    :class:`common.errors.ConfigError` naming it."""
-    from dataclasses import replace
-
-    from common.errors import ConfigError
-    from sim.sensors.tactile import cell_chain
-    from sim.streams import select_streams
-
-    specs = dict(grasp_streams(list(_hand_joints())) if base is None else base)
-    specs["tactile"] = replace(specs["tactile"], rate_hz=float(tactile_rate_hz))
-    disabled = () if camera else ("depth", "rgb")
-    try:
-        specs = select_streams({k: v for k, v in specs.items() if k not in disabled}, overrides)
-        tactile = specs.get("tactile")
-        if tactile is None:
-            raise ValueError("a grasp episode needs its tactile stream; it cannot be disabled")
-        for name in ("proprio", "wrench"):
-            if name not in specs:
-                raise ValueError(f"the grasp controller reads the {name} stream; it cannot be disabled")
-        scan = float(tactile.options.get("scan_rate_hz", tactile.rate_hz))
-        if not (scan > 0 and np.isfinite(scan)):
-            raise ValueError(f"tactile.scan_rate_hz must be a positive number, got {scan!r}")
-        if tactile.options.get("reading_chain") == "cells":
-            cell_chain(tactile, 0.5)
-        if "depth" in specs:
-            _kinect_model(specs["depth"])
-    except (ValueError, TypeError) as exc:
-        raise ConfigError(f"grasp streams: {exc}") from None
-    return specs
-
-
-def _kinect_model(spec: StreamSpec) -> KinectDepthModel:
-    params = {k: spec.options[k] for k in KINECT_OPTIONS if k in spec.options}
-    try:
-        return KinectDepthModel(**params)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"stream {spec.name!r}: {exc}") from None
-
-
-# -- the scene's own sensors -------------------------------------------------------------------------
-
-class _Pausable:
-    """A camera stream that can stop rendering (``active = False``) once its frames are no longer kept,
-    and that returns at once from a chunk (a control tick) without a frame of its own."""
-
-    active = True
-    _given: np.ndarray | None = None
-
-    def instants(self, chunk) -> np.ndarray:
-        return self._given if self._given is not None else super().instants(chunk)
-
-    def _frames_of(self, chunk, sample) -> StreamData:
-        instants = super().instants(chunk)
-        if not len(instants) or not self.active:
-            # most chunks are control ticks without a frame: one set of empty arrays serves them all
-            empties = self.__dict__.get("_empties")
-            if empties is None:
-                empty = np.zeros((0,) + tuple(self.value_shape), dtype=self.value_dtype)
-                empties = self._empties = (empty, empty.copy(), np.zeros(0, dtype=bool))
-            return self.stream_data(instants[:0], *empties)
-        self._given = instants
-        try:
-            return sample(chunk)
-        finally:
-            self._given = None
-
-
-class KinectDepthSensor(_Pausable, DepthSensor):
-    """The Kinect's depth stream: rendered z-depth (truth: 0 outside the 0.4-4 m range, where the
-    sensor measures nothing) read through :class:`sim.sensor_models.KinectDepthModel` frame by frame
-    (so a continued run draws the same noise as one long run)."""
-
-    def __init__(self, spec, scene, rng):
-        super().__init__(spec, scene, rng)
-        self.kinect = _kinect_model(spec)
-        self._kinect_rng = rng.spawn(1)[0]
-
-    def sample(self, chunk):
-        return self._frames_of(chunk, self._read)
-
-    def _read(self, chunk) -> StreamData:
-        frames = super().sample(chunk)
-        truth = np.array(frames.truth, dtype=np.float32)
-        near, far = self.spec.options.get("depth_range_m", (DEPTH_MIN_M, DEPTH_MAX_M))
-        truth[(truth < near) | (truth > far)] = 0.0
-        value = np.empty_like(truth)
-        for k in range(len(truth)):
-            value[k] = self.kinect.depth(truth[k], self._kinect_rng)
-        if not self.spec.corruption.is_identity:
-            value, _ = self.corruption.apply(value, frames.t_s)
-            value = value.astype(np.float32)
-        return self.stream_data(frames.t_s, value, truth, frames.valid)
-
-
-class KinectRgbSensor(_Pausable, RgbSensor):
-    """The Kinect's colour stream (``sim.sensors.camera.RgbSensor``), pausable."""
-
-    def sample(self, chunk):
-        return self._frames_of(chunk, super().sample)
-
-
-class HandTactileSensor(TactileSensor):
-    """The pads' stream, keeping the physics state and controls of every scan (``options["keep_states"]``),
-    so that the episode can compute its ground truth (contact forces on the links and the object) at the
-    scanned instants."""
-
-    def __init__(self, spec, scene, rng):
-        super().__init__(spec, scene, rng)
-        self.states: list[np.ndarray] = []
-        self.ctrls: list[np.ndarray] = []
-
-    def sample(self, chunk):
-        part = super().sample(chunk)
-        if len(part):
-            self.states.append(chunk.state[self.last_rows])
-            self.ctrls.append(chunk.ctrl[self.last_rows])
-        return part
-
-
-def grasp_sensor(spec: StreamSpec, scene: Scene, rng: np.random.Generator):
-    """The grasp scene's sensors (``Scene.sensor_factory``): the Kinect's depth and colour, the pads."""
-    if spec.modality == "depth" and spec.options.get("reading_chain") == "kinect":
-        return KinectDepthSensor(spec, scene, rng)
-    if spec.modality == "rgb":
-        return KinectRgbSensor(spec, scene, rng)
-    if spec.modality == "tactile" and spec.options.get("keep_states"):
-        return HandTactileSensor(spec, scene, rng)
-    return None
-
-
-def object_extent(model: mujoco.MjModel, data: mujoco.MjData, body_id: int) -> tuple[np.ndarray, np.ndarray]:
-    """World axis-aligned bounds (lo, hi) of a body's colliding geoms, m, from each geom's exact shape.
-
-    A box's half extent along world axis i is ``sum_j |R_ij| h_j``; a cylinder (capsule) with axis ``a``
-    reaches ``r sqrt(1 - a_i^2) + h |a_i|`` (``r + h |a_i|``); a sphere ``r``; an ellipsoid
-    ``sqrt(sum_j (R_ij s_j)^2)``. (Rotating the corners of a geom's bounding box instead makes a
-    yawed cylinder look up to sqrt(2) times as deep as it is.)
-    """
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != body_id or model.geom_contype[g] == 0:
-            continue
-        rot = data.geom_xmat[g].reshape(3, 3)
-        size = model.geom_size[g]
-        gtype = model.geom_type[g]
-        axis = rot[:, 2]
-        if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
-            half = np.full(3, size[0])
-        elif gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
-            half = size[0] * np.sqrt(np.clip(1.0 - axis**2, 0.0, 1.0)) + size[1] * np.abs(axis)
-        elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
-            half = size[0] + size[1] * np.abs(axis)
-        elif gtype == mujoco.mjtGeom.mjGEOM_BOX:
-            half = np.abs(rot) @ size
-        elif gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-            half = np.sqrt((rot * size[None, :]) ** 2 @ np.ones(3))
-        else:   # meshes and others: the rotated corners of the bounding box (conservative)
-            signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-            centre, aabb = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-            pts = (centre + signs * aabb) @ rot.T + data.geom_xpos[g]
-            lo, hi = np.minimum(lo, pts.min(0)), np.maximum(hi, pts.max(0))
-            continue
-        lo = np.minimum(lo, data.geom_xpos[g] - half)
-        hi = np.maximum(hi, data.geom_xpos[g] + half)
-    return lo, hi
-
 
 def _min_jerk(s: float) -> float:
     """Position factor of the minimum-jerk profile at normalised time ``s`` (clipped to [0, 1])."""
     return float(minimum_jerk(np.asarray(s, dtype=float))[0])
 
 
-# -- controller -------------------------------------------------------------------------------------
 
 def bh8_transmission(motor_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Joint targets (proximal, distal) of the finger motors at ``motor_rad`` (proximal units).
@@ -732,6 +278,7 @@ def bh8_transmission(motor_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     m = np.asarray(motor_rad, dtype=float)
     return np.clip(m, 0.0, FLEX_MAX_RAD), np.clip(m / 3.0, 0.0, DIST_MAX_RAD)
+
 
 
 @dataclass
@@ -757,6 +304,7 @@ class HandObservation:
     mount_pos_m: np.ndarray
 
 
+
 @dataclass
 class Action:
     """Proximal and distal servo targets (3,) rad each, the mount position (3,) m (None: keep), done."""
@@ -765,6 +313,7 @@ class Action:
     dist_target_rad: np.ndarray
     mount_pos_m: np.ndarray | None = None
     done: bool = False
+
 
 
 @dataclass
@@ -784,6 +333,7 @@ class GraspPlan:
     control_dt_s: float = CONTROL_DT_S   # the controller's tick period (its motor ramps step by it)
     #: (4, 3, 8) N: a cell counts as touched above this (3 noise deviations, and more than one count)
     cell_touch_n: np.ndarray = field(default_factory=lambda: np.full((len(PADS), 3, 8), CELL_TOUCH_N))
+
 
 
 class GraspController:
@@ -897,8 +447,6 @@ class GraspController:
 
 
 
-# -- episode ----------------------------------------------------------------------------------------
-
 @dataclass
 class GraspEpisode:
     """One grasp: tactile, camera and joint series with the phase of the controller at each sample.
@@ -933,27 +481,6 @@ class GraspEpisode:
     replay: dict | None = None
 
 
-class KinectCamera:
-    """Kinect-like camera of the grasp scene: 50 x 50 metric depth (z-depth along the optical axis, m)
-    and an RGB frame of camera ``kinect``, from the process's shared renderers (``sim.render``: the
-    truth; the reading chain is ``sim.sensor_models.KinectDepthModel``). Collision-only geoms
-    (group 3) and sites are not seen."""
-
-    def __init__(self, model: mujoco.MjModel):
-        self.model = model
-        self.depth = camera_renderer(model, DEPTH_SIZE_PX[1], DEPTH_SIZE_PX[0])
-        self.rgb = camera_renderer(model, RGB_SIZE_PX[1], RGB_SIZE_PX[0])
-
-    def grab(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """(true depth (50, 50) float32 m, true rgb (H, W, 3) uint8) of the current state."""
-        depth = self.depth.depth(data, CAMERA_NAME).astype(np.float32)
-        # beyond the Kinect's range there is nothing to measure (the reading chain marks it missing)
-        depth[(depth < DEPTH_MIN_M) | (depth > DEPTH_MAX_M)] = 0.0
-        return depth, self.rgb.rgb(data, CAMERA_NAME)
-
-    def close(self) -> None:
-        """Nothing to release: the renderers are shared per model and size (``sim.render``)."""
-
 
 def _object_support(model: mujoco.MjModel, data: mujoco.MjData, obj_id: int, taxel_of_geom: np.ndarray) -> float:
     """Upward force (N, world z) that the taxel caps exert on the object (``mj_contactForce``)."""
@@ -975,10 +502,12 @@ def _object_support(model: mujoco.MjModel, data: mujoco.MjData, obj_id: int, tax
     return up
 
 
+
 def _cell_touch_threshold(model: TactileCellModel) -> np.ndarray:
     """Per-cell touch threshold (4, 3, 8) N of a reading chain: above 3 noise deviations and one count."""
     quantum = model.resolution_n_per_cm2 * np.broadcast_to(np.asarray(model.cell_area_cm2, float), (len(PADS), 3, 8))
     return np.maximum(np.maximum(3.0 * model.noise_std_n, CELL_TOUCH_N), 1.01 * quantum)
+
 
 
 class GraspPrimitive:
@@ -1044,9 +573,11 @@ class GraspPrimitive:
         return RunAction(ctrl=self._ctrl.copy(), mocap_pos=self._mocap.copy(), done=stop)
 
 
+
 def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Index of the last entry of sorted ``times`` at or before each ``t`` (0 before the first)."""
     return np.clip(np.searchsorted(times, np.asarray(t) + 1e-9, side="right") - 1, 0, max(len(times) - 1, 0))
+
 
 
 def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tactile_rate_hz: float = 25.0,
@@ -1074,7 +605,6 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     """
     from dataclasses import replace
 
-    from sim.run import Run
     from sim.sensors.tactile import CELL_OPTIONS
 
     if window not in WINDOWS:
@@ -1308,6 +838,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         replay=replay)
 
 
+
 def replay_physics(replay: dict, data: mujoco.MjData | None = None) -> int:
     """Step an episode's physics again from its kept scan states (``run_grasp_episode(keep_replay=True)``).
 
@@ -1332,6 +863,7 @@ def replay_physics(replay: dict, data: mujoco.MjData | None = None) -> int:
         for _ in range(int(counts[k])):
             mujoco.mj_step(model, d)
     return int(counts.sum())
+
 
 
 def _record_episode(rec, model: mujoco.MjModel, frames: dict, scans: StreamData, tick_t: np.ndarray,

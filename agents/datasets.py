@@ -47,7 +47,7 @@ Episode arrays (keys of each ``.npz`` file):
 ``camera_t_s``              (F,) s; ``depth_m`` (F, 50, 50) float32 m; ``rgb`` (F, H, W, 3) uint8
 ``joint_t_s``               (P,) s; ``joint_pos_rad`` (P, n_joints) rad; ``joint_names`` (n_joints,)
 ``label`` ``class_name``    class index into the manifest's ``class_names`` and its name
-``object_class``            the class ``sim.grasp`` gives the instance (for bottles: the bottle)
+``object_class``            the class ``sim.scenes.grasp`` gives the instance (for bottles: the bottle)
 ``object_id`` ``object_name``  index into the dataset's object list and the instance name
 ``individual`` ``grasp``    grip-style index and repetition index
 ``seed`` ``lifted``         episode seed, whether the object was lifted
@@ -177,9 +177,9 @@ class DatasetConfigError(DatasetError):
 
 
 def _grasp_module():
-    """The module that runs grasp episodes (``sim.grasp``); imported late so that the datasets
+    """The module that runs grasp episodes (``sim.scenes.grasp``); imported late so that the datasets
     module can be imported, and tested with a stand-in, without the physics."""
-    return importlib.import_module("sim.grasp")
+    return importlib.import_module("sim.scenes.grasp")
 
 
 def _spec(name: str) -> dict[str, Any]:
@@ -191,7 +191,7 @@ def _spec(name: str) -> dict[str, Any]:
 def dataset_config(name: str, quick: bool = False, seed: int = 0, streams: Iterable[str] = ()) -> dict[str, Any]:
     """The full, JSON-serialisable config of dataset ``name`` at the given size and seed.
 
-    It includes the resolved list of object instances (from ``sim.grasp.DATASET_OBJECTS``), so a
+    It includes the resolved list of object instances (from ``sim.scenes.grasp.DATASET_OBJECTS``), so a
     change of the object set is detected as a config mismatch, like any other change, and the sensor
     streams of its episodes (``streams``: every stream's spec after the ``STREAM.FIELD=VALUE``
     overrides ``streams``, recorded as ``stream_overrides``), so data made with other streams is
@@ -203,7 +203,7 @@ def dataset_config(name: str, quick: bool = False, seed: int = 0, streams: Itera
     grasp = _grasp_module()
     key = spec["objects_key"]
     if key not in grasp.DATASET_OBJECTS:
-        raise DatasetConfigError(f"sim.grasp.DATASET_OBJECTS has no entry {key!r} needed by dataset {name!r}")
+        raise DatasetConfigError(f"sim.scenes.grasp.DATASET_OBJECTS has no entry {key!r} needed by dataset {name!r}")
     config = {k: copy.deepcopy(v) for k, v in spec.items() if k not in ("quick", "description")}
     if quick:
         config.update(copy.deepcopy(spec["quick"]))
@@ -240,7 +240,7 @@ def _spec_json(spec: Any) -> dict[str, Any]:
 
 
 def _object_labels(config: dict[str, Any]) -> list[str]:
-    """The label name of every object instance: its class (``sim.grasp.object_class``), or for the
+    """The label name of every object instance: its class (``sim.scenes.grasp.object_class``), or for the
     ``fill`` rule (bottles) the ``empty`` / ``full`` suffix of its name."""
     if config["label"] == "fill":
         labels = []

@@ -24,7 +24,7 @@ scanned at 1 kHz, note events; :class:`sim.sensors.sound.SoundSensor`).
 
 API for experiments built on this scene:
 
-- ``babble_keyboard(seed, n_primitives, ...) -> sim.sensorimotor.SensorimotorData``: motor babbling
+- ``babble_keyboard(seed, n_primitives, ...) -> agents.sensorimotor.SensorimotorData``: motor babbling
   (eq. 10) from the home pose, the per-step data x, m, x' and the matrices S, A (eqs. 5-6, 11-14);
 - ``Demonstrator(scene, notes)``: the scripted closed-loop player that presses the given keys with the
   fingertip (inverse kinematics from ``dm_control.utils.inverse_kinematics``); ``play_notes(...)``
@@ -39,28 +39,20 @@ API for experiments built on this scene:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, Iterable
 
 import mujoco
 import numpy as np
 
-from models import model_path
-
-from .arm_scene import (ARM_ARMATURE_KG_M2, ARM_JOINTS, _restore_home_key, _take_home_key,
-                        set_actuator_mode)
-from .controllers import VelocityPrimitiveBabbling, minimum_jerk
 from common.errors import ConfigError
-from .run import Action, Run
-from .scene import Scene, load_spec, look_at_quat
-from .sensorimotor import (SensorimotorData, actuation_matrix, primitive_notes, sensory_matrix,
-                           state_from_streams)
-from .sensors.sound import events_array
-from .streams import Corruption, StreamSpec
+from models import model_path
+from sim.scenes.arm import ARM_ARMATURE_KG_M2, ARM_JOINTS, _restore_home_key, _take_home_key, set_actuator_mode
+from sim.scenes.base import Scene, load_spec, look_at_quat
+from sim.streams import Corruption, StreamSpec
 
 __all__ = ["KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "build_keyboard_scene",
            "add_finger", "key_joint_names", "key_press_point", "is_black", "fingertip_ik", "gravity_setpoint",
-           "reachable_notes", "Demonstrator", "play_notes", "babble_keyboard", "run_keyboard_babbling", "PlayResult"]
+           "reachable_notes", "key_targets"]
 
 #: MIDI notes of the keys, C3 (48) to C5 (72)
 KEYBOARD_NOTES = tuple(range(48, 73))
@@ -264,7 +256,7 @@ def key_joint_names(scene: Scene) -> list[str]:
     return list(scene.info["key_joints"])
 
 
-def _check_note(scene: Scene, note: int) -> int:
+def check_note(scene: Scene, note: int) -> int:
     note = int(note)
     if note not in scene.info["notes"]:
         raise ConfigError(f"note {note} is not on the keyboard; keys: MIDI {scene.info['notes'][0]}-"
@@ -279,7 +271,7 @@ def key_press_point(scene: Scene, note: int, depth_m: float | None = None, back_
     ``depth_m``: below the key's top surface (negative: above it); default past the bottom of the
     travel at that point by ``PRESS_OVERSHOOT_M``.
     """
-    note = _check_note(scene, note)
+    note = check_note(scene, note)
     model = scene.model
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -359,7 +351,7 @@ def reachable_notes(scene: Scene) -> list[int]:
         found = []
         for note in scene.info["notes"]:
             try:
-                _key_targets(scene, note)
+                key_targets(scene, note)
             except ConfigError:
                 continue
             found.append(int(note))
@@ -367,7 +359,9 @@ def reachable_notes(scene: Scene) -> list[int]:
     return list(scene.info["reachable_notes"])
 
 
-def _key_targets(scene: Scene, note: int) -> tuple[np.ndarray, np.ndarray]:
+def key_targets(scene: Scene, note: int) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles (hover, press) that put the fingertip above ``note`` and on it, by inverse kinematics
+    (cached on the scene)."""
     cache = scene.info.setdefault("_key_targets", {})
     if note not in cache:
         q_hover = fingertip_ik(scene, key_press_point(scene, note, depth_m=-HOVER_M))
@@ -376,214 +370,4 @@ def _key_targets(scene: Scene, note: int) -> tuple[np.ndarray, np.ndarray]:
     return cache[note]
 
 
-# -- the scripted demonstrator ---------------------------------------------------------------------
 
-@dataclass
-class Demonstrator:
-    """Closed-loop player: presses ``notes`` in order with the fingertip (the imitation target).
-
-    For each note: a minimum-jerk move of the servo set-points to the hover pose (fingertip
-    ``HOVER_M`` above the key's press point), a wait until proprioception shows the arm there, a
-    press to past the key's bottom, a hold until the ``sound`` stream reports the note sounding (or
-    ``hold_timeout_s``), and a release back to the hover pose. Joint targets come from inverse
-    kinematics (:func:`fingertip_ik`), set-points are offset for gravity (:func:`gravity_setpoint`).
-    Acts at ``rate_hz``; reads ``proprio`` and ``sound`` from the run's observations; returns
-    ``Action(done=True)`` after the last release. ``log`` records (t_s, phase, note) transitions.
-    """
-
-    scene: Scene
-    notes: list[int]
-    rate_hz: float = 50.0
-    move_s: float = 1.0
-    press_s: float = 0.25
-    settle_tol_rad: float = 0.01
-    settle_timeout_s: float = 1.0
-    hold_timeout_s: float = 1.0
-    log: list = field(default_factory=list, init=False)
-
-    def __post_init__(self) -> None:
-        self.notes = [int(n) for n in self.notes]
-        if not self.notes:
-            raise ConfigError("Demonstrator: give at least one note")
-        for note in self.notes:
-            _check_note(self.scene, note)
-            try:
-                _key_targets(self.scene, note)
-            except ConfigError:
-                reach = reachable_notes(self.scene)
-                raise ConfigError(f"note {note} is out of the fingertip's reach; reachable keys: "
-                                  f"{', '.join(map(str, reach))}") from None
-        self._targets = [tuple(gravity_setpoint(self.scene, q) for q in _key_targets(self.scene, n))
-                         for n in self.notes]
-        self._i = 0
-        self._phase = "start"
-        self._phase_t0 = 0.0
-        self._from = None
-        self._to = None
-        self._ctrl = None
-
-    def _start(self, phase: str, now_s: float, target: np.ndarray | None = None) -> None:
-        self._phase, self._phase_t0 = phase, now_s
-        if target is not None:
-            self._from, self._to = self._ctrl.copy(), np.asarray(target, dtype=float)
-        self.log.append((float(now_s), phase, self.notes[self._i] if self._i < len(self.notes) else None))
-
-    def _ramp(self, now_s: float, duration_s: float) -> tuple[np.ndarray, bool]:
-        s = (now_s - self._phase_t0) / duration_s
-        pos = minimum_jerk(np.array([s]))[0][0]
-        return self._from + (self._to - self._from) * pos, s >= 1.0
-
-    def act(self, now_s: float, obs) -> Action:
-        if self._ctrl is None:
-            q = obs.latest("proprio")
-            self._ctrl = gravity_setpoint(self.scene, q[:len(ARM_JOINTS)]) if q is not None else \
-                np.asarray(self.scene.make_data().ctrl, dtype=float)
-            self._start("approach", now_s, self._targets[0][0])
-        hover, press = self._targets[min(self._i, len(self.notes) - 1)]
-        if self._phase == "approach":
-            self._ctrl, finished = self._ramp(now_s, self.move_s)
-            if finished:
-                self._start("settle", now_s)
-        elif self._phase == "settle":
-            q = obs.latest("proprio")
-            q_hover = _key_targets(self.scene, self.notes[self._i])[0]
-            close = q is not None and np.max(np.abs(q[:len(ARM_JOINTS)] - q_hover)) < self.settle_tol_rad
-            if close or now_s - self._phase_t0 >= self.settle_timeout_s:
-                self._start("press", now_s, press)
-        elif self._phase == "press":
-            self._ctrl, finished = self._ramp(now_s, self.press_s)
-            if finished:
-                self._start("hold", now_s)
-        elif self._phase == "hold":
-            note = obs.latest("sound")
-            if (note is not None and int(note[0]) == self.notes[self._i]) or \
-                    now_s - self._phase_t0 >= self.hold_timeout_s:
-                self._start("release", now_s, hover)
-        elif self._phase == "release":
-            self._ctrl, finished = self._ramp(now_s, self.press_s)
-            if finished:
-                self._i += 1
-                if self._i >= len(self.notes):
-                    self._start("done", now_s)
-                    return Action(ctrl=self._ctrl, done=True)
-                self._start("approach", now_s, self._targets[self._i][0])
-        elif self._phase == "done":
-            return Action(ctrl=self._ctrl, done=True)
-        return Action(ctrl=self._ctrl)
-
-
-@dataclass
-class PlayResult:
-    """What a demonstration produced: the notes heard (note-ons, in order), the events, the run."""
-
-    notes_played: list[int]
-    events: np.ndarray
-    run: Any
-    demonstrator: Demonstrator
-    duration_s: float
-
-
-def play_notes(scene: Scene, notes: Iterable[int], *, seed: int = 0, max_duration_s: float | None = None,
-               stream_overrides: Iterable[str] = (), recorder=None, record_rate_hz: float = 30.0,
-               demonstrator_options: dict | None = None, disabled: Iterable[str] = ()) -> PlayResult:
-    """Run the :class:`Demonstrator` on ``notes`` from the scene's home pose; notes heard from the sound stream."""
-
-    demo = Demonstrator(scene, list(notes), **(demonstrator_options or {}))
-    specs = scene.stream_specs(list(stream_overrides), disabled=disabled)
-    for needed in ("proprio", "sound"):
-        if needed not in specs:
-            raise ConfigError(f"the demonstrator reads the {needed!r} stream; do not disable it")
-    run = Run(scene, specs, rng=np.random.default_rng(seed), recorder=recorder, record_rate_hz=record_rate_hz,
-              keep_trace=False)
-    per_note = demo.move_s + demo.settle_timeout_s + 2 * demo.press_s + demo.hold_timeout_s + 0.5
-    limit = max_duration_s if max_duration_s is not None else 0.5 + per_note * len(demo.notes)
-    run.advance(limit, demo)
-    # let the last release reach the switches before reading the events
-    run.advance(run.now_s + 0.2)
-    sound = run.sensors["sound"]
-    events = events_array(sound.events)
-    played = [int(e.note) for e in sound.events if e.on]
-    return PlayResult(played, events, run, demo, run.now_s)
-
-
-# -- babbling ---------------------------------------------------------------------------------------
-
-def run_keyboard_babbling(seed: int = 0, n_primitives: int = 80, *, primitive_duration_s: float = 4.0,
-                          v_max_rad_s: float = 0.1, scene: Scene | None = None, stream_overrides: Iterable[str] = (),
-                          key_rate_hz: float = 100.0, recorder=None, record_rate_hz: float = 30.0, progress=None):
-    """Babble (eq. 10) on the keyboard from the home pose; returns (SensorimotorData, the Run).
-
-    Position servos track the integral of the velocity primitives from the home pose (as the iCub's
-    velocity interface does), offset by the home pose's gravity sag (constant: the primitives move
-    each joint by at most ``v_max D / 2``). Speeds ``v_{j,i} ~ U(-v_max, v_max)``. Besides the scene's
-    streams a ``keys`` stream samples every key angle at ``key_rate_hz`` (for the recording and for
-    counting the primitives that moved a key). ``data.info`` holds the per-primitive counts.
-    """
-
-    if n_primitives < 1:
-        raise ConfigError(f"n_primitives must be >= 1, got {n_primitives}")
-    if not v_max_rad_s > 0:
-        raise ConfigError(f"v_max_rad_s must be > 0, got {v_max_rad_s}")
-    rng_scene, rng_ctrl, rng_streams = np.random.default_rng(seed).spawn(3)
-    scene = build_keyboard_scene(rng_scene) if scene is None else scene
-    specs = scene.stream_specs(list(stream_overrides))
-    for needed in ("proprio", "sound"):
-        if needed not in specs:
-            raise ConfigError(f"keyboard babbling needs the {needed!r} stream; do not disable it")
-    specs["keys"] = StreamSpec("keys", "proprio", rate_hz=key_rate_hz,
-                               options={"joints": key_joint_names(scene), "derivatives": "simulator"})
-    half_period = primitive_duration_s / 2 * specs["proprio"].rate_hz
-    if abs(half_period - round(half_period)) > 1e-9:
-        raise ConfigError(f"primitive_duration_s / 2 = {primitive_duration_s / 2} s must be a whole number of "
-                          f"proprio periods (1 / {specs['proprio'].rate_hz} Hz) so S pairs samples by time")
-    model = scene.model
-    ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
-    data = scene.make_data()
-    q_home = data.qpos[scene.joint_qpos_indices()].copy()
-    sag = data.ctrl.copy() - q_home
-    babble = VelocityPrimitiveBabbling(rng_ctrl, ranges, v_min=-v_max_rad_s, v_max=v_max_rad_s,
-                                       duration_s=primitive_duration_s, q_start=q_home)
-    duration_s = n_primitives * primitive_duration_s
-    run = Run(scene, specs, rng=rng_streams, data=data, recorder=recorder, record_rate_hz=record_rate_hz,
-              keep_trace=False)
-    run.advance(duration_s, commands=lambda t: babble.position(t) + sag, progress=progress)
-    streams = {k: run.samples(k) for k in specs}
-    width = int(specs["vision"].options.get("width", 320)) if "vision" in specs else 1
-    height = int(specs["vision"].options.get("height", 240)) if "vision" in specs else 1
-    t_s, x, names = state_from_streams(streams, ranges, (width, height))
-    m = babble.velocity(t_s)
-    t0 = np.arange(n_primitives) * primitive_duration_s
-    events = events_array(run.sensors["sound"].events)
-    notes = primitive_notes(events, t0, primitive_duration_s)
-    S, s_names = sensory_matrix(t_s, x, names, t0, primitive_duration_s, notes)
-    A = actuation_matrix(babble.primitives(n_primitives))
-    # per primitive: a key moved (past 10 % of its travel) / the hand touched something
-    keys = streams["keys"]
-    moved = np.max(keys.truth[:, :len(scene.info["notes"])], axis=1) > 0.1 * KEY_TRAVEL_RAD
-    prim_of_key = np.minimum((keys.t_s // primitive_duration_s).astype(int), n_primitives - 1)
-    keys_moved = np.zeros(n_primitives, dtype=bool)
-    keys_moved[prim_of_key[moved]] = True
-    touching = np.zeros(n_primitives, dtype=bool)
-    if "touch" in streams:
-        touch = streams["touch"]
-        prim = np.minimum((touch.t_s // primitive_duration_s).astype(int), n_primitives - 1)
-        touching[prim[touch.truth[:, -1] > 0]] = True
-    info = {"seed": int(seed), "n_primitives": int(n_primitives), "v_max_rad_s": float(v_max_rad_s),
-            "home_qpos": q_home.tolist(), "joint_ranges": ranges.tolist(), "image_size": [width, height],
-            "primitives_touching": int(touching.sum()), "primitives_keys_moved": int(keys_moved.sum()),
-            "primitives_with_note": int(np.count_nonzero(notes)),
-            "notes": sorted({int(n) for n in events["note"][events["on"]]}) if len(events) else [],
-            "mujoco_warnings": run.warnings()}
-    smd = SensorimotorData(t_s=t_s[:-1], x=x[:-1], m=m[:-1], x_next=x[1:], x_names=names,
-                           m_names=[f"v_{j}" for j in ARM_JOINTS], S=S, A=A, s_names=s_names,
-                           primitive_t0_s=t0, primitive_duration_s=float(primitive_duration_s), notes=notes,
-                           events=events, info=info)
-    return smd, run
-
-
-def babble_keyboard(seed: int = 0, n_primitives: int = 80, **options) -> SensorimotorData:
-    """Motor babbling on the keyboard (eq. 10): the :class:`sim.sensorimotor.SensorimotorData` of
-    :func:`run_keyboard_babbling` (same options)."""
-    data, run = run_keyboard_babbling(seed, n_primitives, **options)
-    run.close()
-    return data

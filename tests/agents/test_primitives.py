@@ -1,6 +1,6 @@
 import numpy as np
 
-from sim.controllers import MinimumJerkPointToPoint, VelocityPrimitiveBabbling, minimum_jerk
+from agents.primitives import MinimumJerkPointToPoint, VelocityPrimitiveBabbling, minimum_jerk
 
 RANGES = np.array([[-1.6, 0.08], [0.0, 2.8], [-0.6, 1.7], [0.1, 1.8]])
 

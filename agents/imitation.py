@@ -2,7 +2,7 @@
 
 The pieces, in the order a trial uses them:
 
-- :func:`demonstrate`: the scripted :class:`sim.keyboard.Demonstrator` plays the notes; the imitator
+- :func:`demonstrate`: the scripted :class:`sim.scenes.keyboard.Demonstrator` plays the notes; the imitator
   receives only what paper 002 gives its robot: the demonstrator's hand image trajectory (its
   ``vision`` stream, resampled to ``n_target`` points, 135 by default, over the demonstration), a
   synthetic touch reference (``p* = 1`` while a key should be down, else 0: section 4, "designed as a
@@ -27,7 +27,7 @@ The pieces, in the order a trial uses them:
 
 Choices the paper leaves open, made here:
 
-- **Touch is binary** (any taxel on: :func:`sim.sensorimotor.touch_contact`), as section 4's worked
+- **Touch is binary** (any taxel on: :func:`agents.sensorimotor.touch_contact`), as section 4's worked
   example has it; the mean over 60 taxels of eq. 13 is ~1/60 for a fingertip.
 - **Time scale.** ``S`` holds changes over ``D/2`` of a primitive held at ``v``; the command is used
   as a velocity for one control step ``T = 1 / rate_hz`` (unscaled, see
@@ -74,15 +74,13 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from agents.sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, normalise_state, touch_contact
+from common.errors import ConfigError, SimulationError
 from learners.ensemble import EnsembleWeights
 from learners.forward_pool import FAMILIES, build_pool
-from learners.inverse_model import (DEFAULT_KAPPA_BAR, ImitationSupervisor, InverseCommand,
-                                    RangeSearchInverseModel)
-
-from .arm_scene import ARM_JOINTS
-from common.errors import ConfigError, SimulationError
-from .scene import Scene
-from .sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, normalise_state, touch_contact
+from learners.inverse_model import DEFAULT_KAPPA_BAR, ImitationSupervisor, InverseCommand, RangeSearchInverseModel
+from sim.scenes.arm import ARM_JOINTS
+from sim.scenes.base import Scene
 
 __all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Experience",
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
@@ -173,7 +171,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
     keyboard or out of reach (naming the reachable keys), and :class:`SimulationError` when the
     demonstrator itself did not sound the notes.
     """
-    from .keyboard import play_notes
+    from agents.demonstrator import play_notes
 
     if int(n_target) < 2:
         raise ConfigError(f"n_target must be >= 2 reference points, got {n_target!r}")
@@ -584,7 +582,7 @@ class Imitator:
         return self.forward.predict(x, m)
 
     def act(self, now_s: float, obs) -> "Action":  # noqa: F821
-        from .run import Action
+        from sim.run import Action
 
         tick = self._key(now_s)
         x, t_meas = self._observe(obs)
@@ -677,7 +675,7 @@ class Imitator:
 
 #: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
 #: presses the key below its neighbours' tops without touching them: the key pitch (23.5 mm) minus the
-#: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.keyboard)
+#: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.scenes.keyboard)
 LATERAL_CLEARANCE_M = 0.0235 - 0.011 - 0.007
 
 
@@ -703,7 +701,7 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     """
     import mujoco
 
-    from .keyboard import HOVER_M, key_press_point
+    from sim.scenes.keyboard import HOVER_M, key_press_point
 
     model = scene.model
     data = mujoco.MjData(model)
@@ -817,11 +815,11 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
 
     Geometry only (forward kinematics; no image, no learning): the free joints, inside their ranges,
     minimise the distance from the ``fingertip`` site to the demonstrator's targets
-    (:func:`sim.keyboard.key_press_point`, hover ``HOVER_M`` above it). ``q_held``: the angles of every
+    (:func:`sim.scenes.keyboard.key_press_point`, hover ``HOVER_M`` above it). ``q_held``: the angles of every
     joint, of which the held ones are used (default: the scene's home pose, where a trial starts).
     Returns per note the smallest distances in mm, ``{"hover_mm": .., "press_mm": ..}``; 0 when reachable.
     """
-    from .keyboard import HOVER_M, key_press_point
+    from sim.scenes.keyboard import HOVER_M, key_press_point
 
     q0 = np.asarray(scene.info["home_qpos"] if q_held is None else q_held, dtype=float)
     fitter = _FreeJointFit(scene, held)
@@ -842,7 +840,7 @@ class JointReference:
     """The synthetic joint-angle target of ``proprio_reference="demonstrated"``, before any trial.
 
     ``q_rad`` (n_target, M): the target angles; ``normalised``: the same by joint range, as the rows
-    ``dq_*`` of S are (:func:`sim.sensorimotor.normalise_state`); ``held``: the joints held at their
+    ``dq_*`` of S are (:func:`agents.sensorimotor.normalise_state`); ``held``: the joints held at their
     start angle; ``resolved``: True when the free joints were re-solved for a held joint;
     ``fingertip_gap_mm`` (n_target,): how far the target pose's fingertip is from the demonstrator's
     (0 where nothing was re-solved).
@@ -871,7 +869,7 @@ def demonstrated_joint_reference(scene: Scene, demo: Demonstration, held: Sequen
     before any trial; nothing of a trial's simulator state enters it.
 
     A held joint cannot follow it: the scripted demonstrator solves its poses with all four joints
-    (:func:`sim.keyboard.fingertip_ik`), and plays E4 and G4 with the shoulder yaw about 0.06 rad
+    (:func:`sim.scenes.keyboard.fingertip_ik`), and plays E4 and G4 with the shoulder yaw about 0.06 rad
     (2.5 % of its range) away from the home angle where a trial holds it. Keeping the demonstrator's
     angles for the free joints with the held one at its start angle would put the fingertip 14 mm on
     average (18 mm at most) from where the demonstrator's was, a pose nobody demonstrated (notes 64, 67,
@@ -1010,7 +1008,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     (:func:`demonstrated_joint_reference`; ``proprio_reference="demonstrated"``); None references only
     the constrained joints, to their start angles.
     """
-    from .run import Run
+    from sim.run import Run
 
     settings = settings or ImitationSettings()
     joints = constrained_joints(constrain)

@@ -19,9 +19,8 @@ import mujoco
 import numpy as np
 
 from models import model_path
-
-from .scene import Scene, load_spec
-from .streams import Corruption, StreamSpec
+from sim.scenes.base import Scene, load_spec
+from sim.streams import Corruption, StreamSpec
 
 __all__ = ["ARM_JOINTS", "ARM_STREAMS", "build_identify_scene", "set_actuator_mode",
            "add_series_elastic_transmissions", "add_cable", "MINI45_FORCE_RESOLUTION_N",

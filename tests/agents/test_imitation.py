@@ -3,12 +3,19 @@
 import numpy as np
 import pytest
 
-from sim.arm_scene import ARM_JOINTS
+from agents.imitation import (
+    CONSTRAINTS,
+    Experience,
+    ImitationSettings,
+    Imitator,
+    constrained_joints,
+    merge_repeats,
+    referenced_rows,
+)
+from agents.sensorimotor import SensorimotorData, contact_sensory_matrix, touch_contact
 from common.errors import ConfigError
-from sim.imitation import (CONSTRAINTS, Experience, ImitationSettings, Imitator, constrained_joints, merge_repeats,
-                           referenced_rows)
-from sim.sensorimotor import SensorimotorData, contact_sensory_matrix, touch_contact
 from learners.inverse_model import RangeSearchInverseModel
+from sim.scenes.arm import ARM_JOINTS
 
 RANGES = np.array([[-1.0, 1.0], [0.0, 2.0], [-0.5, 1.5], [0.0, 2.0]])
 IMAGE = (320, 240)
@@ -242,7 +249,7 @@ def test_settle_steps_after_the_last_reference_point_keep_their_own_tracking_err
 
 @pytest.fixture(scope="module")
 def keyboard_scene():
-    from sim.keyboard import build_keyboard_scene
+    from sim.scenes.keyboard import build_keyboard_scene
 
     return build_keyboard_scene(np.random.default_rng(0))
 
@@ -253,16 +260,16 @@ def _step(k, q, ranges, touch, reference):
 
 
 def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_the_line_of_sight(keyboard_scene):
-    from sim.imitation import LATERAL_CLEARANCE_M, Demonstration, fingertip_placement
-    from sim.keyboard import _key_targets
+    from agents.imitation import LATERAL_CLEARANCE_M, Demonstration, fingertip_placement
+    from sim.scenes.keyboard import key_targets
 
     scene = keyboard_scene
     ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
     t = np.arange(10) * 0.2
     demo = Demonstration(reference=np.zeros((10, 3)), t_s=t, notes=[64], notes_asked=[64], duration_s=1.8,
                          vision_t_s=t, vision_uv=np.zeros((10, 2)), press_intervals_s=[(1.0, 1.4)])
-    hover_64, press_64 = _key_targets(scene, 64)
-    hover_65, press_65 = _key_targets(scene, 65)
+    hover_64, press_64 = key_targets(scene, 64)
+    hover_65, press_65 = key_targets(scene, 65)
     ref = (0.5, 0.5, 0.0)
     # at the hover before the press the fingertip is the demonstrator's; it touches first at k = 6
     on_key = [_step(k, hover_64, ranges, 0.0, ref) for k in range(5)] + \
@@ -291,14 +298,14 @@ def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_th
     assert p["contact"]["lateral_mm"] == pytest.approx(-23.5, abs=1.0)
     assert not p["contact"]["within_clearance"] and LATERAL_CLEARANCE_M == pytest.approx(0.0055)
     # a hover 20 mm further along the eye's line of sight shows up as such, not across it
-    hover_pt = np.array(_key_targets(scene, 64)[0])
+    hover_pt = np.array(key_targets(scene, 64)[0])
     import mujoco
 
     d = mujoco.MjData(scene.model)
     mujoco.mj_kinematics(scene.model, d)
     mujoco.mj_camlight(scene.model, d)
     cam = d.cam("head_cam").xpos.copy()
-    from sim.keyboard import HOVER_M, fingertip_ik, key_press_point
+    from sim.scenes.keyboard import HOVER_M, fingertip_ik, key_press_point
 
     aim = key_press_point(scene, 64, depth_m=-HOVER_M)
     ray = (aim - cam) / np.linalg.norm(aim - cam)
@@ -313,7 +320,7 @@ def test_fingertip_placement_measures_the_offset_across_the_key_row_and_along_th
 def test_the_eye_camera_can_be_moved_for_viewpoint_experiments():
     import mujoco
 
-    from sim.keyboard import build_keyboard_scene
+    from sim.scenes.keyboard import build_keyboard_scene
 
     eye, target = (0.07, 0.21, 0.932), (0.27, 0.21, 0.47)
     scene = build_keyboard_scene(np.random.default_rng(0), camera_eye_m=eye, camera_target_m=target)
@@ -330,8 +337,8 @@ def test_the_eye_camera_can_be_moved_for_viewpoint_experiments():
 
 
 def test_reach_with_held_joints_is_zero_when_the_free_joints_suffice_and_measures_the_gap_otherwise(keyboard_scene):
-    from sim.imitation import reach_with_held_joints
-    from sim.keyboard import HOVER_M, key_press_point
+    from agents.imitation import reach_with_held_joints
+    from sim.scenes.keyboard import HOVER_M, key_press_point
 
     scene = keyboard_scene
     one = reach_with_held_joints(scene, [64, 67], ["shoulder_yaw"])
@@ -353,8 +360,8 @@ def test_reach_with_held_joints_is_zero_when_the_free_joints_suffice_and_measure
 
 
 def test_the_demonstrated_joint_reference_is_the_demonstrators_encoder_log_normalised_as_S(keyboard_scene):
-    from sim.imitation import demonstrate, demonstrated_joint_reference
-    from sim.keyboard import play_notes
+    from agents.demonstrator import play_notes
+    from agents.imitation import demonstrate, demonstrated_joint_reference
 
     scene = keyboard_scene
     options = {"move_s": 1.0, "press_s": 0.25, "hold_timeout_s": 1.0, "rate_hz": 50.0}
@@ -376,13 +383,13 @@ def test_the_demonstrated_joint_reference_is_the_demonstrators_encoder_log_norma
 def test_with_a_held_joint_the_demonstration_is_re_solved_to_the_demonstrators_fingertip(keyboard_scene):
     import mujoco
 
-    from sim.imitation import Demonstration, demonstrated_joint_reference
-    from sim.keyboard import _key_targets
+    from agents.imitation import Demonstration, demonstrated_joint_reference
+    from sim.scenes.keyboard import key_targets
 
     scene = keyboard_scene
     ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
     home = np.asarray(scene.info["home_qpos"])
-    hover, press = _key_targets(scene, 67)
+    hover, press = key_targets(scene, 67)
     q_demo = np.array([home + (hover - home) * s for s in np.linspace(0.0, 1.0, 8)] + [press])
     n = len(q_demo)
     demo = Demonstration(reference=np.zeros((n, 3)), t_s=np.arange(n) * 0.2, notes=[67], notes_asked=[67],

@@ -1,6 +1,6 @@
 """The explicit registry of scenes: ``build_scene(name, rng, **options)`` and ``SCENES``.
 
-Each builder returns a :class:`sim.scene.Scene` (the edited spec, the compiled model, what was drawn
+Each builder returns a :class:`sim.scenes.base.Scene` (the edited spec, the compiled model, what was drawn
 at random and the streams it declares). ``testbed scene NAME --xml OUT`` writes the compiled scene for
 ``python -m mujoco.viewer``.
 """
@@ -11,11 +11,17 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .arm_scene import (ARM_JOINTS, ARM_STREAMS, add_cable, add_series_elastic_transmissions,  # noqa: F401
-                        build_identify_scene, set_actuator_mode)
-from .grasp import build_grasp_scene
-from .keyboard import build_keyboard_scene
-from .scene import Scene, load_spec, mujoco_warnings  # noqa: F401
+from sim.scenes.arm import (  # noqa: F401
+    ARM_JOINTS,
+    ARM_STREAMS,
+    add_cable,
+    add_series_elastic_transmissions,
+    build_identify_scene,
+    set_actuator_mode,
+)
+from sim.scenes.base import Scene, load_spec, mujoco_warnings  # noqa: F401
+from sim.scenes.grasp import build_grasp_scene
+from sim.scenes.keyboard import build_keyboard_scene
 
 __all__ = ["Scene", "SCENES", "build_scene", "build_identify_scene", "ARM_JOINTS", "set_actuator_mode",
            "mujoco_warnings"]
