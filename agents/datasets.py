@@ -76,6 +76,7 @@ import numpy as np
 from common import errors
 from common.atomic import atomic_write
 from common.jsonable import to_jsonable
+from sim.sensors.tactile import PADS as HAND_PADS
 
 __all__ = [
     "DATASETS",
@@ -99,8 +100,9 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: pad order of the tactile arrays (the grasp episode's axis 1): three fingers, then the palm
-PADS = ("finger1", "finger2", "finger3", "palm")
+#: the pads as dataset files and cue sets name them, in the order of the tactile arrays' axis 1, which is
+#: the hand's own order (``sim.sensors.tactile.PADS``: f1, f2, f3, palm): three fingers, then the palm
+PADS = tuple(f"finger{pad[1:]}" if pad.startswith("f") else pad for pad in HAND_PADS)
 MANIFEST_NAME = "manifest.json"
 LOCK_NAME = ".lock"
 #: bumped when the on-disk layout changes, so old directories are reported instead of misread

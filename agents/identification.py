@@ -16,8 +16,9 @@ import mujoco
 import numpy as np
 
 from agents.primitives import MinimumJerkPointToPoint
-from sim.runner import MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM, StreamedRun, arm_streams
+from sim.run import StreamedRun
 from sim.scenes import ARM_JOINTS, Scene, build_identify_scene
+from sim.scenes.arm import MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM, arm_streams
 from sim.streams import TIME_TOLERANCE_S, Corruption, interpolate_trace
 
 __all__ = ["ARM_PRESETS", "IdentificationData", "collect_identification_data", "Push", "push_schedule",

@@ -23,23 +23,22 @@ on the RGB frame of the same camera at the same instant:
 ``regions=(3, 1)`` splits the frame into three horizontal bands (top, middle, bottom) and
 concatenates the bands' descriptors in that order.
 
-:func:`recognition_cues` assembles per-frame samples for the multi-kernel learners: each tactile
-frame with the image descriptors of its own episode. :func:`dictionary_arrays` gives paper 001's
-dictionary of stable-grasp pressure time series.
+:func:`image_cues` computes the four image cues of an episode's frames. The assembly of a dataset into
+per-frame samples (cue sets, paper 001's dictionary) is :mod:`agents.cues`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from .base import as_generator
 
 __all__ = [
-    "PAD_NAMES",
-    "CUE_SETS",
+    "N_PADS",
+    "PAD_SHAPE",
     "raw_taxels",
     "pad_cues",
     "pad_pressure",
@@ -50,30 +49,16 @@ __all__ = [
     "ksvd",
     "HMPTactileEncoder",
     "image_cues",
-    "recognition_cues",
-    "uses_images",
-    "dictionary_arrays",
 ]
 
-PAD_NAMES = ("finger1", "finger2", "finger3", "palm")
+#: a tactile frame: 4 pads (three fingers, then the palm) of 3 x 8 taxels
+N_PADS = 4
 PAD_SHAPE = (3, 8)
-
-#: cue sets of :func:`recognition_cues`: name -> ordered cue names
-CUE_SETS: dict[str, tuple[str, ...]] = {
-    # paper 000, BDH-KDC-10: tactile + SIFT and hue, whole frame and 3 x 1 (5 kernels)
-    "objects10": ("tactile", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"),
-    "objects10_hmp": ("tactile_hmp", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"),
-    # paper 000, BDH-5: fingers coded separately (3 kernels)
-    "bottles5": ("finger1", "finger2", "finger3"),
-    "bottles5_hmp": ("finger1_hmp", "finger2_hmp", "finger3_hmp"),
-    "tactile": ("tactile",),
-    "tactile_hmp": ("tactile_hmp",),
-}
 
 
 def _tactile(tactile: Any) -> np.ndarray:
     arr = np.asarray(tactile, dtype=np.float64)
-    if arr.shape[-3:] != (len(PAD_NAMES), *PAD_SHAPE):
+    if arr.shape[-3:] != (N_PADS, *PAD_SHAPE):
         raise ValueError(f"tactile frames must end in shape (4, 3, 8) (pads x rows x columns), "
                          f"got {arr.shape}")
     return arr
@@ -82,7 +67,7 @@ def _tactile(tactile: Any) -> np.ndarray:
 def raw_taxels(tactile: Any) -> np.ndarray:
     """(..., 4, 3, 8) -> (..., 96): finger1's 24 taxels first, the palm's last, each pad row-major."""
     arr = _tactile(tactile)
-    return arr.reshape(*arr.shape[:-3], len(PAD_NAMES) * PAD_SHAPE[0] * PAD_SHAPE[1])
+    return arr.reshape(*arr.shape[:-3], N_PADS * PAD_SHAPE[0] * PAD_SHAPE[1])
 
 
 def pad_cues(tactile: Any, pads: tuple[int, ...] = (0, 1, 2)) -> list[np.ndarray]:
@@ -360,12 +345,6 @@ class HMPTactileEncoder:
                               axis=1)
 
 
-# -- assembling cues from a dataset ---------------------------------------------------------------
-def uses_images(cue_names: Sequence[str]) -> bool:
-    """Whether any of the cues is an image cue of :func:`image_cues` (depth or RGB)."""
-    return any(c.startswith(("depth_", "rgb_")) for c in cue_names)
-
-
 def image_cues(depth_m: np.ndarray | None, rgb: np.ndarray | None) -> dict[str, np.ndarray]:
     """The four image cues of paper 000 per episode: gradient histograms of the depth frame (whole:
     4 x 4 cells x 8 bins = 128; 3 x 1 bands of 2 x 4 cells: 192) and hue histograms of the RGB frame
@@ -380,134 +359,3 @@ def image_cues(depth_m: np.ndarray | None, rgb: np.ndarray | None) -> dict[str, 
     }
 
 
-def _tactile_cue(name: str, tactile: np.ndarray, hmp: dict[str, Any]) -> np.ndarray:
-    if name == "tactile":
-        return raw_taxels(tactile)
-    if name in ("finger1", "finger2", "finger3"):
-        return pad_cues(tactile, (PAD_NAMES.index(name),))[0]
-    if name == "tactile_hmp":
-        # one dictionary for all pads, each pad encoded and the four encodings concatenated
-        pads = tactile.reshape(-1, *PAD_SHAPE)
-        encoder = HMPTactileEncoder(**hmp).fit(pads)
-        return encoder.transform(pads).reshape(tactile.shape[0], -1)
-    if name.endswith("_hmp"):
-        pad = tactile[:, PAD_NAMES.index(name[:-4])]
-        return HMPTactileEncoder(**hmp).fit(pad).transform(pad)
-    raise ValueError(f"unknown tactile cue {name!r}")
-
-
-def recognition_cues(dataset: Any, name: str | None = None, *, truth: bool = False,
-                     hmp: dict[str, Any] | None = None, image_frames: str = "episode"
-                     ) -> tuple[np.ndarray, np.ndarray, list[int], list[str], np.ndarray]:
-    """Per-frame samples for the multi-kernel learners from a loaded ``agents.datasets.GraspDataset``.
-
-    ``name`` is a key of :data:`CUE_SETS` (default: the dataset's name). Every tactile frame is one
-    sample. Its image cues are, with ``image_frames="episode"``, those of its episode's one camera
-    frame (the same for every frame of a grasp), or with ``"newest"`` those of the newest camera frame
-    taken by then (the dataset loaded with ``camera_frame="newest"``): a robot sensing online sees the
-    hand close around the object, where one frozen picture per grasp is a cue that never changes
-    within a grasp and is learned perfectly on the training stream whatever it says about new grasps. HMP
-    dictionaries are learned, unsupervised and seeded (``hmp`` options of :class:`HMPTactileEncoder`),
-    on all frames of the dataset, as paper 000 pre-computes its features. ``truth`` uses the true
-    taxel forces instead of the corrupted readings (for evaluating the corruption only).
-
-    Returns ``X`` (n_frames, sum(cue_dims)) with the cues side by side in ``cue_names`` order,
-    ``y`` (n_frames,) labels, ``cue_dims``, ``cue_names`` and ``sequence_ids`` (n_frames,) episodes.
-    """
-    name = dataset.name if name is None else name
-    if name not in CUE_SETS:
-        raise ValueError(f"unknown cue set {name!r}; valid cue sets: {', '.join(sorted(CUE_SETS))}")
-    cue_names = list(CUE_SETS[name])
-    tactile = np.asarray(dataset.tactile_true_n if truth else dataset.tactile, dtype=np.float64)
-    sequence_ids = np.asarray(dataset.sequence_ids, dtype=np.int64)
-    if image_frames not in ("episode", "newest"):
-        raise ValueError(f"image_frames must be 'episode' or 'newest', got {image_frames!r}")
-    images = None
-    image_row = sequence_ids
-    if uses_images(cue_names):
-        if image_frames == "newest":
-            if getattr(dataset, "frame_camera_index", None) is None:
-                raise ValueError("image_frames='newest' needs every camera frame: load the dataset with "
-                                 "camera_frame='newest'")
-            images = image_cues(dataset.camera_depth_m, dataset.camera_rgb)
-            image_row = np.asarray(dataset.frame_camera_index, dtype=np.int64)
-        else:
-            images = image_cues(dataset.depth_m, dataset.rgb)
-    blocks = []
-    for cue in cue_names:
-        if images is not None and cue in images:
-            blocks.append(images[cue][image_row])
-        else:
-            blocks.append(_tactile_cue(cue, tactile, hmp or {}))
-    X = np.concatenate(blocks, axis=1) if blocks else np.zeros((len(tactile), 0))
-    y = np.asarray(dataset.labels, dtype=np.int64)[sequence_ids]
-    return X, y, [int(b.shape[1]) for b in blocks], cue_names, sequence_ids
-
-
-def dictionary_arrays(dataset: Any, *, channels: str = "pads", n_samples: int | None = None,
-                      truth: bool = False) -> dict[str, Any]:
-    """Paper 001's dictionary from a loaded dataset with one grasp per object and individual.
-
-    ``pressure`` (K, I, S, C): for object k (``object_names`` order) and individual i, the first
-    ``S`` samples of the hold (default ``hold_s * tactile_rate_hz`` of the dataset config: 4 s x
-    250 Hz = 1000). ``channels="pads"`` gives C = 4, the total force on each pad (N; the
-    glove-like channels), ``"taxels"`` C = 96 (:func:`raw_taxels` order). Also: ``references``
-    (K*I, S, C) and ``reference_object`` / ``reference_individual`` (K*I,) (the same rows, flattened
-    object-major, as ``learners.scale_invariant`` reads them), ``t_s`` (S,) time since the start of
-    the window, ``labels`` (K,) class of each object, ``object_names``, ``class_names``,
-    ``channel_names``, and the image cues of :func:`image_cues` as (K, I, D) when the dataset has
-    camera frames. An object x individual without a grasp, or with several, raises ``ValueError``.
-    """
-    if channels not in ("pads", "taxels"):
-        raise ValueError(f"channels must be 'pads' or 'taxels', got {channels!r}")
-    config = dataset.config
-    if n_samples is None:
-        n_samples = int(round(float(config["hold_s"]) * float(config["tactile_rate_hz"])))
-    K = len(dataset.object_names)
-    individuals = np.asarray(dataset.individuals, dtype=np.int64)
-    I = int(config.get("individuals", individuals.max() + 1 if individuals.size else 0))
-    slot = np.full((K, I), -1, dtype=np.int64)
-    for e, (k, i) in enumerate(zip(np.asarray(dataset.objects), individuals)):
-        if slot[k, i] >= 0:
-            raise ValueError(f"object {dataset.object_names[k]!r}, individual {i} has several grasps "
-                             f"(episodes {slot[k, i]} and {e}); the dictionary takes one per pair")
-        slot[k, i] = e
-    missing = [f"object {dataset.object_names[k]!r}, individual {int(i)}"
-               for k, i in zip(*np.nonzero(slot < 0))]
-    if missing:
-        raise ValueError("no grasp for " + "; ".join(missing[:5])
-                         + (f" and {len(missing) - 5} more" if len(missing) > 5 else "")
-                         + " (were failed grasps dropped? load with include_failed=True)")
-    offsets = np.asarray(dataset.episode_offsets, dtype=np.int64)
-    lengths = np.diff(offsets)[slot]
-    if np.any(lengths < n_samples):
-        k, i = np.argwhere(lengths < n_samples)[0]
-        raise ValueError(f"episode {slot[k, i]} ({dataset.object_names[k]!r}, individual {i}) has "
-                         f"{lengths[k, i]} samples, fewer than the {n_samples} the dictionary needs")
-    frames = offsets[slot][..., None] + np.arange(n_samples)                # (K, I, S)
-    tactile = np.asarray(dataset.tactile_true_n if truth else dataset.tactile, dtype=np.float64)[frames]
-    if channels == "pads":
-        pressure = pad_pressure(tactile)
-        channel_names = list(PAD_NAMES)
-    else:
-        pressure = raw_taxels(tactile)
-        channel_names = [f"{p}_r{r}c{c}" for p in PAD_NAMES
-                         for r in range(PAD_SHAPE[0]) for c in range(PAD_SHAPE[1])]
-    t0 = np.asarray(dataset.tactile_t_s)[offsets[slot[0, 0]]] if K and I else 0.0
-    t_s = np.asarray(dataset.tactile_t_s)[frames[0, 0]] - t0 if K and I else np.zeros(0)
-    labels = np.asarray(dataset.labels, dtype=np.int64)[slot[:, 0]] if I else np.zeros(K, np.int64)
-    out: dict[str, Any] = {
-        "pressure": pressure,
-        "references": pressure.reshape(K * I, n_samples, -1),
-        "reference_object": np.repeat(np.arange(K), I),
-        "reference_individual": np.tile(np.arange(I), K),
-        "t_s": t_s,
-        "labels": labels,
-        "object_names": list(dataset.object_names),
-        "class_names": list(dataset.class_names),
-        "channel_names": channel_names,
-    }
-    if dataset.depth_m is not None and dataset.rgb is not None:
-        for cue, values in image_cues(dataset.depth_m, dataset.rgb).items():
-            out[cue] = values[slot]
-    return out

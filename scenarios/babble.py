@@ -28,8 +28,9 @@ import numpy as np
 from agents.primitives import VelocityPrimitiveBabbling
 from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
-from sim.runner import StreamedRun, arm_streams
+from sim.run import StreamedRun
 from sim.scenes import ARM_JOINTS, build_identify_scene, mujoco_warnings
+from sim.scenes.arm import arm_streams
 
 from .base import RunContext
 

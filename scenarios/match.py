@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.datasets import ensure
+from agents.cues import dictionary_arrays
+from agents.datasets import PADS, ensure
 from common.keyvalue import split_list
 from learners.evaluation import stream_order
-from learners.features import PAD_NAMES, dictionary_arrays
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights
 from learners.offline import (
     PAPER_GAMMA_RANGE,
@@ -212,9 +212,9 @@ def _match_one(arrays: dict, k_true: int, held: int, config: dict, seed: int, re
         # everything on the samples timeline (sample s of the unknown grasp); a round ends every M samples
         pressure = np.asarray(unknown[:S], dtype=float)
         channel_names = list(arrays["channel_names"])
-        if pressure.shape[1] != len(PAD_NAMES):  # taxels (raw_taxels order, pad-major): plot the pad totals
-            pressure = pressure.reshape(len(pressure), len(PAD_NAMES), -1).sum(axis=2)
-            channel_names = [f"{pad} total" for pad in PAD_NAMES]
+        if pressure.shape[1] != len(PADS):  # taxels (raw_taxels order, pad-major): plot the pad totals
+            pressure = pressure.reshape(len(pressure), len(PADS), -1).sum(axis=2)
+            channel_names = [f"{pad} total" for pad in PADS]
         rec.log_series("sensors/tactile/pads", np.arange(S), pressure, names=channel_names, timeline="samples")
         for m, b in beliefs_over_rounds.items():
             rounds = np.arange(1, len(b) + 1)

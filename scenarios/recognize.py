@@ -28,10 +28,10 @@ import time
 
 import numpy as np
 
+from agents.cues import recognition_cues, uses_images
 from agents.datasets import ensure
 from common.keyvalue import split_list
 from learners.evaluation import accuracy, epoch_accuracy, progressive_validation, stratified_split, stream_order
-from learners.features import recognition_cues, uses_images
 from learners.kernels import ExpChi2Kernel, RBFKernel, median_gamma
 from sim.recorder import blueprint_for
 

@@ -1,6 +1,7 @@
 """A run: one scene's physics, its sensors' state and the clock, advanced open loop or closed loop.
 
-The flow is model -> scene (with its streams) -> run -> observations -> learner. A :class:`Run`
+The flow is model -> scene (with its streams) -> run -> observations -> learner. ``StreamedRun`` is
+the shorthand of a fresh open-loop run from t = 0 that returns its :class:`RunResult`. A :class:`Run`
 owns the model, the ``MjData``, every stream's sensor (with its filters, drift, noise generators and
 next sample index) and the time. ``advance(until_s, ...)`` steps the physics in C with
 ``mujoco.rollout`` and hands the trace of each chunk to every sensor:
@@ -49,7 +50,7 @@ from sim.scenes.base import Scene, mujoco_warnings
 from sim.sensors import PhysicsChunk, Sensor, make_sensor
 from sim.streams import TIME_TOLERANCE_S, StreamData, StreamSpec, sample_instants
 
-__all__ = ["Run", "Action", "Controller", "Observations", "RunResult", "MAX_JOINT_SPEED"]
+__all__ = ["StreamedRun", "Run", "Action", "Controller", "Observations", "RunResult", "MAX_JOINT_SPEED"]
 
 #: joint speed (rad/s or m/s) above which a run counts as exploded: far beyond any robot in the testbed
 MAX_JOINT_SPEED = 1.0e3
@@ -563,3 +564,34 @@ class Run:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+class StreamedRun:
+    """Runs a scene with open-loop commands from t = 0 and samples every stream of ``specs``."""
+
+    def __init__(self, scene: Scene, specs: dict[str, StreamSpec], rng: np.random.Generator, *,
+                 recorder=None, record_rate_hz: float = 30.0, chunk_s: float = 0.5):
+        self.scene = scene
+        self.specs = specs
+        self.rng = rng
+        self.recorder = recorder
+        self.record_rate_hz = record_rate_hz
+        self.chunk_s = chunk_s
+
+    def run(self, commands: Callable[[np.ndarray], np.ndarray], duration_s: float, *,
+            data: mujoco.MjData | None = None, progress=None,
+            applied_wrench: Callable[[np.ndarray], np.ndarray] | None = None) -> RunResult:
+        """Simulate ``duration_s`` seconds; ``commands(t_s) -> (N, nu)`` gives the actuator commands.
+
+        ``applied_wrench(t_s) -> (N, nbody, 6)``: external force (N) and torque (N m) on each body's
+        centre of mass, in world coordinates (MuJoCo's ``xfrc_applied``), e.g. pushes on the arm.
+        """
+        data = self.scene.make_data() if data is None else data
+        data.time = 0.0
+        run = Run(self.scene, self.specs, rng=self.rng, data=data, recorder=self.recorder,
+                  record_rate_hz=self.record_rate_hz, chunk_s=self.chunk_s)
+        run.advance(duration_s, commands=commands, applied_wrench=applied_wrench, progress=progress)
+        return run.result()
+
+    def close(self) -> None:
+        """Nothing to release: renderers are shared per process (``sim.render``)."""

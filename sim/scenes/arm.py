@@ -20,11 +20,11 @@ import numpy as np
 
 from models import model_path
 from sim.scenes.base import Scene, load_spec
-from sim.streams import Corruption, StreamSpec
+from sim.streams import Corruption, StreamSpec, select_streams
 
 __all__ = ["ARM_JOINTS", "ARM_STREAMS", "build_identify_scene", "set_actuator_mode",
            "add_series_elastic_transmissions", "add_cable", "MINI45_FORCE_RESOLUTION_N",
-           "MINI45_TORQUE_RESOLUTION_NM", "ENCODER_RESOLUTION_RAD"]
+           "MINI45_TORQUE_RESOLUTION_NM", "ENCODER_RESOLUTION_RAD", "arm_streams"]
 
 #: joint names of the 4-DoF arm, in qpos order
 ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
@@ -279,3 +279,6 @@ def build_identify_scene(rng: np.random.Generator, *, actuator_mode: str = "posi
     return Scene("identify", spec, model, info, streams=streams)
 
 
+def arm_streams(overrides: list[str] | tuple = (), disabled: tuple = ()) -> dict[str, StreamSpec]:
+    """The arm's default streams with ``STREAM.FIELD=VALUE`` overrides and some streams turned off."""
+    return select_streams(ARM_STREAMS, overrides, disabled)

@@ -294,7 +294,7 @@ def test_bottles_labels_and_dictionary_shape(fake, tmp_path):
     manifest = datasets.read_manifest(tmp_path / "d")
     assert all(e["n_camera_frames"] == 1 for e in manifest.episodes)
     # the loaded dataset is what the dictionary learners read
-    from learners.features import dictionary_arrays
+    from agents.cues import dictionary_arrays
 
     arrays = dictionary_arrays(d)
     assert arrays["pressure"].shape == (15, 2, 1000, 4)

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from agents.primitives import MinimumJerkPointToPoint
-from sim.runner import StreamedRun, arm_streams
+from sim.run import StreamedRun
 from sim.scenes import ARM_JOINTS, build_identify_scene
+from sim.scenes.arm import arm_streams
 from sim.streams import backward_difference_error_bound
 
 
