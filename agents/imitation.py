@@ -76,13 +76,13 @@ import numpy as np
 
 from agents.sensorimotor import NOTE_SCALE, SensorimotorData, contact_sensory_matrix, normalise_state, touch_contact
 from common.errors import ConfigError, SimulationError
-from learners.ensemble import EnsembleWeights
+from learners.ensemble import Ensemble
 from learners.forward_pool import FAMILIES, build_pool
 from learners.inverse_model import DEFAULT_KAPPA_BAR, ImitationSupervisor, InverseCommand, RangeSearchInverseModel
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
 
-__all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "ForwardEnsemble", "Experience",
+__all__ = ["CONSTRAINTS", "Demonstration", "demonstrate", "forward_ensemble", "Experience",
            "experience_from_babbling", "ImitationSettings", "Imitator", "TrialResult", "imitation_trial",
            "merge_repeats", "constrained_joints", "DirectInverse", "fit_direct_inverse", "direct_training_set",
            "babbling_states", "STATE_NAMES", "STEP_COLUMNS", "fingertip_placement", "LATERAL_CLEARANCE_M",
@@ -222,34 +222,14 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
 
 # -- the forward model ----------------------------------------------------------------------------
 
-class ForwardEnsemble:
+def forward_ensemble(n_state: int, n_command: int, *, families: Sequence[str] = FAMILIES, seed: int = 0,
+                     pool_config: dict | None = None) -> Ensemble:
     """The pool of forward models with the heterogeneous combiner of eqs 2-4, on ``u = [x, m]`` -> ``x'``.
 
-    ``x`` is the imitator's state (:data:`STATE_NAMES`), ``m`` the joint velocities. ``predict`` then
-    ``learn`` on the same step (the stateful members need that order).
+    ``x`` is the imitator's state (:data:`STATE_NAMES`), ``m`` the joint velocities. Each step predicts
+    before it learns (the stateful members need that order).
     """
-
-    def __init__(self, n_state: int, n_command: int, *, families: Sequence[str] = FAMILIES, seed: int = 0,
-                 pool_config: dict | None = None):
-        self.pool = build_pool(n_state, n_command, pool_config, families=tuple(families), seed=seed)
-        self.combiner = EnsembleWeights(len(self.pool))
-        self.n_state = int(n_state)
-        self._pending: np.ndarray | None = None
-        self.n_learned = 0
-
-    def predict(self, x: np.ndarray, m: np.ndarray) -> np.ndarray:
-        preds = self.pool.predict(np.concatenate([x, m]))
-        self._pending = preds
-        return self.combiner.combine(preds)
-
-    def learn(self, x: np.ndarray, m: np.ndarray, x_next: np.ndarray) -> None:
-        """Learn the step; the members' predictions of it are made here unless :meth:`predict` just did."""
-        u = np.concatenate([x, m])
-        preds = self._pending if self._pending is not None else self.pool.predict(u)
-        self.combiner.update(preds, x_next)
-        self.pool.learn(u, x_next)
-        self._pending = None
-        self.n_learned += 1
+    return Ensemble(build_pool(n_state, n_command, pool_config, families=tuple(families), seed=seed))
 
 
 @dataclass
@@ -258,7 +238,8 @@ class Experience:
 
     ``S`` (N x n): rows :attr:`s_names` (changes of q, u, v, binary touch over D/2, and the note);
     ``A`` (M x n); ``half_duration_s`` (D/2); ``joint_ranges`` (M x 2, rad); ``image_size`` (px);
-    ``v_max_rad_s``: the babbling speed bound; ``forward``: a :class:`ForwardEnsemble` or None.
+    ``v_max_rad_s``: the babbling speed bound; ``forward``: a :class:`learners.ensemble.Ensemble`
+    (:func:`forward_ensemble`) or None.
     """
 
     S: np.ndarray
@@ -268,7 +249,7 @@ class Experience:
     joint_ranges: np.ndarray
     image_size: tuple[int, int]
     v_max_rad_s: float
-    forward: ForwardEnsemble | None = None
+    forward: Ensemble | None = None
     babbling: SensorimotorData | None = None
 
     def first(self, n_primitives: int) -> "Experience":
@@ -303,16 +284,17 @@ def babbling_states(data: SensorimotorData) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _train_forward(data: SensorimotorData, n_steps: int | None = None, *, families: Sequence[str] = FAMILIES,
-                   seed: int = 0, progress=None) -> ForwardEnsemble:
+                   seed: int = 0, progress=None) -> Ensemble:
     X, Xn = babbling_states(data)
     M = np.asarray(data.m, dtype=float)
     n = len(X) if n_steps is None else min(int(n_steps), len(X))
-    fwd = ForwardEnsemble(X.shape[1], M.shape[1], families=tuple(dict.fromkeys(families)), seed=seed)
+    fwd = forward_ensemble(X.shape[1], M.shape[1], families=tuple(dict.fromkeys(families)), seed=seed)
     bar = progress(total=n, desc="forward ensemble") if progress else None
     for k in range(n):
         if np.all(np.isfinite(X[k])) and np.all(np.isfinite(Xn[k])):
-            fwd.predict(X[k], M[k])
-            fwd.learn(X[k], M[k], Xn[k])
+            u = np.concatenate([X[k], M[k]])
+            fwd.predict_one(u)
+            fwd.learn_one(u, Xn[k])
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -460,7 +442,7 @@ class Imitator:
 
     def __init__(self, model, reference: np.ndarray, *, experience: Experience, constrained: Sequence[str],
                  settings: ImitationSettings, ctrl0: np.ndarray, ctrl_range: np.ndarray, rate_hz: float,
-                 rng: np.random.Generator, forward: ForwardEnsemble | None = None,
+                 rng: np.random.Generator, forward: Ensemble | None = None,
                  joint_reference: np.ndarray | None = None):
         self.model = model
         self.reference = np.asarray(reference, dtype=float)
@@ -547,7 +529,7 @@ class Imitator:
         if step is None or x0 is None:
             return
         if self.forward is not None and step.predicted is not None:
-            self.forward.learn(x0, step.m, x)
+            self.forward.learn_one(np.concatenate([x0, step.m]), x)
         if step.kind != "imitate":
             return
         e_r = self._target(step.k) - self._ref_rows(x)
@@ -579,7 +561,7 @@ class Imitator:
     def _predict(self, x: np.ndarray | None, m: np.ndarray) -> np.ndarray | None:
         if self.forward is None or x is None:
             return None
-        return self.forward.predict(x, m)
+        return self.forward.predict_one(np.concatenate([x, m]))
 
     def act(self, now_s: float, obs) -> "Action":  # noqa: F821
         from sim.run import Action

@@ -32,7 +32,8 @@ right once does not get an infinite score.
 
 :class:`EnsembleWeights` works on the members' predictions only (a pool of models can feed several
 combiners: the homogeneous ensembles and the heterogeneous one share the members);
-:class:`Ensemble` is an ``OnlineRegressor`` that owns its members.
+:class:`Ensemble` is an ``OnlineRegressor`` that owns its members (a list, or a batched pool) and may
+carry sub-ensembles over groups of them; the forward-model experiment and the imitator both use it.
 
 >>> import numpy as np
 >>> ens = EnsembleWeights(2)
@@ -54,7 +55,7 @@ import scipy.linalg
 
 from .base import OnlineRegressor, check_array
 
-__all__ = ["EnsembleWeights", "Ensemble", "nnls_gram", "check_alpha", "ERROR_FLOOR", "DEFAULT_ALPHA"]
+__all__ = ["EnsembleWeights", "Ensemble", "MemberList", "nnls_gram", "check_alpha", "ERROR_FLOOR", "DEFAULT_ALPHA"]
 
 #: the paper's choice of alpha is only "> 0.5"; 0.7 is the value used by the testbed
 DEFAULT_ALPHA = 0.7
@@ -197,20 +198,15 @@ class EnsembleWeights:
         self.weights = g / total if total > 0.0 else beta / beta.sum()
 
 
-class Ensemble(OnlineRegressor):
-    """An online regressor that owns its members and weights them by :class:`EnsembleWeights`.
+class MemberList:
+    """A list of online regressors seen as a pool: ``predict(x)`` stacks their predictions (one row per
+    member), ``learn``, ``advance`` and ``reset_state`` pass the calls on (the last two to stateful
+    members only). :class:`learners.forward_pool.ForwardPool` has the same interface, batched."""
 
-    ``members``: online regressors with the same input and output sizes, or ``factory(seed)`` callables
-    with ``seeds``. Members are asked for a prediction in ``predict_one`` (the one the weights combine)
-    and learn in ``learn_one`` after the weights are updated on their predictions of that sample.
-    Stateful members (``advance_one``, ``reset_state``) are passed those calls.
-    """
-
-    def __init__(self, members: Sequence[OnlineRegressor], alpha: float = DEFAULT_ALPHA, normalise_beta: bool = True):
+    def __init__(self, members: Sequence[OnlineRegressor]):
         if len(members) < 1:
             raise ValueError("Ensemble: needs at least one member")
         self.members = list(members)
-        self.combiner = EnsembleWeights(len(self.members), alpha=alpha, normalise_beta=normalise_beta)
         n_in = {getattr(m, "n_features", None) for m in self.members}
         n_out = {getattr(m, "n_outputs", None) for m in self.members}
         if len(n_in) != 1 or len(n_out) != 1 or None in n_in or None in n_out:
@@ -218,6 +214,58 @@ class Ensemble(OnlineRegressor):
                              f"{n_out}")
         self.n_features = n_in.pop()
         self.n_outputs = n_out.pop()
+
+    def __len__(self) -> int:
+        return len(self.members)
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        return np.stack([np.asarray(m.predict_one(x), dtype=float) for m in self.members])
+
+    def learn(self, x: np.ndarray, y: np.ndarray) -> None:
+        for m in self.members:
+            m.learn_one(x, y)
+
+    def advance(self, x: np.ndarray) -> None:
+        for m in self.members:
+            if hasattr(m, "advance_one"):
+                m.advance_one(x)
+
+    def reset_state(self) -> None:
+        for m in self.members:
+            if hasattr(m, "reset_state"):
+                m.reset_state()
+
+
+class Ensemble(OnlineRegressor):
+    """An online regressor that owns its members and weights them by :class:`EnsembleWeights` (eqs 2-4).
+
+    ``members``: online regressors with the same input and output sizes, or a pool that predicts them
+    all in one call (:class:`learners.forward_pool.ForwardPool`; a list is wrapped in
+    :class:`MemberList`). Each step the members predict once (``member_predictions``, kept until the
+    step is learned or advanced, so stateful members are stepped once), ``predict_one`` combines them
+    with the current weights (eq. 2), and ``learn_one`` scores the members on the observed ``y``,
+    computes the next weights (eqs 3-4) and then lets the members learn the sample.
+
+    ``groups`` (name -> member indices) adds sub-ensembles over subsets of the same members, each
+    weighted by its own :class:`EnsembleWeights` on the same predictions (paper 002's homogeneous
+    ensembles beside the heterogeneous one, Fig. 9); ``group_predictions`` combines them. Stateful
+    members (``advance_one``, ``reset_state``) are passed those calls.
+    """
+
+    def __init__(self, members: Any, alpha: float = DEFAULT_ALPHA, normalise_beta: bool = True,
+                 groups: dict[str, Sequence[int]] | None = None):
+        pool = members if hasattr(members, "predict") and hasattr(members, "learn") else MemberList(members)
+        self.pool = pool
+        self.combiner = EnsembleWeights(len(pool), alpha=alpha, normalise_beta=normalise_beta)
+        self.groups = {str(g): np.asarray(idx, dtype=np.int64) for g, idx in (groups or {}).items()}
+        for g, idx in self.groups.items():
+            if idx.ndim != 1 or not len(idx) or idx.min() < 0 or idx.max() >= len(pool):
+                raise ValueError(f"Ensemble: group {g!r} must list member indices in [0, {len(pool)})")
+        self.group_combiners = {g: EnsembleWeights(len(idx), alpha=alpha, normalise_beta=normalise_beta)
+                                for g, idx in self.groups.items()}
+        self.n_features = int(pool.n_features)
+        self.n_outputs = int(pool.n_outputs)
+        self.n_learned = 0
         self._pending_x: np.ndarray | None = None
         self._pending_preds: np.ndarray | None = None
 
@@ -227,8 +275,15 @@ class Ensemble(OnlineRegressor):
         return cls([factory(int(s)) for s in seeds], alpha=alpha)
 
     @property
+    def members(self) -> list:
+        return self.pool.members
+
+    @property
     def weights(self) -> np.ndarray:
         return self.combiner.weights
+
+    def __len__(self) -> int:
+        return len(self.pool)
 
     def _check_in(self, x: Any) -> np.ndarray:
         return check_array(x, "x", ndim=1, shape=(self.n_features,), owner="Ensemble")
@@ -236,30 +291,40 @@ class Ensemble(OnlineRegressor):
     def _member_preds(self, x: np.ndarray) -> np.ndarray:
         if self._pending_x is not None and np.array_equal(self._pending_x, x):
             return self._pending_preds
-        preds = np.stack([np.asarray(m.predict_one(x), dtype=float) for m in self.members])
+        preds = self.pool.predict(x)
         self._pending_x, self._pending_preds = x, preds
         return preds
 
+    def member_predictions(self, x: Any) -> np.ndarray:
+        """Every member's prediction of this step, (n_members, n_outputs); the same array until the step
+        is learned or advanced."""
+        return self._member_preds(self._check_in(x))
+
     def predict_one(self, x: Any) -> np.ndarray:
         return self.combiner.weights @ self._member_preds(self._check_in(x))
+
+    def group_predictions(self, x: Any) -> np.ndarray:
+        """Each group's combined prediction of this step, (n_groups, n_outputs) in ``groups`` order."""
+        preds = self._member_preds(self._check_in(x))
+        out = np.empty((len(self.groups), self.n_outputs))
+        for r, (g, idx) in enumerate(self.groups.items()):
+            out[r] = self.group_combiners[g].weights @ preds[idx]
+        return out
 
     def learn_one(self, x: Any, y: Any) -> None:
         x, y = self._check_xy(self._check_in(x), y)
         preds = self._member_preds(x)
         self.combiner._update_checked(preds, y)
-        for m in self.members:
-            m.learn_one(x, y)
+        for g, idx in self.groups.items():
+            self.group_combiners[g]._update_checked(preds[idx], y)
+        self.pool.learn(x, y)
+        self.n_learned += 1
         self._pending_x = self._pending_preds = None
 
     def advance_one(self, x: Any) -> None:
-        x = self._check_in(x)
-        for m in self.members:
-            if hasattr(m, "advance_one"):
-                m.advance_one(x)
+        self.pool.advance(self._check_in(x))
         self._pending_x = self._pending_preds = None
 
     def reset_state(self) -> None:
-        for m in self.members:
-            if hasattr(m, "reset_state"):
-                m.reset_state()
+        self.pool.reset_state()
         self._pending_x = self._pending_preds = None

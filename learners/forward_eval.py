@@ -44,7 +44,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .base import check_array
-from .ensemble import DEFAULT_ALPHA, EnsembleWeights, check_alpha
+from .ensemble import DEFAULT_ALPHA, Ensemble, check_alpha
 from .forward_pool import FAMILIES, build_pool, default_pool_config
 
 __all__ = ["default_experiment_config", "run_forward_experiment", "check_sequences"]
@@ -118,11 +118,12 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
         raise ValueError(f"run_forward_experiment: unknown pool setting(s) {unknown}")
     pool = build_pool(n_out, n_in - n_out, pool_cfg, families=cfg["families"], seed=int(cfg["seed"]))
     slices = pool.family_slices
-    groups = {f"ens-{f}": idx for f, idx in slices.items()}
-    groups["ens-all"] = np.arange(len(pool))
-    combiners = {g: EnsembleWeights(len(idx), alpha=alpha) for g, idx in groups.items()}
-    rows = list(pool.names) + list(groups)
+    # the heterogeneous ensemble over the whole pool, the homogeneous ones as its groups (same predictions)
+    ensemble = Ensemble(pool, alpha=alpha, groups={f"ens-{f}": idx for f, idx in slices.items()})
+    groups = list(ensemble.groups) + ["ens-all"]
+    rows = list(pool.names) + groups
     n_rows = len(rows)
+    n_members = len(pool)
 
     n_train = sum(len(U) for U, _ in train)
     n_points = max(1, int(cfg["n_curve_points"]))
@@ -131,29 +132,30 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
     sq_sum = np.zeros((n_rows, n_out))
     sq_sum_late = np.zeros((n_rows, n_out))  # second half of training: the learned models, not the start-up
     late_from = n_train // 2
-    w_member = np.zeros((n_train, len(pool)))
+    w_member = np.zeros((n_train, n_members))
     train_preds = np.empty((n_train, n_out))  # the heterogeneous ensemble's online predictions
     fam_names = list(slices)
     preds = np.empty((n_rows, n_out))
+
+    def predict_rows(u: np.ndarray) -> None:
+        preds[:n_members] = ensemble.member_predictions(u)
+        preds[n_members:-1] = ensemble.group_predictions(u)
+        preds[-1] = ensemble.predict_one(u)
+
     t = 0
     next_curve = 0
     for U, Y in train:
         if cfg["reset_between_sequences"]:
-            pool.reset_state()
+            ensemble.reset_state()
         for u, y in zip(U, Y):
-            member_preds = pool.predict(u)
-            preds[: len(pool)] = member_preds
-            for r, (g, idx) in enumerate(groups.items()):
-                preds[len(pool) + r] = combiners[g].combine(member_preds[idx])
-            w_member[t] = combiners["ens-all"].weights
+            predict_rows(u)
+            w_member[t] = ensemble.weights
             train_preds[t] = preds[-1]
             sq_err = (preds - y) ** 2
             sq_sum += sq_err
             if t >= late_from:
                 sq_sum_late += sq_err
-            for g, idx in groups.items():
-                combiners[g]._update_checked(member_preds[idx], y)
-            pool.learn(u, y)
+            ensemble.learn_one(u, y)
             t += 1
             while next_curve < len(curve_samples) and curve_samples[next_curve] == t:
                 curves[:, next_curve] = _rmse(sq_sum, t)
@@ -169,20 +171,19 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
     test_by_row: list[np.ndarray] = []
     for U, Y in test:
         if cfg["reset_between_sequences"]:
-            pool.reset_state()
+            ensemble.reset_state()
         seq_preds = np.empty((len(U), n_rows, n_out))
         for k, (u, y) in enumerate(zip(U, Y)):
-            member_preds = pool.predict(u)
-            preds[: len(pool)] = member_preds
-            for r, (g, idx) in enumerate(groups.items()):
-                preds[len(pool) + r] = combiners[g].combine(member_preds[idx])
+            predict_rows(u)
             seq_preds[k] = preds
             test_sq += (preds - y) ** 2
-            pool.advance(u)
+            ensemble.advance_one(u)
         n_test += len(U)
         test_predictions.append(seq_preds[:, -1].tolist())
         test_by_row.append(seq_preds)
     rmse_test = _rmse(test_sq, n_test) if n_test else np.full(n_rows, np.nan)
+    final_weights = {g: ensemble.group_combiners[g].weights.tolist() for g in ensemble.groups}
+    final_weights["ens-all"] = ensemble.weights.tolist()
 
     per_family = np.stack([w_member[:, idx].sum(axis=1) for idx in slices.values()], axis=1)
     return {
@@ -194,7 +195,7 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
         "curves": {"samples": curve_samples.tolist(), **{r: curves[i].tolist() for i, r in enumerate(rows)}},
         "weights": {"families": fam_names, "per_family": per_family.tolist(), "per_member": w_member.tolist(),
                     "members": list(pool.names)},
-        "final_weights": {g: combiners[g].weights.tolist() for g in groups},
+        "final_weights": final_weights,
         "test_predictions": test_predictions,
         "test_predictions_by_row": {r: [p[:, i].tolist() for p in test_by_row] for i, r in enumerate(rows)},
         "train_predictions": train_preds.tolist(),
