@@ -60,7 +60,6 @@ from __future__ import annotations
 import contextlib
 import copy
 import hashlib
-import importlib
 import io
 import json
 import logging
@@ -73,9 +72,11 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from agents import grasp as grasp_agent
 from common import errors
 from common.atomic import atomic_write
 from common.jsonable import to_jsonable
+from sim.scenes import grasp as grasp_scene
 from sim.sensors.tactile import PADS as HAND_PADS
 
 __all__ = [
@@ -178,10 +179,26 @@ class DatasetConfigError(DatasetError):
     """A directory holds a dataset collected with another config than the one requested."""
 
 
-def _grasp_module():
-    """The module that runs grasp episodes (``sim.scenes.grasp``); imported late so that the datasets
-    module can be imported, and tested with a stand-in, without the physics."""
-    return importlib.import_module("sim.scenes.grasp")
+@dataclass(frozen=True)
+class GraspEpisodes:
+    """What a dataset needs of the grasp episodes: the objects of each dataset, the phase names, the
+    episode's streams, each object's class and the episode itself. :data:`GRASP_EPISODES` holds the
+    testbed's (``sim.scenes.grasp`` and ``agents.grasp``); tests put a stand-in without the physics in
+    its place through :func:`_grasp_module`."""
+
+    DATASET_OBJECTS: dict
+    PHASES: tuple
+    episode_streams: Callable
+    object_class: Callable
+    run_grasp_episode: Callable
+
+
+GRASP_EPISODES = GraspEpisodes(grasp_scene.DATASET_OBJECTS, grasp_agent.PHASES, grasp_scene.episode_streams,
+                               grasp_scene.object_class, grasp_agent.run_grasp_episode)
+
+
+def _grasp_module() -> GraspEpisodes:
+    return GRASP_EPISODES
 
 
 def _spec(name: str) -> dict[str, Any]:
