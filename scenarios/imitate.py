@@ -38,11 +38,20 @@ method on the task without constraint, MSE +- std over 10 trials).
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
+from agents.imitation import (
+    LATERAL_CLEARANCE_M,
+    MODALITIES,
+    ImitationExperiment,
+    error_over_time,
+    placement_over_trials,
+    run_imitation_experiment,
+    summarise_trials,
+)
+from agents.imitator import constrained_joints
 from common.errors import ConfigError
+from sim.recorder import blueprint_for
 
 from .base import RunContext
 
@@ -53,53 +62,12 @@ PAPER_TABLE1 = {
     "lwpr": {"vision_x": (0.0023, 0.0001), "vision_y": (0.0087, 0.0022), "touch": (0.48, 0.33)},
     "proposed": {"vision_x": (0.00037, 0.00004), "vision_y": (0.00050, 0.00017), "touch": (0.121, 0.054)},
 }
-MODALITIES = ("vision", "touch", "proprio")
 
 
 def default_config() -> dict:
-    return {
-        "notes": [64, 67],
-        "repeat": 50,
-        "constrain": "shoulder_yaw",
-        # what the proprioceptive rows of eps are referenced to: "demonstrated" (every joint, to the
-        # demonstrator's joint log re-solved with the held joint at its start angle: the paper inputs
-        # "synthetic target trajectories" for proprioception, section 4, and Fig. 11 plots the proprioception
-        # error against them; agents.imitation) or "held" (only a constrained joint, to its start angle: the hand
-        # image then fixes the hand only up to the eye's line of sight, 11/50 at seed 0)
-        "proprio_reference": "demonstrated",
-        # normalised units, the paper's 0.3 (Fig. 12b). With proprio_reference "held", seed 0, 50 trials:
-        # 11/50 successes at 0.3, 7/50 at 0.1; Fig. 12a's sweep (5 trials each) gave equal tracking errors
-        # from 0.1 to 0.5
-        "radius": 0.3,
-        "primitives": 80,
-        "n_target": 135,
-        "kappa_bar": 5,
-        "n_explore": 1,              # babbling primitives per exploration of Algorithm 1
-        "explore_duration_s": 4.0,   # D of those primitives (s), as in babbling
-        "command_gain": 3.0,
-        "max_speed_rad_s": 0.2,
-        "step_columns": "scaled",
-        "settle_steps": 5,
-        # the full pool of 20 (esn, oesgp, rarx, lwpr) costs ~16 ms per step here; ESN + RARX (10) ~4 ms
-        "forward_families": ["esn", "rarx"],
-        "demo_move_s": 9.0,
-        "demo_press_s": 2.5,
-        "sweeps": False,
-        "sweep_radii": [0.05, 0.1, 0.2, 0.3, 0.5],
-        "sweep_primitives": [20, 50, 80],
-        "sweep_repeat": 10,
-        "table1": False,
-        "table1_repeat": 10,
-        "ann_hidden_units": 10,
-        "steps_in_json": 10,         # trials whose per-step log goes into the JSON and the recording
-        # reuse babbling saved as .npz (babble --scene keyboard --set keyboard.save_npz=...)
-        "babbling_path": "",
-        "stream_overrides": [],
-        # viewpoint experiment (not the iCub's head): move the eye camera to camera_eye_m (world, m) and aim it
-        # at camera_target_m; [] keeps the model's left eye at (0.07, 0.034, 0.932) aimed at (0.27, 0.25, 0.47)
-        "camera_eye_m": [],
-        "camera_target_m": [],
-    }
+    """The experiment's settings (:class:`agents.imitation.ImitationExperiment`, the imitator's among them)
+    and how many trials' per-step logs go into the JSON and the recording."""
+    return {**ImitationExperiment().flat(), "steps_in_json": 10}
 
 
 def quick_config() -> dict:
@@ -141,122 +109,7 @@ def config_from_args(config: dict, args) -> dict:
     return config
 
 
-def _settings(config: dict, **over):
-    from agents.imitation import ImitationSettings
-
-    kw = dict(radius=float(config["radius"]), kappa_bar=int(config["kappa_bar"]), n_explore=int(config["n_explore"]),
-              explore_duration_s=float(config["explore_duration_s"]), command_gain=float(config["command_gain"]),
-              max_speed_rad_s=float(config["max_speed_rad_s"]), settle_steps=int(config["settle_steps"]),
-              step_columns=str(config["step_columns"]))
-    kw.update(over)
-    return ImitationSettings(**kw)
-
-
-def _over_time(trials, n_target: int) -> dict:
-    """Mean and std over trials of each modality's error at each reference point (None where unknown)."""
-    out = {}
-    for mod in MODALITIES:
-        E = np.full((len(trials), n_target), np.nan)
-        for i, t in enumerate(trials):
-            for s, e in zip(t.steps, t.errors[mod]):
-                if e is not None and s["k"] < n_target:
-                    E[i, s["k"]] = e
-        if np.all(np.isnan(E)):
-            out[mod] = None
-            continue
-        with np.errstate(invalid="ignore"), _quiet():
-            out[mod] = {"mean": _nan_list(np.nanmean(E, axis=0)), "std": _nan_list(np.nanstd(E, axis=0)),
-                        "overall_mean": float(np.nanmean(E))}
-    return out
-
-
-class _quiet:
-    def __enter__(self):
-        import warnings
-
-        self._w = warnings.catch_warnings()
-        self._w.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc):
-        self._w.__exit__(*exc)
-
-
-def _nan_list(a) -> list:
-    return [None if not np.isfinite(v) else float(v) for v in np.asarray(a, dtype=float)]
-
-
-def _joint_reference(scene, demo, experience, config, constrain):
-    """The synthetic joint-angle target for ``proprio_reference="demonstrated"`` (None for "held")."""
-    from agents.imitation import constrained_joints, demonstrated_joint_reference
-
-    if config["proprio_reference"] != "demonstrated":
-        return None
-    return demonstrated_joint_reference(scene, demo, constrained_joints(constrain), experience.joint_ranges)
-
-
-def _trials(scene, demo, experience, seeds, config, ctx, desc, *, constrain=None, model=None, joint_ref=None,
-            **over):
-    """``joint_ref``: the joint target for ``constrain`` when the caller has made it already."""
-    from agents.imitation import imitation_trial
-
-    settings = _settings(config, **over)
-    constrain = config["constrain"] if constrain is None else constrain
-    if joint_ref is None:
-        joint_ref = _joint_reference(scene, demo, experience, config, constrain)
-    out = []
-    for seed in ctx.progress(list(seeds), desc=desc):
-        out.append(imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain,
-                                   settings=settings, model=model, stream_overrides=config["stream_overrides"],
-                                   joint_reference=joint_ref))
-    return out
-
-
-def _summary(trials) -> dict:
-    mse = np.array([[t.mse()[k] for k in ("vision_x", "vision_y", "touch")] for t in trials])
-    return {"trials": len(trials), "successes": int(sum(t.success for t in trials)),
-            "successes_all_notes": int(sum(t.success_all_notes for t in trials)),
-            "demonstrated_in_order": int(sum(t.demonstrated_in_order for t in trials)),
-            "empty_searches": int(sum(t.empty_searches for t in trials)),
-            "explorations": int(sum(t.n_explorations for t in trials)),
-            "notes_played": [t.notes_played for t in trials],
-            "notes_exploring": [t.notes_exploring for t in trials],
-            "mse_mean": {k: float(np.nanmean(mse[:, i])) for i, k in enumerate(("vision_x", "vision_y", "touch"))},
-            "mse_std": {k: float(np.nanstd(mse[:, i])) for i, k in enumerate(("vision_x", "vision_y", "touch"))}}
-
-
-def _placement(trials) -> dict:
-    """Per demonstrated note over trials: the fingertip at first contact and at the hover before (evaluation only)."""
-    out = {}
-    for i, note in enumerate(trials[0].notes_demonstrated if trials else []):
-        ps = [t.placement[i] for t in trials if i < len(t.placement)]
-        con = [p["contact"] for p in ps if p["contact"] is not None]
-        hov = [p["hover"] for p in ps if p["hover"] is not None]
-
-        def stat(rows, key):
-            v = np.array([r[key] for r in rows], dtype=float)
-            return {"mean": float(np.mean(v)), "std": float(np.std(v))} if v.size else None
-
-        depth = [p["press_depth_mm"] for p in ps if p.get("press_depth_mm") is not None]
-        out[str(note)] = {"trials": len(ps), "touched": len(con),
-                          "press_depth_mm": ({"mean": float(np.mean(depth)), "std": float(np.std(depth))}
-                                             if depth else None),
-                          "demonstrated_depth_mm": ps[0].get("demonstrated_depth_mm") if ps else None,
-                          "demonstrator_reached_mm": ps[0].get("demonstrator_reached_mm") if ps else None,
-                          "within_clearance": int(sum(c["within_clearance"] for c in con)),
-                          "contact_lateral_mm": stat(con, "lateral_mm"),
-                          "contact_image_error_px": stat(con, "image_error_px"),
-                          "hover_along_ray_mm": stat(hov, "along_ray_mm"),
-                          "hover_across_ray_mm": stat(hov, "across_ray_mm"),
-                          "hover_lateral_mm": stat(hov, "lateral_mm"),
-                          "hover_image_error_px": stat(hov, "image_error_px"),
-                          "ray_key_row_component": stat(hov, "ray_key_row_component")}
-    return out
-
-
 def _placement_note(placement: dict) -> str:
-    from agents.imitation import LATERAL_CLEARANCE_M
-
     parts = []
     for note, p in placement.items():
         if not p["touched"]:
@@ -314,8 +167,6 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
             rec.set_time(float(e["t_s"]))
             rec.log_text(f"{base}/sound", f"{'note_on' if e['on'] else 'note_off'} {e['note']}"
                          f"{' (exploring)' if e['exploring'] else ''}")
-    from sim.recorder import blueprint_for
-
     first = "imitation/trial_00"
     has_steps = bool(trials) and bool(trials[0].steps)
     has_error = has_steps and any(st["e_r"] is not None for st in trials[0].steps)
@@ -335,130 +186,106 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
         text_logs=[f"{first}/sound"] if trials and trials[0].events else [], world=None))
 
 
-def _table1(scene, demo, experience, config, ctx, seeds) -> dict:
-    from agents.imitation import fit_direct_inverse
-
-    data = experience.babbling
+def _table1_rows(table1: dict) -> tuple[dict, list]:
     results, rows = {}, []
-    methods = [("proposed", None)]
-    hidden = int(config["ann_hidden_units"])
-    methods += [("ann", lambda s: fit_direct_inverse(data, "ann", seed=s, hidden_units=hidden)),
-                ("lwpr", lambda s: fit_direct_inverse(data, "lwpr", seed=s))]
-    for name, fit in methods:
-        trials = []
-        for seed in ctx.progress(list(seeds), desc=f"table 1: {name}"):
-            model = None if fit is None else fit(int(seed))
-            trials.extend(_trials(scene, demo, experience, [seed], config, ctx, name, constrain="none", model=model))
-        s = _summary(trials)
+    for name, trials in table1.items():
+        s = summarise_trials(trials)
         results[name] = {**s, "paper": PAPER_TABLE1[name]}
         rows.append([name] + [f"{s['mse_mean'][k]:.5f} +- {s['mse_std'][k]:.5f}"
                               for k in ("vision_x", "vision_y", "touch")]
                     + [f"{s['successes']}/{s['trials']}"]
                     + [" / ".join(f"{PAPER_TABLE1[name][k][0]:g}" for k in ("vision_x", "vision_y", "touch"))])
-    return {"results": results, "rows": rows}
+    return results, rows
+
+
+def _table1_output(out: dict, table1: dict, notes_out: list) -> dict:
+    res, rows = _table1_rows(table1)
+    n = len(next(iter(table1.values()))) if table1 else 0
+    out["table1"] = res
+    out["table"] = {"title": f"imitate --table1: MSE +- std over {n} trials, no constraint (paper 002, Table 1)",
+                    "columns": ["method", "vision x", "vision y", "touch", "successes", "paper (x / y / touch)"],
+                    "rows": rows}
+    for k in ("vision_x", "vision_y", "touch"):
+        best = min(res, key=lambda m: res[m]["mse_mean"][k])
+        if best != "proposed":
+            notes_out.append(f"Table 1, {k}: {best} has the lowest MSE here ({res[best]['mse_mean'][k]:.5f} vs "
+                             f"proposed {res['proposed']['mse_mean'][k]:.5f}); the paper has the proposed method "
+                             f"lowest in every column")
+    notes_out.append("ANN: the paper's '10 hidden layers' read as one hidden layer of 10 units "
+                     "(learners/lm_network.py); ANN and LWPR are direct inverse models [du, dv, dp] -> v fitted "
+                     "on the babbling steps and used without online learning or exploration")
+    out["summary"] = {"table1": {m: {"mse_mean": r["mse_mean"], "mse_std": r["mse_std"],
+                                     "successes": r["successes"]} for m, r in res.items()}}
+    out["notes"] = notes_out
+    done = ", ".join(f"{m} {r['successes']}/{r['trials']}" for m, r in res.items())
+    print(f"table 1 done: {done}")
+    return out
+
+
+def _sweep_output(sweeps: dict, n_target: int, rows: list) -> dict:
+    out = {"radius": {}, "primitives": {}}
+    for kind in ("radius", "primitives"):
+        for key, trials in sweeps[kind].items():
+            out[kind][key] = {**summarise_trials(trials), "error": error_over_time(trials, n_target)}
+        for mod in MODALITIES:
+            vals = [v["error"][mod]["overall_mean"] if v["error"][mod] else np.nan for v in out[kind].values()]
+            top = np.nanmax(vals) if np.any(np.isfinite(vals)) else np.nan
+            for v, val in zip(out[kind].values(), vals):
+                v.setdefault("normalised_error", {})[mod] = (None if not np.isfinite(val) or not top
+                                                             else float(val / top))
+        for key, v in out[kind].items():
+            rows.append([f"{kind} {key}", f"{v['successes']}/{v['trials']}", "", v["successes_all_notes"],
+                         v["empty_searches"], v["explorations"], f"{v['mse_mean']['vision_x']:.5f}",
+                         f"{v['mse_mean']['vision_y']:.5f}", f"{v['mse_mean']['touch']:.3f}"])
+    return out
+
+
+def _failure_note(s: dict, trials, notes) -> str:
+    fails = [t.notes_played for t in trials if not t.success]
+    extra = [f for f in fails if any(n not in notes for n in f)]
+    short = [f for f in fails if all(n in notes for n in f)]
+    missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
+              and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
+              if n not in t.notes_played and i < len(t.placement)]
+    return (f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
+            f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
+            f"before the target: the fingertip lands off the key's centre line, see the placement note), "
+            f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
+            f"{sum(missed)} were touched without sounding, the paper's own failure, and "
+            f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
+            f"{' ...' if len(fails) > 10 else ''}")
+
+
+def _reach_note(reach: dict, held) -> str:
+    far = {n: r for n, r in reach.items() if max(r.values()) > 1.0}
+    if far:
+        return (f"with {', '.join(held)} held at the start angles the fingertip cannot reach the "
+                f"demonstrated keys: it stays " + ", ".join(
+                    f"{r['press_mm']:.0f} mm from {n}'s press point and {r['hover_mm']:.0f} mm from its "
+                    f"hover point" for n, r in far.items())
+                + " at best (free joints within their ranges); no imitation can play them")
+    return f"with {', '.join(held)} held at the start angles the demonstrated keys stay within the fingertip's reach"
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from agents.babbling import run_keyboard_babbling
-    from agents.demonstrator import Demonstrator
-    from agents.imitation import (
-        CONSTRAINTS,
-        PROPRIO_REFERENCES,
-        constrained_joints,
-        demonstrate,
-        experience_from_babbling,
-    )
-    from sim.scenes.keyboard import build_keyboard_scene
-
-    if config["constrain"] not in CONSTRAINTS:
-        constrained_joints(config["constrain"])  # names the valid choices
-    if config["proprio_reference"] not in PROPRIO_REFERENCES:
-        raise ConfigError(f"imitate: proprio_reference must be one of {', '.join(PROPRIO_REFERENCES)}, "
-                          f"got {config['proprio_reference']!r}")
-    notes = [int(n) for n in config["notes"]]
-    rng_scene, rng_seeds = ctx.rng.spawn(2)
-    view = {}
-    for key in ("camera_eye_m", "camera_target_m"):
-        if config[key]:
-            if len(config[key]) != 3:
-                raise ConfigError(f"imitate: {key} must be [x, y, z] in metres (world), got {config[key]!r}")
-            view[key] = [float(v) for v in config[key]]
-    if view and config["babbling_path"]:
-        raise ConfigError("imitate: babbling_path holds babbling seen from the model's eye; with camera_eye_m or "
-                          "camera_target_m set, leave babbling_path empty so the run babbles with the moved camera")
-    scene = build_keyboard_scene(rng_scene, **view)
-    Demonstrator(scene, notes)  # a note off the keyboard or out of reach fails here, before any work
-    started = time.perf_counter()
-    n_prim = int(config["primitives"])
-    if config["sweeps"]:
-        n_prim = max([n_prim] + [int(n) for n in config["sweep_primitives"]])
-    if config["babbling_path"]:
-        from agents.sensorimotor import SensorimotorData
-
-        data = SensorimotorData.load(config["babbling_path"])
-        if int(data.info.get("n_primitives", 0)) != n_prim or int(data.info.get("seed", -1)) != ctx.data_seed:
-            raise ConfigError(f"babbling_path {config['babbling_path']}: holds {data.info.get('n_primitives')} "
-                              f"primitives of data seed {data.info.get('seed')}; this run needs {n_prim} of data seed "
-                              f"{ctx.data_seed}")
-    else:
-        data, brun = run_keyboard_babbling(ctx.data_seed, n_prim, scene=scene,
-                                           stream_overrides=config["stream_overrides"], progress=ctx.progress)
-        brun.close()
-    babble_s = time.perf_counter() - started
-    t0 = time.perf_counter()
-    experience = experience_from_babbling(data, forward_families=config["forward_families"], seed=ctx.seed,
-                                          progress=ctx.progress)
-    if n_prim != int(config["primitives"]):
-        experience = experience.first(int(config["primitives"]))
-    forward_s = time.perf_counter() - t0
-    demo = demonstrate(scene, notes, n_target=int(config["n_target"]), seed=ctx.seed,
-                       stream_overrides=config["stream_overrides"], move_s=float(config["demo_move_s"]),
-                       press_s=float(config["demo_press_s"]))
-    heard_babbling = data.info.get("notes", [])
+    exp = ImitationExperiment.from_flat(config)
+    res = run_imitation_experiment(exp, ctx.rng, seed=ctx.seed, data_seed=ctx.data_seed, progress=ctx.progress)
+    demo, notes, n_prim = res.demo, [int(n) for n in exp.notes], res.n_primitives_babbled
     out: dict = {"demonstration": {"notes": demo.notes, "duration_s": demo.duration_s, "n_target": demo.n_target,
                                    "press_intervals_s": demo.press_intervals_s,
                                    "reference": demo.reference.tolist(), "t_s": demo.t_s.tolist()},
-                 "babbling": {k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note",
-                                                        "notes")},
-                 "timing_s": {"babbling": babble_s, "forward_ensemble": forward_s},
+                 "babbling": res.babbling, "timing_s": dict(res.timing_s),
                  "viewpoint": {"camera_eye_m": config["camera_eye_m"], "camera_target_m": config["camera_target_m"],
-                               "icub_left_eye": not view}}
+                               "icub_left_eye": not (config["camera_eye_m"] or config["camera_target_m"])}}
     notes_out: list[str] = []
-    missing = [n for n in notes if n not in heard_babbling]
+    missing = [n for n in notes if n not in res.babbling["notes"]]
     if missing:
         notes_out.append(f"notes {missing} were never heard during babbling ({n_prim} primitives): the imitator has "
                          f"no experience of pressing them")
-    if config["table1"]:
-        seeds = rng_seeds.integers(0, 2**31 - 1, size=int(config["table1_repeat"]))
-        t1 = _table1(scene, demo, experience, config, ctx, seeds)
-        out["table1"] = t1["results"]
-        out["table"] = {"title": f"imitate --table1: MSE +- std over {len(seeds)} trials, no constraint "
-                                 f"(paper 002, Table 1)",
-                        "columns": ["method", "vision x", "vision y", "touch", "successes", "paper (x / y / touch)"],
-                        "rows": t1["rows"]}
-        res = t1["results"]
-        for k in ("vision_x", "vision_y", "touch"):
-            best = min(res, key=lambda m: res[m]["mse_mean"][k])
-            if best != "proposed":
-                notes_out.append(f"Table 1, {k}: {best} has the lowest MSE here ({res[best]['mse_mean'][k]:.5f} vs "
-                                 f"proposed {res['proposed']['mse_mean'][k]:.5f}); the paper has the proposed method "
-                                 f"lowest in every column")
-        notes_out.append("ANN: the paper's '10 hidden layers' read as one hidden layer of 10 units "
-                         "(learners/lm_network.py); ANN and LWPR are direct inverse models [du, dv, dp] -> v fitted "
-                         "on the babbling steps and used without online learning or exploration")
-        out["summary"] = {"table1": {m: {"mse_mean": r["mse_mean"], "mse_std": r["mse_std"],
-                                         "successes": r["successes"]} for m, r in res.items()}}
-        out["notes"] = notes_out
-        done = ", ".join(f"{m} {r['successes']}/{r['trials']}" for m, r in res.items())
-        print(f"table 1 done: {done}")
-        return out
+    if res.table1 is not None:
+        return _table1_output(out, res.table1, notes_out)
 
-    seeds = rng_seeds.integers(0, 2**31 - 1, size=int(config["repeat"]))
-    # the re-solve (a least-squares fit per reference point) is made once, for the trials and the JSON
-    joint_ref = _joint_reference(scene, demo, experience, config, config["constrain"])
-    t0 = time.perf_counter()
-    trials = _trials(scene, demo, experience, seeds, config, ctx, "trials", joint_ref=joint_ref)
-    trials_s = time.perf_counter() - t0
+    trials, joint_ref = res.trials, res.joint_reference
     if joint_ref is not None:
         out["demonstration"]["joint_reference"] = joint_ref.to_json()
         gap = joint_ref.fingertip_gap_mm
@@ -468,87 +295,40 @@ def run(config: dict, ctx: RunContext) -> dict:
                f"pose is {np.mean(gap):.2g} mm on average, {np.max(gap):.2g} mm at most, from the demonstrator's)"
                if joint_ref.resolved else "")
             + "; the paper's synthetic joint-angle target (section 4)")
-    s = _summary(trials)
+    s = summarise_trials(trials)
     n_keep = int(config["steps_in_json"])
     out["trials"] = [t.to_json(with_steps=i < n_keep) for i, t in enumerate(trials)]
-    out["error_over_time"] = _over_time(trials, demo.n_target)
-    out["timing_s"]["trials"] = trials_s
+    out["error_over_time"] = error_over_time(trials, demo.n_target)
     out["summary"] = {"successes": s["successes"], "trials": s["trials"], "paper_successes": list(PAPER_SUCCESSES),
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
                       "demonstrated_in_order": s["demonstrated_in_order"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
                       "proprio_reference": config["proprio_reference"],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
-    out["placement"] = _placement(trials)
+    out["placement"] = placement_over_trials(trials)
     out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
                                        "contact_lateral_mm": p["contact_lateral_mm"],
                                        "hover_along_ray_mm": p["hover_along_ray_mm"]}
                                    for n, p in out["placement"].items()}
-    _record(ctx.recorder, demo, trials[:n_keep], experience.image_size, joint_ref)
+    _record(ctx.recorder, demo, trials[:n_keep], res.image_size, joint_ref)
     label = f"constrain {config['constrain']}" + (", proprio demonstrated"
                                                    if config["proprio_reference"] == "demonstrated" else "")
     rows = [[label, f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
              s["explorations"], f"{s['mse_mean']['vision_x']:.5f}", f"{s['mse_mean']['vision_y']:.5f}",
              f"{s['mse_mean']['touch']:.3f}"]]
-    if config["sweeps"]:
-        sweeps = {"radius": {}, "primitives": {}}
-        sweep_seeds = seeds[: int(config["sweep_repeat"])]
-        for r in config["sweep_radii"]:
-            tr = _trials(scene, demo, experience, sweep_seeds, config, ctx, f"radius {r}", radius=float(r))
-            sweeps["radius"][str(r)] = {**_summary(tr), "error": _over_time(tr, demo.n_target)}
-        base = experience if experience.babbling is None else None
-        for n in config["sweep_primitives"]:
-            exp_n = experience.first(int(n)) if base is None else base
-            tr = _trials(scene, demo, exp_n, sweep_seeds, config, ctx, f"primitives {n}")
-            sweeps["primitives"][str(n)] = {**_summary(tr), "error": _over_time(tr, demo.n_target)}
-        for kind in ("radius", "primitives"):
-            for mod in MODALITIES:
-                vals = [v["error"][mod]["overall_mean"] if v["error"][mod] else np.nan for v in sweeps[kind].values()]
-                top = np.nanmax(vals) if np.any(np.isfinite(vals)) else np.nan
-                for v, val in zip(sweeps[kind].values(), vals):
-                    v.setdefault("normalised_error", {})[mod] = (None if not np.isfinite(val) or not top
-                                                                 else float(val / top))
-            for key, v in sweeps[kind].items():
-                rows.append([f"{kind} {key}", f"{v['successes']}/{v['trials']}", "", v["successes_all_notes"],
-                             v["empty_searches"], v["explorations"], f"{v['mse_mean']['vision_x']:.5f}",
-                             f"{v['mse_mean']['vision_y']:.5f}", f"{v['mse_mean']['touch']:.3f}"])
-        out["sweeps"] = sweeps
+    if res.sweeps is not None:
+        out["sweeps"] = _sweep_output(res.sweeps, demo.n_target, rows)
     out["table"] = {"title": f"imitate: notes {demo.notes}, {s['trials']} trials, {n_prim} babbling primitives, "
                              f"radius {config['radius']}",
                     "columns": ["run", "successes", "paper", "all notes", "empty searches", "explorations",
                                 "MSE vision x", "MSE vision y", "MSE touch"], "rows": rows}
     if s["successes"] < PAPER_SUCCESSES[0] * s["trials"] / PAPER_SUCCESSES[1]:
-        fails = [t.notes_played for t in trials if not t.success]
-        extra = [f for f in fails if any(n not in notes for n in f)]
-        short = [f for f in fails if all(n in notes for n in f)]
-        missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
-                  and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
-                  if n not in t.notes_played and i < len(t.placement)]
-        notes_out.append(f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
-                         f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
-                         f"before the target: the fingertip lands off the key's centre line, see the placement note), "
-                         f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
-                         f"{sum(missed)} were touched without sounding, the paper's own failure, and "
-                         f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
-                         f"{' ...' if len(fails) > 10 else ''}")
+        notes_out.append(_failure_note(s, trials, notes))
     notes_out.append(_placement_note(out["placement"]))
-    held = constrained_joints(config["constrain"])
-    if held:
-        from agents.imitation import reach_with_held_joints
-
-        reach = reach_with_held_joints(scene, notes, held)
-        out["reach_with_held_joints"] = {str(n): r for n, r in reach.items()}
-        far = {n: r for n, r in reach.items() if max(r.values()) > 1.0}
-        if far:
-            notes_out.append(f"with {', '.join(held)} held at the start angles the fingertip cannot reach the "
-                             f"demonstrated keys: it stays " + ", ".join(
-                                 f"{r['press_mm']:.0f} mm from {n}'s press point and {r['hover_mm']:.0f} mm from its "
-                                 f"hover point" for n, r in far.items())
-                             + " at best (free joints within their ranges); no imitation can play them")
-        else:
-            notes_out.append(f"with {', '.join(held)} held at the start angles the demonstrated keys stay within "
-                             f"the fingertip's reach")
+    if res.reach is not None:
+        out["reach_with_held_joints"] = {str(n): r for n, r in res.reach.items()}
+        notes_out.append(_reach_note(res.reach, constrained_joints(config["constrain"])))
     if s["demonstrated_in_order"] != s["successes"]:
         notes_out.append(f"{s['demonstrated_in_order']}/{s['trials']} trials sounded the demonstrated notes in order "
                          f"when other notes are allowed besides them (not counted as successes: the sound then "

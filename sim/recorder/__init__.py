@@ -10,10 +10,11 @@
 """
 
 from .blueprints import DEFAULT_IMAGE_PATHS, blueprint_for, blueprint_views, views_without_data
-from .core import SIM_TIMELINE, Recorder, RecordingLayoutWarning
+from .core import Recorder, RecordingLayoutWarning
 from .frames import body_entity_paths, model_bounds
 from .readback import EntityLog, read_recording
 from .streams import log_stream_data
+from .timelines import SIM_TIMELINE
 
 __all__ = [
     "Recorder",

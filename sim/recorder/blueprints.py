@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import rerun.blueprint as rrb
 
-from .core import SIM_TIMELINE
+from .timelines import SIM_TIMELINE
 
 DEFAULT_IMAGE_PATHS = ("sensors/rgb", "sensors/depth", "sensors/vision")
 

@@ -66,6 +66,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from .blueprints import views_without_data
 from .frames import (
     _BodyLayout,
     _geom_archetype,
@@ -76,10 +77,9 @@ from .frames import (
     body_entity_paths,
     model_bounds,
 )
+from .timelines import SIM_TIMELINE
 
 _log = logging.getLogger(__name__)
-
-SIM_TIMELINE = "sim_time"
 
 # batch. One ``send_columns`` per entity per batch instead of one ``log`` per entity per row makes
 # ``log_bodies`` and ``log_scalars`` one to two orders of magnitude cheaper (measured on the
@@ -289,8 +289,6 @@ class Recorder:
         :func:`sim.recorder.views_without_data`); checked against what this recorder sent."""
         if self.blueprint is None:
             return []
-        from .blueprints import views_without_data
-
         return views_without_data(self.blueprint, self._sent)
 
     def _stream(self) -> rr.RecordingStream | None:

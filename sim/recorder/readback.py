@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 from rerun.chunk import RrdReader
 
-from .core import SIM_TIMELINE
+from .timelines import SIM_TIMELINE
 
 # rerun ChannelDatatype codes (rerun.encodings.ChannelDatatype) to numpy dtypes, for reading back.
 _CHANNEL_DTYPES = {
