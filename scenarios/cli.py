@@ -226,14 +226,16 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 
 def _list() -> int:
-    from sim.scenes import SCENES
+    from sim.scenes import SCENE_ALIASES, SCENES
 
     print("scenarios:")
     for name, (_, description) in SCENARIOS.items():
         print(f"  {name:10s} {description}")
-    print("scenes:")
+    print("scenes (testbed scene NAME):")
     for name, (_, description) in SCENES.items():
         print(f"  {name:10s} {description}")
+    for old, new in SCENE_ALIASES.items():
+        print(f"  {old:10s} the former name of {new}, still accepted (kept for one release)")
     print("benchmarks (testbed bench NAME):")
     for name, (_, description) in BENCHMARKS.items():
         print(f"  {name:10s} {description}")

@@ -229,6 +229,16 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "dataset": Limit(choices="sim.datasets:DATASETS"),
         "dir": Limit(types=(str, _NONE)),
     },
+    "grasp": {
+        "object": Limit(choices="scenarios.grasp:OBJECT_NAMES", note="an object of models/objects/"),
+        "individual": Limit(ge=0, note="0 = the nominal controller"),
+        "hold_s": Limit(gt=0, le=60),
+        "record_rate_hz": Limit(gt=0, le=250, note="the pads' scan rate"),
+        "hand.flex_torque_limit_nm": Limit(gt=0, le=1.5, length=3,
+                                           note="per finger f1, f2, f3; the proximal servos' range in bhand.xml"),
+        "hand.dist_torque_limit_nm": Limit(gt=0, le=1.0, length=3,
+                                           note="per finger f1, f2, f3; the distal servos' range in bhand.xml"),
+    },
     "audit": {
         "dataset": Limit(choices="sim.datasets:DATASETS"),
         "loaded_n": _POSITIVE,

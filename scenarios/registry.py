@@ -15,6 +15,8 @@ SCENARIOS: dict[str, tuple[str, str]] = {
                 "imitation of demonstrated notes with a constrained joint, range-search inverse model (paper 002)"),
     "identify": ("scenarios.identify",
                  "internal-force estimation from the shoulder F/T sensor: regressor, LS-SVM, LM network (paper 003)"),
+    "grasp": ("scenarios.grasp",
+              "one grasp of one object by the hand's controller, every stream recorded: phases, lift, pad forces, slip"),
     "collect": ("scenarios.collect",
                 "collect a grasp dataset with the Barrett-style hand (objects10, bottles5, dictionary15)"),
     "audit": ("scenarios.audit",

@@ -68,7 +68,7 @@ __all__ = [
     "object_class", "object_file", "individual_profile", "default_tactile_corruption",
     "CAMERA_RATE_HZ", "DEPTH_SIZE_PX", "RGB_SIZE_PX", "KinectCamera", "GraspController", "GraspPlan",
     "HandObservation", "Action", "instance_properties", "mixed_friction", "object_extent",
-    "CLASS_PALETTES", "grasp_streams", "bh8_transmission", "replay_physics",
+    "CLASS_PALETTES", "grasp_streams", "bh8_transmission", "replay_physics", "GraspSettings",
 ]
 
 PHASES = ("approach", "close", "lift", "hold", "release")
@@ -931,6 +931,9 @@ class GraspEpisode:
     depth_true_m: np.ndarray | None = None   # (F, 50, 50) float32, m
     # with keep_replay: what steps the episode's physics again without its sensors and controller
     replay: dict | None = None
+    # with keep_streams: every stream's samples over the whole episode (``sim.streams.StreamData`` by
+    # name) and the controller's phase at each control tick (``tick_t_s``, ``tick_phase``)
+    run_log: dict | None = None
 
 
 class KinectCamera:
@@ -1049,12 +1052,46 @@ def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(times, np.asarray(t) + 1e-9, side="right") - 1, 0, max(len(times) - 1, 0))
 
 
+#: the finger servos' force ranges in models/bhand/bhand.xml, N m (proximal: the TorqueSwitch breakaway)
+FLEX_TORQUE_LIMIT_NM = 1.5
+DIST_TORQUE_LIMIT_NM = 1.0
+
+
+@dataclass
+class GraspSettings:
+    """The hand's settings a grasp episode may be given: each finger's servo torque limits (N m), in
+    finger order f1, f2, f3. ``flex_torque_limit_nm`` is the proximal servo's force range (the
+    TorqueSwitch breakaway: a proximal link blocked at it stops while its distal link keeps closing);
+    ``dist_torque_limit_nm`` the distal servo's. The defaults are the model's; lower values model a
+    weaker or worn motor. The controller still asks for its own torques: a limit below them caps what the
+    finger pushes with."""
+
+    flex_torque_limit_nm: list[float] = field(default_factory=lambda: [FLEX_TORQUE_LIMIT_NM] * len(FINGERS))
+    dist_torque_limit_nm: list[float] = field(default_factory=lambda: [DIST_TORQUE_LIMIT_NM] * len(FINGERS))
+
+    def __post_init__(self) -> None:
+        for name, top in (("flex_torque_limit_nm", FLEX_TORQUE_LIMIT_NM), ("dist_torque_limit_nm", DIST_TORQUE_LIMIT_NM)):
+            values = [float(v) for v in getattr(self, name)]
+            if len(values) != len(FINGERS) or not all(np.isfinite(v) and 0 < v <= top for v in values):
+                raise ValueError(f"{name} must be {len(FINGERS)} torques in (0, {top:g}] N m (one per finger), "
+                                 f"got {getattr(self, name)!r}")
+            setattr(self, name, values)
+
+    def apply(self, model: mujoco.MjModel) -> None:
+        """Set the finger servos' force ranges of a grasp-scene ``model`` (in place)."""
+        for f, finger in enumerate(FINGERS):
+            for joint, limit in (("flex", self.flex_torque_limit_nm[f]), ("dist", self.dist_torque_limit_nm[f])):
+                act = model.actuator(f"{HAND_PREFIX}{finger}_{joint}").id
+                model.actuator_forcerange[act] = (-limit, limit)
+
+
 def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tactile_rate_hz: float = 25.0,
                       window: str = "contact_to_lift", hold_s: float = 4.0, camera: bool = True,
                       recorder=None, corruption: Corruption | None = None,
                       depth_model: KinectDepthModel | None = None,
                       tactile_model: TactileCellModel | None = None, stream_overrides=(),
-                      keep_replay: bool = False) -> GraspEpisode:
+                      keep_replay: bool = False, settings: GraspSettings | None = None,
+                      keep_streams: bool = False) -> GraspEpisode:
     """Simulate one grasp of ``object_name`` and return its streams (see the module docstring).
 
     The episode is a ``sim.run.Run`` of the grasp scene with :class:`GraspPrimitive` in the loop. Its
@@ -1070,7 +1107,9 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     ``recorder`` (``sim.recorder.Recorder``) the hand, object and camera are logged in 3D, the pads as
     tensors, the frames and the phase. ``keep_replay`` keeps, in ``replay``, the episode's model and, at
     every pad scan, its full physics state, controls and mount target (:func:`replay_physics` steps them
-    again: the bare physics cost of the same contacts).
+    again: the bare physics cost of the same contacts). ``settings`` (:class:`GraspSettings`) sets the
+    finger servos' torque limits; ``keep_streams`` keeps, in ``run_log``, every stream's samples of the
+    whole episode and the controller's phase at every tick.
     """
     from dataclasses import replace
 
@@ -1086,6 +1125,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     profile = individual_profile(int(individual))
     scene = build_grasp_scene(scene_rng, object_name)
     model = scene.model
+    if settings is not None:
+        settings.apply(model)
     data = scene.make_data(keyframe=None)
     dt = model.opt.timestep
     if abs(dt - PHYSICS_DT_S) > 1e-12:
@@ -1169,7 +1210,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     def window_over(ctrl: GraspController) -> bool:
         return not np.isnan(ctrl.lift_end_s if window == "contact_to_lift" else ctrl.hold_end_s)
 
-    keep_frames = "depth" in specs and recorder is None
+    keep_frames = "depth" in specs and recorder is None and not keep_streams
     primitive = GraspPrimitive(controller, model, data, flex_act=flex_act, dist_act=dist_act, mocap_id=mocap_id,
                                wrist_rot=wrist_rot, stop_when=window_over if keep_frames else None)
     total_s = APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
@@ -1185,6 +1226,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         frames = {name: run.samples(name) for name in ("depth", "rgb") if name in specs}
         tac_sensor = run.sensors["tactile"]
         episode_s = run.now_s
+        streams_kept = {name: run.samples(name) for name in run.specs} if keep_streams else None
         warnings_seen = run.warnings()
     scan_t = scans.t_s
     n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -1305,7 +1347,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(hand_joints)),
         joint_names=[n[len(HAND_PREFIX):] for n in hand_joints], lifted=lifted, info=info,
         link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true,
-        replay=replay)
+        replay=replay, run_log=None if streams_kept is None else {
+            "streams": streams_kept, "tick_t_s": tick_t.copy(), "tick_phase": tick_phase.copy()})
 
 
 def replay_physics(replay: dict, data: mujoco.MjData | None = None) -> int:

@@ -17,20 +17,32 @@ from .grasp import build_grasp_scene
 from .keyboard import build_keyboard_scene
 from .scene import Scene, load_spec, mujoco_warnings  # noqa: F401
 
-__all__ = ["Scene", "SCENES", "build_scene", "build_identify_scene", "ARM_JOINTS", "set_actuator_mode",
+__all__ = ["Scene", "SCENES", "SCENE_ALIASES", "scene_name", "build_scene", "build_identify_scene", "ARM_JOINTS", "set_actuator_mode",
            "mujoco_warnings"]
 
 #: scene name -> (builder, description)
 SCENES: dict[str, tuple[Callable[..., Scene], str]] = {
-    "identify": (build_identify_scene, "4-DoF arm with shoulder F/T sensor on a fixed torso, head camera, payload"),
+    "arm": (build_identify_scene, "4-DoF arm with shoulder F/T sensor on a fixed torso, head camera, payload"),
     "keyboard": (build_keyboard_scene, "4-DoF arm with a fingertip and 60 skin taxels before a 25-key MIDI keyboard"),
     "grasp": (build_grasp_scene,
               "Barrett-style hand on a position-controlled mount above a table, one object, depth camera"),
 }
 
 
-def build_scene(name: str, rng: np.random.Generator, **options: Any) -> Scene:
-    """Build the scene registered as ``name`` (KeyError listing the valid names otherwise)."""
+#: former scene name -> its name now; kept for one release
+SCENE_ALIASES: dict[str, str] = {"identify": "arm"}
+
+
+def scene_name(name: str) -> str:
+    """The registered name of scene ``name`` (an alias resolved; KeyError listing the valid names otherwise)."""
+    name = SCENE_ALIASES.get(name, name)
     if name not in SCENES:
-        raise KeyError(f"unknown scene {name!r}; valid scenes: {', '.join(SCENES)}")
-    return SCENES[name][0](rng, **options)
+        aliases = ", ".join(f"{old} (= {new})" for old, new in SCENE_ALIASES.items())
+        raise KeyError(f"unknown scene {name!r}; valid scenes: {', '.join(SCENES)}; kept as aliases: {aliases}")
+    return name
+
+
+def build_scene(name: str, rng: np.random.Generator, **options: Any) -> Scene:
+    """Build the scene registered as ``name`` or one of its ``SCENE_ALIASES`` (KeyError listing the valid
+    names otherwise)."""
+    return SCENES[scene_name(name)][0](rng, **options)

@@ -9,7 +9,7 @@
 * :mod:`sim.recorder.readback`: :func:`read_recording`, a ``.rrd`` file back as numpy.
 """
 
-from .blueprints import DEFAULT_IMAGE_PATHS, blueprint_for, blueprint_views, views_without_data
+from .blueprints import DEFAULT_IMAGE_PATHS, blueprint_for, blueprint_views, grasp_blueprint, views_without_data
 from .core import SIM_TIMELINE, Recorder, RecordingLayoutWarning
 from .frames import body_entity_paths, model_bounds
 from .readback import EntityLog, read_recording
@@ -21,6 +21,7 @@ __all__ = [
     "EntityLog",
     "read_recording",
     "blueprint_for",
+    "grasp_blueprint",
     "blueprint_views",
     "views_without_data",
     "body_entity_paths",

@@ -116,6 +116,34 @@ def blueprint_for(
     return rrb.Blueprint(layout, rrb.TimePanel(timeline=timeline), collapse_panels=False)
 
 
+def grasp_blueprint(pads: Sequence[str], world_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+                    phase_log: str = "sensors/grasp/phase") -> rrb.Blueprint:
+    """The layout of one watched grasp (``testbed grasp``), on ``sim_time``.
+
+    Top: the hand and the object in 3D (framed on ``world_bounds``) beside the Kinect's RGB and depth
+    frames. Middle: each pad's taxels as a heat map (``sensors/tactile/<pad>``) and the phases' text log.
+    Bottom: the summed taxel readings per pad against the true contact force on its link, the finger
+    joint angles, the finger servos' torques.
+    """
+    eye = {"eye_controls": _eye_for(world_bounds)} if world_bounds is not None else {}
+    top = rrb.Horizontal(
+        rrb.Spatial3DView(origin="world", name="hand and object (3D)", **eye),
+        rrb.Vertical(rrb.Spatial2DView(origin="sensors/rgb", name="Kinect RGB"),
+                     rrb.Spatial2DView(origin="sensors/depth", name="Kinect depth (m)")),
+        column_shares=[2, 1])
+    middle = rrb.Horizontal(
+        *[rrb.Spatial2DView(origin=f"sensors/tactile/{pad}", name=f"taxels {pad} (0-1 N)") for pad in pads],
+        rrb.TextLogView(origin=phase_log, name="phases"))
+    bottom = rrb.Horizontal(
+        rrb.TimeSeriesView(origin="/", contents=["+ /sensors/tactile/pad_sum_n/**", "+ /metrics/grasp/contact_force_n/**"],
+                           name="force per pad: taxels vs contact (N)"),
+        rrb.TimeSeriesView(origin="/", contents=["+ /sensors/proprio/q/**", "+ /sensors/grasp/phase_index/**"],
+                           name="finger joints (rad), phase"),
+        rrb.TimeSeriesView(origin="sensors/proprio/effort_nm", name="finger servo torques (N m)"))
+    layout = rrb.Vertical(top, middle, bottom, row_shares=[5, 2, 3])
+    return rrb.Blueprint(layout, rrb.TimePanel(timeline=SIM_TIMELINE), collapse_panels=False)
+
+
 # ----------------------------------------------------------------------------------------------
 # What each view shows
 # ----------------------------------------------------------------------------------------------
