@@ -92,7 +92,7 @@ def quick_config() -> dict:
 def add_arguments(parser) -> None:
     parser.add_argument("--object", default=None, metavar="NAME",
                         help=f"object to grasp (default {DEFAULT_OBJECT}); any of models/objects/, e.g. can_1, "
-                             f"mug_0, box_2, water_bottle_empty")
+                             f"mug_0, box_2, bottle3_full, tea_box")
     parser.add_argument("--individual", default=None, metavar="N",
                         help="who grasps: 0 the nominal controller (default), 1, 2, ... simulated individuals")
 

@@ -4,7 +4,9 @@
 declared streams. The observation is, per stream, the newest sample a robot would have by the end of
 the control period (``value`` after latency and corruption; zeros before the first arrives) and its
 measurement time ``<stream>_t_s`` (NaN before the first); the action is one command per actuator,
-bounded by the actuators' ``ctrlrange``; ``step`` advances one control period. Rewards are 0: the
+bounded by the actuators' ``ctrlrange``; ``step`` advances one control period. With
+``mocap_action=True`` the action also carries the position (m) of every mocap body after the actuators'
+commands (the grasp scene's position-controlled mount: the arm that carries the hand), unbounded. Rewards are 0: the
 testbed's scenarios measure learners, not returns; wrap the environment to add a task.
 
     import numpy as np
@@ -33,7 +35,8 @@ class SceneEnvironment(dm_env.Environment):
     """One scene as a dm_env environment; see the module docstring."""
 
     def __init__(self, scene_name: str, *, seed: int = 0, control_hz: float = 50.0, episode_s: float = 10.0,
-                 stream_overrides: tuple[str, ...] = (), disabled_streams: tuple[str, ...] = (), **scene_options: Any):
+                 stream_overrides: tuple[str, ...] = (), disabled_streams: tuple[str, ...] = (),
+                 mocap_action: bool = False, **scene_options: Any):
         if not control_hz > 0:
             raise ValueError(f"control_hz must be > 0, got {control_hz!r}")
         if not episode_s > 0:
@@ -44,6 +47,7 @@ class SceneEnvironment(dm_env.Environment):
         self._seed_seq = np.random.SeedSequence(int(seed))
         self._stream_overrides = tuple(stream_overrides)
         self._disabled = tuple(disabled_streams)
+        self._mocap_action = bool(mocap_action)
         self._scene_options = scene_options
         self._episode = 0
         self._run: Run | None = None
@@ -78,11 +82,18 @@ class SceneEnvironment(dm_env.Environment):
     def step(self, action) -> dm_env.TimeStep:
         if self._reset_next:
             return self.reset()
-        ctrl = np.asarray(action, dtype=float).reshape(self.scene.model.nu)
-        lo, hi = self.scene.model.actuator_ctrlrange.T
-        limited = self.scene.model.actuator_ctrllimited.astype(bool)
+        m = self.scene.model
+        n_mocap = 3 * m.nmocap if self._mocap_action else 0
+        action = np.asarray(action, dtype=float).reshape(m.nu + n_mocap)
+        ctrl = action[:m.nu]
+        lo, hi = m.actuator_ctrlrange.T
+        limited = m.actuator_ctrllimited.astype(bool)
         ctrl = np.where(limited, np.clip(ctrl, lo, hi), ctrl)
         self._run.data.ctrl[:] = ctrl
+        if n_mocap:
+            if not np.all(np.isfinite(action[m.nu:])):
+                raise ValueError(f"mocap positions must be finite, got {action[m.nu:]}")
+            self._run.data.mocap_pos[:] = action[m.nu:].reshape(m.nmocap, 3)
         run = self._run
         until = run.now_s + self._period_steps * run.dt_s
         run.advance(until)
@@ -104,7 +115,9 @@ class SceneEnvironment(dm_env.Environment):
         lo, hi = m.actuator_ctrlrange.T.copy()
         unlimited = ~m.actuator_ctrllimited.astype(bool)
         lo[unlimited], hi[unlimited] = -np.inf, np.inf
-        return specs.BoundedArray((m.nu,), np.float64, lo, hi, name="ctrl")
+        if self._mocap_action:
+            lo, hi = np.r_[lo, np.full(3 * m.nmocap, -np.inf)], np.r_[hi, np.full(3 * m.nmocap, np.inf)]
+        return specs.BoundedArray(lo.shape, np.float64, lo, hi, name="ctrl")
 
     def close(self) -> None:
         if self._run is not None:
@@ -115,6 +128,7 @@ def make_env(scene_name: str, seed: int = 0, control_hz: float = 50.0, **config:
     """The scene registered as ``scene_name`` as a ``dm_env.Environment`` (see the module docstring).
 
     ``config``: ``episode_s``, ``stream_overrides`` (``["STREAM.FIELD=VALUE", ...]``),
-    ``disabled_streams``, and the scene builder's own options.
+    ``disabled_streams``, ``mocap_action`` (mocap positions in the action), and the scene builder's own
+    options.
     """
     return SceneEnvironment(scene_name, seed=seed, control_hz=control_hz, **config)

@@ -133,7 +133,7 @@ def grasp_blueprint(pads: Sequence[str], world_bounds: tuple[np.ndarray, np.ndar
         column_shares=[2, 1])
     middle = rrb.Horizontal(
         *[rrb.Spatial2DView(origin=f"sensors/tactile/{pad}", name=f"taxels {pad} (0-1 N)") for pad in pads],
-        rrb.TextLogView(origin=phase_log, name="phases"))
+        rrb.TextLogView(origin=phase_log, name="phases"), column_shares=[2] * len(pads) + [3])
     bottom = rrb.Horizontal(
         rrb.TimeSeriesView(origin="/", contents=["+ /sensors/tactile/pad_sum_n/**", "+ /metrics/grasp/contact_force_n/**"],
                            name="force per pad: taxels vs contact (N)"),

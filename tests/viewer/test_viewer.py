@@ -33,6 +33,7 @@ SCENARIOS = {
     "forward": ["forward"],
     "imitate": ["imitate", "--repeat", "1"],
     "audit": ["audit", "objects10"],
+    "grasp": ["grasp"],
 }
 # scenarios that read the same quick dataset run in one worker, which collects it once
 DATASET_GROUPS = {"collect": "objects10", "recognize": "objects10", "audit": "objects10", "match": "dictionary15"}
