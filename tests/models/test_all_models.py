@@ -52,5 +52,5 @@ def test_registered_scene_steps_cleanly(name):
 
 
 def test_unknown_scene_lists_valid_names():
-    with pytest.raises(KeyError, match="valid scenes: identify"):
+    with pytest.raises(KeyError, match="valid scenes: arm, keyboard, grasp; kept as aliases: identify"):
         build_scene("kitchen", np.random.default_rng(0))
