@@ -62,7 +62,8 @@ from sim.streams import Corruption, StreamData
 
 __all__ = [
     "PHASES", "WINDOWS", "GraspEpisode", "run_grasp_episode", "individual_profile", "GraspController", "GraspPlan",
-    "HandObservation", "Action", "GraspPrimitive", "bh8_transmission", "replay_physics",
+    "HandObservation", "Action", "GraspPrimitive", "bh8_transmission", "replay_physics", "GraspSettings",
+    "at_or_before",
 ]
 
 
@@ -479,6 +480,9 @@ class GraspEpisode:
     depth_true_m: np.ndarray | None = None   # (F, 50, 50) float32, m
     # with keep_replay: what steps the episode's physics again without its sensors and controller
     replay: dict | None = None
+    # with keep_streams: every stream's samples over the whole episode (``sim.streams.StreamData`` by
+    # name) and the controller's phase at each control tick (``tick_t_s``, ``tick_phase``)
+    run_log: dict | None = None
 
 
 
@@ -574,10 +578,43 @@ class GraspPrimitive:
 
 
 
-def _at(times: np.ndarray, t: np.ndarray) -> np.ndarray:
+def at_or_before(times: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Index of the last entry of sorted ``times`` at or before each ``t`` (0 before the first)."""
     return np.clip(np.searchsorted(times, np.asarray(t) + 1e-9, side="right") - 1, 0, max(len(times) - 1, 0))
 
+
+#: the finger servos' force ranges in models/bhand/bhand.xml, N m (proximal: the TorqueSwitch breakaway)
+FLEX_TORQUE_LIMIT_NM = 1.5
+DIST_TORQUE_LIMIT_NM = 1.0
+
+
+@dataclass
+class GraspSettings:
+    """The hand's settings a grasp episode may be given: each finger's servo torque limits (N m), in
+    finger order f1, f2, f3. ``flex_torque_limit_nm`` is the proximal servo's force range (the
+    TorqueSwitch breakaway: a proximal link blocked at it stops while its distal link keeps closing);
+    ``dist_torque_limit_nm`` the distal servo's. The defaults are the model's; lower values model a
+    weaker or worn motor. The controller still asks for its own torques: a limit below them caps what the
+    finger pushes with."""
+
+    flex_torque_limit_nm: list[float] = field(default_factory=lambda: [FLEX_TORQUE_LIMIT_NM] * len(FINGERS))
+    dist_torque_limit_nm: list[float] = field(default_factory=lambda: [DIST_TORQUE_LIMIT_NM] * len(FINGERS))
+
+    def __post_init__(self) -> None:
+        for name, top in (("flex_torque_limit_nm", FLEX_TORQUE_LIMIT_NM),
+                          ("dist_torque_limit_nm", DIST_TORQUE_LIMIT_NM)):
+            values = [float(v) for v in getattr(self, name)]
+            if len(values) != len(FINGERS) or not all(np.isfinite(v) and 0 < v <= top for v in values):
+                raise ValueError(f"{name} must be {len(FINGERS)} torques in (0, {top:g}] N m (one per finger), "
+                                 f"got {getattr(self, name)!r}")
+            setattr(self, name, values)
+
+    def apply(self, model: mujoco.MjModel) -> None:
+        """Set the finger servos' force ranges of a grasp-scene ``model`` (in place)."""
+        for f, finger in enumerate(FINGERS):
+            for joint, limit in (("flex", self.flex_torque_limit_nm[f]), ("dist", self.dist_torque_limit_nm[f])):
+                act = model.actuator(f"{HAND_PREFIX}{finger}_{joint}").id
+                model.actuator_forcerange[act] = (-limit, limit)
 
 
 def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tactile_rate_hz: float = 25.0,
@@ -585,7 +622,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
                       recorder=None, corruption: Corruption | None = None,
                       depth_model: KinectDepthModel | None = None,
                       tactile_model: TactileCellModel | None = None, stream_overrides=(),
-                      keep_replay: bool = False) -> GraspEpisode:
+                      keep_replay: bool = False, settings: GraspSettings | None = None,
+                      keep_streams: bool = False) -> GraspEpisode:
     """Simulate one grasp of ``object_name`` and return its streams (see the module docstring).
 
     The episode is a ``sim.run.Run`` of the grasp scene with :class:`GraspPrimitive` in the loop. Its
@@ -601,7 +639,9 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     ``recorder`` (``sim.recorder.Recorder``) the hand, object and camera are logged in 3D, the pads as
     tensors, the frames and the phase. ``keep_replay`` keeps, in ``replay``, the episode's model and, at
     every pad scan, its full physics state, controls and mount target (:func:`replay_physics` steps them
-    again: the bare physics cost of the same contacts).
+    again: the bare physics cost of the same contacts). ``settings`` (:class:`GraspSettings`) sets the
+    finger servos' torque limits; ``keep_streams`` keeps, in ``run_log``, every stream's samples of the
+    whole episode and the controller's phase at every tick.
     """
     from dataclasses import replace
 
@@ -616,6 +656,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     profile = individual_profile(int(individual))
     scene = build_grasp_scene(scene_rng, object_name)
     model = scene.model
+    if settings is not None:
+        settings.apply(model)
     data = scene.make_data(keyframe=None)
     dt = model.opt.timestep
     if abs(dt - PHYSICS_DT_S) > 1e-12:
@@ -699,7 +741,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     def window_over(ctrl: GraspController) -> bool:
         return not np.isnan(ctrl.lift_end_s if window == "contact_to_lift" else ctrl.hold_end_s)
 
-    keep_frames = "depth" in specs and recorder is None
+    keep_frames = "depth" in specs and recorder is None and not keep_streams
     primitive = GraspPrimitive(controller, model, data, flex_act=flex_act, dist_act=dist_act, mocap_id=mocap_id,
                                wrist_rot=wrist_rot, stop_when=window_over if keep_frames else None)
     total_s = APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
@@ -715,6 +757,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         frames = {name: run.samples(name) for name in ("depth", "rgb") if name in specs}
         tac_sensor = run.sensors["tactile"]
         episode_s = run.now_s
+        streams_kept = {name: run.samples(name) for name in run.specs} if keep_streams else None
         warnings_seen = run.warnings()
     scan_t = scans.t_s
     n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -732,7 +775,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         probe.mocap_pos[:] = data.mocap_pos
         probe.mocap_quat[:] = data.mocap_quat
         if len(tick_t):
-            probe.mocap_pos[mocap_id] = tick_mount[_at(tick_t, scan_t[k])]
+            probe.mocap_pos[mocap_id] = tick_mount[at_or_before(tick_t, scan_t[k])]
         (mujoco.mj_forward if forward else mujoco.mj_kinematics)(model, probe)
         return probe
 
@@ -759,10 +802,10 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         n_frames = int(np.ceil((end - t_a) * record_rate_hz - 1e-6)) if end > t_a else 0
         instants = t_a + np.arange(n_frames) / record_rate_hz
     instants = instants[instants <= episode_s + 1e-9]
-    k_rec = _at(scan_t, instants) if len(scan_t) else np.zeros(0, dtype=int)
+    k_rec = at_or_before(scan_t, instants) if len(scan_t) else np.zeros(0, dtype=int)
     tactile_t = np.asarray(instants, dtype=np.float64)
     tactile_n = np.asarray(scans.truth[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
-    phase = tick_phase[_at(tick_t, tactile_t)] if len(tick_t) else np.zeros(len(tactile_t), dtype=np.int64)
+    phase = tick_phase[at_or_before(tick_t, tactile_t)] if len(tick_t) else np.zeros(len(tactile_t), dtype=np.int64)
     joint_pos = states[k_rec][:, 1 + hand_qadr] if len(k_rec) else np.zeros((0, len(hand_joints)))
     link_force = np.array([reader.link_normal_force(model, at_scan(k)) for k in k_rec]).reshape(-1, len(PADS))
     if corruption is not None:
@@ -777,11 +820,11 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     if not np.isnan(controller.lift_end_s):
         hold_stop = controller.hold_end_s if not np.isnan(controller.hold_end_s) else episode_s
         checks = controller.lift_end_s + np.arange(0.0, hold_stop - controller.lift_end_s - 1e-9, HOLD_CHECK_S)
-        for k in _at(scan_t, checks):
+        for k in at_or_before(scan_t, checks):
             hold_support.append(_object_support(model, at_scan(k), obj_id, reader.taxel_of_geom))
             hold_pads.append(scans.truth[k].reshape(len(PADS), -1).sum(axis=1))
     if not np.isnan(controller.hold_end_s):
-        end_state = at_scan(int(_at(scan_t, controller.hold_end_s)), forward=False)
+        end_state = at_scan(int(at_or_before(scan_t, controller.hold_end_s)), forward=False)
         hold_end = (end_state.xpos[obj_id].copy(), end_state.xpos[palm_id].copy())
     support = np.asarray(hold_support)
     pads_hold = np.asarray(hold_pads).reshape(-1, len(PADS))
@@ -823,7 +866,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     )
     replay = None
     if keep_replay:
-        mount = tick_mount[_at(tick_t, scan_t)] if len(tick_t) else np.repeat(data.mocap_pos[None, mocap_id],
+        mount = tick_mount[at_or_before(tick_t, scan_t)] if len(tick_t) else np.repeat(data.mocap_pos[None, mocap_id],
                                                                               len(scan_t), axis=0)
         replay = {"model": model, "states": states, "ctrl": ctrls, "mount_m": mount, "mocap_id": int(mocap_id),
                   "mocap_pos": data.mocap_pos.copy(), "mocap_quat": data.mocap_quat.copy(),
@@ -835,7 +878,8 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(hand_joints)),
         joint_names=[n[len(HAND_PREFIX):] for n in hand_joints], lifted=lifted, info=info,
         link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true,
-        replay=replay)
+        replay=replay, run_log=None if streams_kept is None else {
+            "streams": streams_kept, "tick_t_s": tick_t.copy(), "tick_phase": tick_phase.copy()})
 
 
 
@@ -875,7 +919,7 @@ def _record_episode(rec, model: mujoco.MjModel, frames: dict, scans: StreamData,
     if depth is None or not len(scans):
         return
     for i, t in enumerate(depth.t_s):
-        k = int(_at(scans.t_s, t))
+        k = int(at_or_before(scans.t_s, t))
         reading = scans.value[k]
         rec.set_time(float(t))
         rec.log_bodies(model, at_scan(k, forward=False), root="world")
@@ -887,4 +931,5 @@ def _record_episode(rec, model: mujoco.MjModel, frames: dict, scans: StreamData,
             rec.log_image("sensors/rgb", rgb.truth[i])
         for p, pad in enumerate(PADS):
             rec.log_tensor(f"sensors/tactile/{pad}", reading[p])
-        rec.log_text("sensors/grasp/phase", PHASES[int(tick_phase[_at(tick_t, t)])] if len(tick_t) else PHASES[0])
+        phase = PHASES[int(tick_phase[at_or_before(tick_t, t)])] if len(tick_t) else PHASES[0]
+        rec.log_text("sensors/grasp/phase", phase)
