@@ -15,3 +15,6 @@
 Agents see observations through the run loop (``act(now_s, observations)``), never the simulator's
 state, unless an option says it is an oracle. They import ``sim``, ``learners`` and ``common``.
 """
+
+# Headless rendering and one BLAS thread (sim/__init__.py) before any agent module loads MuJoCo or numpy.
+import sim  # noqa: E402,F401

@@ -34,7 +34,7 @@ weight.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -42,6 +42,7 @@ import numpy as np
 from agents.primitives import minimum_jerk
 from sim.run import Action as RunAction
 from sim.run import Run
+from sim.scenes.base import Scene
 from sim.scenes.grasp import (
     CAMERA_NAME,
     DEPTH_SIZE_PX,
@@ -57,7 +58,7 @@ from sim.scenes.grasp import (
     object_extent,
 )
 from sim.sensors.kinect import KINECT_OPTIONS, KinectDepthModel
-from sim.sensors.tactile import PADS, TactileCellModel, TactileReader
+from sim.sensors.tactile import CELL_OPTIONS, PADS, TactileCellModel, TactileReader
 from sim.streams import Corruption, StreamData
 
 __all__ = [
@@ -643,10 +644,6 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     finger servos' torque limits; ``keep_streams`` keeps, in ``run_log``, every stream's samples of the
     whole episode and the controller's phase at every tick.
     """
-    from dataclasses import replace
-
-    from sim.sensors.tactile import CELL_OPTIONS
-
     if window not in WINDOWS:
         raise ValueError(f"window must be one of {', '.join(WINDOWS)}, got {window!r}")
     if tactile_rate_hz <= 0 or hold_s <= 0:
@@ -659,80 +656,24 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     if settings is not None:
         settings.apply(model)
     data = scene.make_data(keyframe=None)
-    dt = model.opt.timestep
-    if abs(dt - PHYSICS_DT_S) > 1e-12:
-        raise ValueError(f"the grasp episode runs at the physics step {PHYSICS_DT_S} s; the model has {dt} s")
-    specs = episode_streams(tactile_rate_hz=tactile_rate_hz, camera=camera or recorder is not None,
-                            overrides=stream_overrides, base=scene.streams)
-    tac_spec = specs["tactile"]
-    options = dict(tac_spec.options)
-    if tactile_model is not None:
-        options.update({"reading_chain": "cells", **{k: float(getattr(tactile_model, k)) for k in CELL_OPTIONS}})
-    if corruption is not None:
-        options.pop("reading_chain", None)
-    options["keep_states"] = True
-    record_rate_hz = float(tac_spec.rate_hz)
-    scan_rate_hz = max(float(options.pop("scan_rate_hz", record_rate_hz)), record_rate_hz)
-    # the run scans the pads; the episode records the scans at the tactile stream's rate
-    specs["tactile"] = replace(tac_spec, rate_hz=scan_rate_hz, options=options)
-    if depth_model is not None and "depth" in specs:
-        kin = {k: getattr(depth_model, k) for k in KINECT_OPTIONS}
-        specs["depth"] = replace(specs["depth"], options={**specs["depth"].options, "reading_chain": "kinect", **kin})
-        specs["rgb"] = replace(specs["rgb"], corruption=replace(specs["rgb"].corruption,
-                                                                 noise_std=depth_model.rgb_noise_std))
+    if abs(model.opt.timestep - PHYSICS_DT_S) > 1e-12:
+        raise ValueError(f"the grasp episode runs at the physics step {PHYSICS_DT_S} s; the model has "
+                         f"{model.opt.timestep} s")
+    specs, record_rate_hz, scan_rate_hz = _episode_specs(
+        scene, tactile_rate_hz=tactile_rate_hz, camera=camera or recorder is not None, overrides=stream_overrides,
+        tactile_model=tactile_model, corruption=corruption, depth_model=depth_model)
     reader = TactileReader(model)
+    options = specs["tactile"].options
     cells = TactileCellModel(cell_area_cm2=reader.cell_area_cm2,
                              **{k: float(options[k]) for k in CELL_OPTIONS if k in options})
-    obj_id = model.body(OBJECT_PREFIX + object_name).id
-    obj_qadr = model.jnt_qposadr[model.joint(OBJECT_PREFIX + "free").id]
-    mocap_id = model.body_mocapid[model.body("mount").id]
-    carrier_qadr = model.jnt_qposadr[model.joint("carrier_free").id]
-    carrier_vadr = model.jnt_dofadr[model.joint("carrier_free").id]
-    wrist_site = model.site("wrist").id
-    palm_id = model.body(HAND_PREFIX + "palm").id
-    flex_act = np.array([model.actuator(HAND_PREFIX + f"{f}_flex").id for f in FINGERS])
-    dist_act = np.array([model.actuator(HAND_PREFIX + f"{f}_dist").id for f in FINGERS])
-    flex_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_flex").id] for f in FINGERS])
-    dist_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_dist").id] for f in FINGERS])
-    hand_joints = [model.joint(j).name for j in range(model.njnt)
-                   if model.joint(j).name.startswith(HAND_PREFIX)]
-    hand_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in hand_joints])
-    weight_n = float(model.body_subtreemass[obj_id]) * GRAVITY_M_S2
-
-    # settle the object, then place the hand in front of it at the measured object position
-    data.mocap_pos[mocap_id] = PARK_POS_M
-    data.qpos[carrier_qadr:carrier_qadr + 3] = data.mocap_pos[mocap_id]
-    for _ in range(int(round(SETTLE_S / dt))):
-        mujoco.mj_step(model, data)
-    lo, hi = object_extent(model, data, obj_id)
-    seen_centre = 0.5 * (lo + hi) + ctrl_rng.normal(0.0, PERCEPTION_STD_M, size=3)
-    grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, GRASP_Z_MAX_M))
-    # power grasp: a guarded move brings the palm onto the object's near face (it stops at the first
-    # palm-pad load); the fingers then wrap it, the TorqueSwitch letting the distal links close on it
-    near_face = lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0]))
-    x_stop = near_face + PALM_PRESS_M
-    start = np.array([x_stop - APPROACH_CLEARANCE_M, seen_centre[1], grasp_z])
-    stop = np.array([x_stop, seen_centre[1], grasp_z])
-    data.mocap_pos[mocap_id] = start
-    data.qpos[carrier_qadr:carrier_qadr + 3] = start
-    data.qpos[carrier_qadr + 3:carrier_qadr + 7] = data.mocap_quat[mocap_id]
-    data.qvel[carrier_vadr:carrier_vadr + 6] = 0.0
-    # the hand was preshaped while parked
-    pre_flex, pre_dist = bh8_transmission(np.full(3, PRESHAPE_RAD))
-    data.qpos[flex_q], data.qpos[dist_q] = pre_flex, pre_dist
-    data.ctrl[flex_act], data.ctrl[dist_act] = pre_flex, pre_dist
-    # the episode's clock starts with the approach (the object has settled)
-    data.time = 0.0
-    mujoco.mj_forward(model, data)
-    obj_z0 = float(data.qpos[obj_qadr + 2])
-    # the pose the arm holds the hand in: the wrist sensor's axes in the world (the arm's own kinematics)
-    wrist_rot = data.site_xmat[wrist_site].reshape(3, 3).copy()
+    ids = _HandIds(model, object_name)
+    pose = _place_hand(model, data, ids, ctrl_rng)
 
     # grasp-to-grasp spread of the squeeze: torque control of a cable/worm drive repeats to about 10 %
     base_force = BASE_GRIP_FORCE_N * profile["grip_scale"] * float(np.exp(ctrl_rng.normal(0.0, GRIP_SPREAD_REL)))
-    plan = GraspPlan(start_m=start, stop_m=stop, base_force_n=base_force, hold_s=hold_s,
-                     flex_kp_nm_per_rad=model.actuator_gainprm[flex_act, 0].copy(),
-                     dist_kp_nm_per_rad=model.actuator_gainprm[dist_act, 0].copy(), profile=profile,
+    plan = GraspPlan(start_m=pose["start"], stop_m=pose["stop"], base_force_n=base_force, hold_s=hold_s,
+                     flex_kp_nm_per_rad=model.actuator_gainprm[ids.flex_act, 0].copy(),
+                     dist_kp_nm_per_rad=model.actuator_gainprm[ids.dist_act, 0].copy(), profile=profile,
                      preshape_rad=PRESHAPE_RAD, cell_touch_n=_cell_touch_threshold(cells),
                      tremor_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)),
                      drift_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)), control_dt_s=1.0 / CONTROL_RATE_HZ)
@@ -742,8 +683,9 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         return not np.isnan(ctrl.lift_end_s if window == "contact_to_lift" else ctrl.hold_end_s)
 
     keep_frames = "depth" in specs and recorder is None and not keep_streams
-    primitive = GraspPrimitive(controller, model, data, flex_act=flex_act, dist_act=dist_act, mocap_id=mocap_id,
-                               wrist_rot=wrist_rot, stop_when=window_over if keep_frames else None)
+    primitive = GraspPrimitive(controller, model, data, flex_act=ids.flex_act, dist_act=ids.dist_act,
+                               mocap_id=ids.mocap, wrist_rot=pose["wrist_rot"],
+                               stop_when=window_over if keep_frames else None)
     total_s = APPROACH_S + CLOSE_TIMEOUT_S + LIFT_S + hold_s + RELEASE_S + 2.0
     with Run(scene, specs, rng=tac_rng, data=data, keep_trace=False) as run:
         run.advance(total_s, primitive)
@@ -755,36 +697,181 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
             run.advance(total_s, primitive)
         scans = run.samples("tactile")
         frames = {name: run.samples(name) for name in ("depth", "rgb") if name in specs}
-        tac_sensor = run.sensors["tactile"]
+        trace = _EpisodeTrace(model, data, run.sensors["tactile"], primitive, ids.mocap, scans.t_s)
         episode_s = run.now_s
         streams_kept = {name: run.samples(name) for name in run.specs} if keep_streams else None
         warnings_seen = run.warnings()
-    scan_t = scans.t_s
-    n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    states = np.concatenate(tac_sensor.states) if tac_sensor.states else np.zeros((0, n_state))
-    ctrls = np.concatenate(tac_sensor.ctrls) if tac_sensor.ctrls else np.zeros((0, model.nu))
-    tick_t = np.asarray(primitive.log_t_s)
-    tick_phase = np.asarray(primitive.log_phase, dtype=np.int64)
-    tick_mount = np.asarray(primitive.log_mount_m).reshape(-1, 3)
-    probe = mujoco.MjData(model)
 
-    def at_scan(k: int, forward: bool = True) -> mujoco.MjData:
+    first_contact_t, instants = _recording_window(window, scans, trace, controller, hold_s, record_rate_hz,
+                                                  episode_s)
+    k_rec = at_or_before(trace.scan_t, instants) if len(trace.scan_t) else np.zeros(0, dtype=int)
+    tactile_t = np.asarray(instants, dtype=np.float64)
+    tactile_n = np.asarray(scans.truth[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
+    phase = (trace.tick_phase[at_or_before(trace.tick_t, tactile_t)] if len(trace.tick_t)
+             else np.zeros(len(tactile_t), dtype=np.int64))
+    joint_pos = trace.states[k_rec][:, 1 + ids.hand_qadr] if len(k_rec) else np.zeros((0, len(ids.hand_joints)))
+    link_force = np.array([reader.link_normal_force(model, trace.at_scan(k)) for k in k_rec]).reshape(-1, len(PADS))
+    if corruption is not None:
+        reading_arr, valid = corruption.apply(tactile_n, tactile_t, noise_rng)
+    else:
+        reading_arr = np.asarray(scans.value[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
+        valid = np.asarray(scans.valid[k_rec], dtype=bool)
+    check = _lift_check(model, scans, trace, controller, reader, ids, pose["obj_z0"], episode_s)
+
+    if recorder is not None:
+        _record_episode(recorder, model, frames, scans, trace.tick_t, trace.tick_phase, trace.at_scan)
+    camera_t, depth_true, depth_m, rgb = _kept_frames(frames if camera else {}, tactile_t)
+    info = dict(scene.info)
+    info.update(
+        individual_profile=profile, grip_force_base_n=base_force, grasp_height_m=pose["grasp_z"],
+        first_contact_s=float(first_contact_t), lift_end_s=float(controller.lift_end_s),
+        hold_start_s=float(controller.lift_end_s), hold_end_s=float(controller.hold_end_s), hold_s=float(hold_s),
+        contact_flex_rad=[float(v) for v in controller.contact_q], window=window,
+        tactile_rate_hz=float(record_rate_hz), tactile_scan_rate_hz=float(scan_rate_hz),
+        rose_with_hand=check["rose"], pad_support_rel=check["support_rel"],
+        fingertips_loaded=check["fingertips_loaded"],
+        reading_valid=valid, max_load_n=float(max(controller.load_log_n, default=0.0)), episode_s=float(episode_s),
+        mujoco_warnings=warnings_seen,
+    )
+    return GraspEpisode(
+        object_name=object_name, object_class=object_class(object_name), individual=int(individual),
+        seed=int(seed), tactile_t_s=tactile_t, tactile_n=tactile_n, tactile_reading=reading_arr, phase=phase,
+        camera_t_s=camera_t, depth_m=depth_m, rgb=rgb, joint_t_s=tactile_t,
+        joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(ids.hand_joints)),
+        joint_names=[n[len(HAND_PREFIX):] for n in ids.hand_joints], lifted=check["lifted"], info=info,
+        link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true,
+        replay=trace.replay(episode_s) if keep_replay else None,
+        run_log=None if streams_kept is None else {
+            "streams": streams_kept, "tick_t_s": trace.tick_t.copy(), "tick_phase": trace.tick_phase.copy()})
+
+
+def _episode_specs(scene: Scene, *, tactile_rate_hz: float, camera: bool, overrides, tactile_model, corruption,
+                   depth_model) -> tuple[dict, float, float]:
+    """The episode's streams, the rate it records the tactile frames at and the rate it scans the pads at:
+    the run scans the pads (keeping each scan's state), the episode records the scans at the tactile
+    stream's rate."""
+    specs = episode_streams(tactile_rate_hz=tactile_rate_hz, camera=camera, overrides=overrides, base=scene.streams)
+    tac_spec = specs["tactile"]
+    options = dict(tac_spec.options)
+    if tactile_model is not None:
+        options.update({"reading_chain": "cells", **{k: float(getattr(tactile_model, k)) for k in CELL_OPTIONS}})
+    if corruption is not None:
+        options.pop("reading_chain", None)
+    options["keep_states"] = True
+    record_rate_hz = float(tac_spec.rate_hz)
+    scan_rate_hz = max(float(options.pop("scan_rate_hz", record_rate_hz)), record_rate_hz)
+    specs["tactile"] = replace(tac_spec, rate_hz=scan_rate_hz, options=options)
+    if depth_model is not None and "depth" in specs:
+        kin = {k: getattr(depth_model, k) for k in KINECT_OPTIONS}
+        specs["depth"] = replace(specs["depth"], options={**specs["depth"].options, "reading_chain": "kinect", **kin})
+        specs["rgb"] = replace(specs["rgb"], corruption=replace(specs["rgb"].corruption,
+                                                                 noise_std=depth_model.rgb_noise_std))
+    return specs, record_rate_hz, scan_rate_hz
+
+
+class _HandIds:
+    """Indices of the grasp scene's bodies, joints and actuators that the episode uses."""
+
+    def __init__(self, model: mujoco.MjModel, object_name: str):
+        self.obj = model.body(OBJECT_PREFIX + object_name).id
+        self.obj_qadr = model.jnt_qposadr[model.joint(OBJECT_PREFIX + "free").id]
+        self.mocap = model.body_mocapid[model.body("mount").id]
+        self.carrier_qadr = model.jnt_qposadr[model.joint("carrier_free").id]
+        self.carrier_vadr = model.jnt_dofadr[model.joint("carrier_free").id]
+        self.wrist_site = model.site("wrist").id
+        self.palm = model.body(HAND_PREFIX + "palm").id
+        self.flex_act = np.array([model.actuator(HAND_PREFIX + f"{f}_flex").id for f in FINGERS])
+        self.dist_act = np.array([model.actuator(HAND_PREFIX + f"{f}_dist").id for f in FINGERS])
+        self.flex_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_flex").id] for f in FINGERS])
+        self.dist_q = np.array([model.jnt_qposadr[model.joint(HAND_PREFIX + f"{f}_dist").id] for f in FINGERS])
+        self.hand_joints = [model.joint(j).name for j in range(model.njnt)
+                            if model.joint(j).name.startswith(HAND_PREFIX)]
+        self.hand_qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in self.hand_joints])
+        self.weight_n = float(model.body_subtreemass[self.obj]) * GRAVITY_M_S2
+
+
+def _place_hand(model: mujoco.MjModel, data: mujoco.MjData, ids: _HandIds, ctrl_rng: np.random.Generator) -> dict:
+    """Settle the object, then place the preshaped hand in front of it at its perceived position.
+
+    Power grasp: a guarded move brings the palm onto the object's near face (it stops at the first
+    palm-pad load); the fingers then wrap it, the TorqueSwitch letting the distal links close on it.
+    Returns the approach's ``start`` and ``stop`` (m), ``grasp_z`` (m), the object's settled height
+    ``obj_z0`` (m) and ``wrist_rot``, the wrist sensor's axes in the world (the arm's own kinematics).
+    """
+    dt = model.opt.timestep
+    data.mocap_pos[ids.mocap] = PARK_POS_M
+    data.qpos[ids.carrier_qadr:ids.carrier_qadr + 3] = data.mocap_pos[ids.mocap]
+    for _ in range(int(round(SETTLE_S / dt))):
+        mujoco.mj_step(model, data)
+    lo, hi = object_extent(model, data, ids.obj)
+    seen_centre = 0.5 * (lo + hi) + ctrl_rng.normal(0.0, PERCEPTION_STD_M, size=3)
+    grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, GRASP_Z_MAX_M))
+    near_face = lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0]))
+    x_stop = near_face + PALM_PRESS_M
+    start = np.array([x_stop - APPROACH_CLEARANCE_M, seen_centre[1], grasp_z])
+    stop = np.array([x_stop, seen_centre[1], grasp_z])
+    q = ids.carrier_qadr
+    data.mocap_pos[ids.mocap] = start
+    data.qpos[q:q + 3] = start
+    data.qpos[q + 3:q + 7] = data.mocap_quat[ids.mocap]
+    data.qvel[ids.carrier_vadr:ids.carrier_vadr + 6] = 0.0
+    # the hand was preshaped while parked
+    pre_flex, pre_dist = bh8_transmission(np.full(3, PRESHAPE_RAD))
+    data.qpos[ids.flex_q], data.qpos[ids.dist_q] = pre_flex, pre_dist
+    data.ctrl[ids.flex_act], data.ctrl[ids.dist_act] = pre_flex, pre_dist
+    # the episode's clock starts with the approach (the object has settled)
+    data.time = 0.0
+    mujoco.mj_forward(model, data)
+    return {"start": start, "stop": stop, "grasp_z": grasp_z, "obj_z0": float(data.qpos[ids.obj_qadr + 2]),
+            "wrist_rot": data.site_xmat[ids.wrist_site].reshape(3, 3).copy()}
+
+
+class _EpisodeTrace:
+    """What the episode kept of its run for the ground truth: every pad scan's physics state and
+    controls, and the controller's phase and mount command at every tick."""
+
+    def __init__(self, model, data, tac_sensor, primitive, mocap_id: int, scan_t: np.ndarray):
+        self.model, self.data, self.mocap_id, self.scan_t = model, data, int(mocap_id), scan_t
+        n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self.states = np.concatenate(tac_sensor.states) if tac_sensor.states else np.zeros((0, n_state))
+        self.ctrls = np.concatenate(tac_sensor.ctrls) if tac_sensor.ctrls else np.zeros((0, model.nu))
+        self.tick_t = np.asarray(primitive.log_t_s)
+        self.tick_phase = np.asarray(primitive.log_phase, dtype=np.int64)
+        self.tick_mount = np.asarray(primitive.log_mount_m).reshape(-1, 3)
+        self._probe = mujoco.MjData(model)
+
+    def at_scan(self, k: int, forward: bool = True) -> mujoco.MjData:
         """The physics as it was at scan ``k`` (state, controls and mount command), forwarded."""
-        mujoco.mj_setState(model, probe, states[k], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        probe.ctrl[:] = ctrls[k]
-        probe.mocap_pos[:] = data.mocap_pos
-        probe.mocap_quat[:] = data.mocap_quat
-        if len(tick_t):
-            probe.mocap_pos[mocap_id] = tick_mount[at_or_before(tick_t, scan_t[k])]
+        model, probe = self.model, self._probe
+        mujoco.mj_setState(model, probe, self.states[k], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        probe.ctrl[:] = self.ctrls[k]
+        probe.mocap_pos[:] = self.data.mocap_pos
+        probe.mocap_quat[:] = self.data.mocap_quat
+        if len(self.tick_t):
+            probe.mocap_pos[self.mocap_id] = self.tick_mount[at_or_before(self.tick_t, self.scan_t[k])]
         (mujoco.mj_forward if forward else mujoco.mj_kinematics)(model, probe)
         return probe
 
-    # the window: its instants t_a + n / rate, each recording the newest scan
+    def replay(self, episode_s: float) -> dict:
+        """What :func:`replay_physics` steps again: the model, every scan's state, controls and mount."""
+        if len(self.tick_t):
+            mount = self.tick_mount[at_or_before(self.tick_t, self.scan_t)]
+        else:
+            mount = np.repeat(self.data.mocap_pos[None, self.mocap_id], len(self.scan_t), axis=0)
+        return {"model": self.model, "states": self.states, "ctrl": self.ctrls, "mount_m": mount,
+                "mocap_id": self.mocap_id, "mocap_pos": self.data.mocap_pos.copy(),
+                "mocap_quat": self.data.mocap_quat.copy(), "scan_t_s": np.asarray(self.scan_t, dtype=np.float64),
+                "episode_s": float(episode_s)}
+
+
+def _recording_window(window: str, scans: StreamData, trace: _EpisodeTrace, controller: GraspController,
+                      hold_s: float, record_rate_hz: float, episode_s: float) -> tuple[float, np.ndarray]:
+    """The first contact (s) and the window's instants ``t_a + n / rate``, each recording the newest scan."""
     pad_sums = scans.truth.reshape(len(scans), -1).sum(axis=1)
     touched = np.flatnonzero(pad_sums > CONTACT_FORCE_N)
-    first_contact_t = float(scan_t[touched[0]]) if len(touched) else np.nan
-    lifting = np.flatnonzero(tick_phase >= PHASES.index("lift"))
-    lift_start_t = float(tick_t[lifting[0]]) if len(lifting) else np.nan
+    first_contact_t = float(trace.scan_t[touched[0]]) if len(touched) else np.nan
+    lifting = np.flatnonzero(trace.tick_phase >= PHASES.index("lift"))
+    lift_start_t = float(trace.tick_t[lifting[0]]) if len(lifting) else np.nan
     if window == "hold":
         t_a = controller.lift_end_s
     elif not np.isnan(first_contact_t) and not first_contact_t > lift_start_t:
@@ -801,86 +888,50 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
         # the window closes as the lift (the hold) ends: a frame at that very tick is the next phase's
         n_frames = int(np.ceil((end - t_a) * record_rate_hz - 1e-6)) if end > t_a else 0
         instants = t_a + np.arange(n_frames) / record_rate_hz
-    instants = instants[instants <= episode_s + 1e-9]
-    k_rec = at_or_before(scan_t, instants) if len(scan_t) else np.zeros(0, dtype=int)
-    tactile_t = np.asarray(instants, dtype=np.float64)
-    tactile_n = np.asarray(scans.truth[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
-    phase = tick_phase[at_or_before(tick_t, tactile_t)] if len(tick_t) else np.zeros(len(tactile_t), dtype=np.int64)
-    joint_pos = states[k_rec][:, 1 + hand_qadr] if len(k_rec) else np.zeros((0, len(hand_joints)))
-    link_force = np.array([reader.link_normal_force(model, at_scan(k)) for k in k_rec]).reshape(-1, len(PADS))
-    if corruption is not None:
-        reading_arr, valid = corruption.apply(tactile_n, tactile_t, noise_rng)
-    else:
-        reading_arr = np.asarray(scans.value[k_rec], dtype=np.float64).reshape(-1, len(PADS), 3, 8)
-        valid = np.asarray(scans.valid[k_rec], dtype=bool)
+    return first_contact_t, instants[instants <= episode_s + 1e-9]
 
-    # the lift check: pad support and fingertip loads through the hold, every 40 ms
+
+def _lift_check(model, scans: StreamData, trace: _EpisodeTrace, controller: GraspController, reader: TactileReader,
+                ids: _HandIds, obj_z0: float, episode_s: float) -> dict:
+    """The lift check: pad support and fingertip loads through the hold, every 40 ms, and whether the
+    object rose with the hand (module docstring)."""
     hold_support, hold_pads = [], []
     hold_end = None
+    scan_t = trace.scan_t
     if not np.isnan(controller.lift_end_s):
         hold_stop = controller.hold_end_s if not np.isnan(controller.hold_end_s) else episode_s
         checks = controller.lift_end_s + np.arange(0.0, hold_stop - controller.lift_end_s - 1e-9, HOLD_CHECK_S)
         for k in at_or_before(scan_t, checks):
-            hold_support.append(_object_support(model, at_scan(k), obj_id, reader.taxel_of_geom))
+            hold_support.append(_object_support(model, trace.at_scan(k), ids.obj, reader.taxel_of_geom))
             hold_pads.append(scans.truth[k].reshape(len(PADS), -1).sum(axis=1))
     if not np.isnan(controller.hold_end_s):
-        end_state = at_scan(int(at_or_before(scan_t, controller.hold_end_s)), forward=False)
-        hold_end = (end_state.xpos[obj_id].copy(), end_state.xpos[palm_id].copy())
+        end_state = trace.at_scan(int(at_or_before(scan_t, controller.hold_end_s)), forward=False)
+        hold_end = (end_state.xpos[ids.obj].copy(), end_state.xpos[ids.palm].copy())
     support = np.asarray(hold_support)
     pads_hold = np.asarray(hold_pads).reshape(-1, len(PADS))
-    support_rel = float(support.mean() / weight_n) if len(support) else 0.0
+    support_rel = float(support.mean() / ids.weight_n) if len(support) else 0.0
     loaded_share = (pads_hold[:, :3] > PAD_LOADED_N).mean(axis=0) if len(pads_hold) else np.zeros(3)
-    fingertips_loaded = bool(np.all(loaded_share >= PAD_LOADED_SHARE))
     rose = False
     if hold_end is not None:
         obj_pos_end, palm_pos_end = hold_end
         in_hand = float(np.linalg.norm(obj_pos_end - palm_pos_end)) < IN_HAND_M
         rose = bool(obj_pos_end[2] - obj_z0 > LIFT_SUCCESS_M and in_hand)
-    lifted = bool(rose and support_rel >= PAD_SUPPORT_MIN_REL)
+    return {"rose": rose, "support_rel": support_rel,
+            "fingertips_loaded": bool(np.all(loaded_share >= PAD_LOADED_SHARE)),
+            "lifted": bool(rose and support_rel >= PAD_SUPPORT_MIN_REL)}
 
-    if recorder is not None:
-        _record_episode(recorder, model, frames, scans, tick_t, tick_phase, at_scan)
-    if camera and "depth" in frames and len(frames["depth"]):
+
+def _kept_frames(frames: dict, tactile_t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The camera frames up to the last tactile frame: times (s), true and read depth (m), RGB."""
+    if "depth" in frames and len(frames["depth"]):
         depth, rgb_frames = frames["depth"], frames["rgb"]
         end_t = tactile_t[-1] if len(tactile_t) else depth.t_s[-1]
         keep = depth.t_s <= end_t + 1e-9
-        camera_t = np.asarray(depth.t_s[keep], dtype=np.float64)
-        depth_true = np.asarray(depth.truth[keep], dtype=np.float32)
-        depth_m = np.asarray(depth.value[keep], dtype=np.float32)
-        rgb = np.asarray(rgb_frames.value[:len(depth)][keep], dtype=np.uint8)
-    else:
-        camera_t = np.zeros(0)
-        depth_true = depth_m = np.zeros((0, *DEPTH_SIZE_PX), dtype=np.float32)
-        rgb = np.zeros((0, *RGB_SIZE_PX, 3), dtype=np.uint8)
-
-    info = dict(scene.info)
-    info.update(
-        individual_profile=profile, grip_force_base_n=base_force, grasp_height_m=grasp_z,
-        first_contact_s=float(first_contact_t), lift_end_s=float(controller.lift_end_s),
-        hold_start_s=float(controller.lift_end_s), hold_end_s=float(controller.hold_end_s), hold_s=float(hold_s),
-        contact_flex_rad=[float(v) for v in controller.contact_q], window=window,
-        tactile_rate_hz=float(record_rate_hz), tactile_scan_rate_hz=float(scan_rate_hz), rose_with_hand=rose,
-        pad_support_rel=support_rel, fingertips_loaded=fingertips_loaded,
-        reading_valid=valid, max_load_n=float(max(controller.load_log_n, default=0.0)), episode_s=float(episode_s),
-        mujoco_warnings=warnings_seen,
-    )
-    replay = None
-    if keep_replay:
-        mount = tick_mount[at_or_before(tick_t, scan_t)] if len(tick_t) else np.repeat(data.mocap_pos[None, mocap_id],
-                                                                              len(scan_t), axis=0)
-        replay = {"model": model, "states": states, "ctrl": ctrls, "mount_m": mount, "mocap_id": int(mocap_id),
-                  "mocap_pos": data.mocap_pos.copy(), "mocap_quat": data.mocap_quat.copy(),
-                  "scan_t_s": np.asarray(scan_t, dtype=np.float64), "episode_s": float(episode_s)}
-    return GraspEpisode(
-        object_name=object_name, object_class=object_class(object_name), individual=int(individual),
-        seed=int(seed), tactile_t_s=tactile_t, tactile_n=tactile_n, tactile_reading=reading_arr, phase=phase,
-        camera_t_s=camera_t, depth_m=depth_m, rgb=rgb, joint_t_s=tactile_t,
-        joint_pos_rad=np.asarray(joint_pos).reshape(len(tactile_t), len(hand_joints)),
-        joint_names=[n[len(HAND_PREFIX):] for n in hand_joints], lifted=lifted, info=info,
-        link_force_n=np.asarray(link_force, dtype=np.float64).reshape(-1, len(PADS)), depth_true_m=depth_true,
-        replay=replay, run_log=None if streams_kept is None else {
-            "streams": streams_kept, "tick_t_s": tick_t.copy(), "tick_phase": tick_phase.copy()})
-
+        return (np.asarray(depth.t_s[keep], dtype=np.float64), np.asarray(depth.truth[keep], dtype=np.float32),
+                np.asarray(depth.value[keep], dtype=np.float32),
+                np.asarray(rgb_frames.value[:len(depth)][keep], dtype=np.uint8))
+    empty_depth = np.zeros((0, *DEPTH_SIZE_PX), dtype=np.float32)
+    return np.zeros(0), empty_depth, empty_depth.copy(), np.zeros((0, *RGB_SIZE_PX, 3), dtype=np.uint8)
 
 
 def replay_physics(replay: dict, data: mujoco.MjData | None = None) -> int:

@@ -44,7 +44,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from agents.babbling import run_keyboard_babbling
-from agents.demonstrator import Demonstrator
+from agents.demonstrator import Demonstrator, play_notes
 from agents.imitator import (
     CONSTRAINTS,
     EVENT_TOLERANCE_S,
@@ -58,9 +58,10 @@ from agents.imitator import (
 from agents.sensorimotor import SensorimotorData, touch_contact
 from common.errors import ConfigError, SimulationError
 from learners.inverse_model import RangeSearchInverseModel
+from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
-from sim.scenes.keyboard import build_keyboard_scene
+from sim.scenes.keyboard import HOVER_M, build_keyboard_scene, key_press_point
 
 __all__ = ["Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats", "fingertip_placement",
            "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "JointReference",
@@ -122,8 +123,6 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
     keyboard or out of reach (naming the reachable keys), and :class:`SimulationError` when the
     demonstrator itself did not sound the notes.
     """
-    from agents.demonstrator import play_notes
-
     if int(n_target) < 2:
         raise ConfigError(f"n_target must be >= 2 reference points, got {n_target!r}")
     result = play_notes(scene, list(notes), seed=seed, stream_overrides=stream_overrides,
@@ -201,7 +200,6 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     """
     import mujoco
 
-    from sim.scenes.keyboard import HOVER_M, key_press_point
 
     model = scene.model
     data = mujoco.MjData(model)
@@ -319,8 +317,6 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
     joint, of which the held ones are used (default: the scene's home pose, where a trial starts).
     Returns per note the smallest distances in mm, ``{"hover_mm": .., "press_mm": ..}``; 0 when reachable.
     """
-    from sim.scenes.keyboard import HOVER_M, key_press_point
-
     q0 = np.asarray(scene.info["home_qpos"] if q_held is None else q_held, dtype=float)
     fitter = _FreeJointFit(scene, held)
 
@@ -508,8 +504,6 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     (:func:`demonstrated_joint_reference`; ``proprio_reference="demonstrated"``); None references only
     the constrained joints, to their start angles.
     """
-    from sim.run import Run
-
     settings = settings or ImitationSettings()
     joints = constrained_joints(constrain)
     specs = scene.stream_specs(list(stream_overrides))

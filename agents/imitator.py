@@ -61,6 +61,9 @@ from common.errors import ConfigError
 from learners.ensemble import Ensemble
 from learners.forward_pool import FAMILIES, build_pool
 from learners.inverse_model import DEFAULT_KAPPA_BAR, ImitationSupervisor, InverseCommand, RangeSearchInverseModel
+from learners.lm_network import LMNetwork
+from learners.lwpr import LWPR
+from sim.run import Action
 from sim.scenes.arm import ARM_JOINTS
 
 #: ``--constrain`` choices and the joints they hold (paper 002, Figs 11 and 13: q0 and q2)
@@ -244,13 +247,9 @@ def fit_direct_inverse(data: SensorimotorData, method: str, *, seed: int = 0, hi
     """Table 1's baselines fitted on the babbling steps: ``"ann"`` (LM network, ``hidden_units``) or ``"lwpr"``."""
     X, Y = direct_training_set(data)
     if method == "ann":
-        from learners.lm_network import LMNetwork
-
         net = LMNetwork(hidden_sizes=(int(hidden_units),), seed=seed).fit(X, Y)
         return DirectInverse(net.predict, "ann")
     if method == "lwpr":
-        from learners.lwpr import LWPR
-
         model = LWPR(X.shape[1], Y.shape[1], seed=seed)
         model.set_normalization(norm_in=np.maximum(np.std(X, axis=0), 1e-3),
                                 norm_out=np.maximum(np.std(Y, axis=0), 1e-6))
@@ -453,7 +452,6 @@ class Imitator:
         return self.forward.predict_one(np.concatenate([x, m]))
 
     def act(self, now_s: float, obs) -> "Action":  # noqa: F821
-        from sim.run import Action
 
         tick = self._key(now_s)
         x, t_meas = self._observe(obs)

@@ -43,7 +43,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .base import check_array
+from .base import as_generator, check_array
 from .ensemble import DEFAULT_ALPHA, Ensemble, check_alpha
 from .forward_pool import FAMILIES, build_pool, default_pool_config
 
@@ -217,8 +217,6 @@ def synthetic_arm_sequences(n_primitives: int, steps_per_primitive: int = 20, *,
     about [0, 1] (angles over 3 rad, positions over 1.1 m) and the command ``m`` the velocities mapped
     from [-1, 1] rad/s to [0, 1]. Returns ``U`` (T x 6) and ``X_next`` (T x 4).
     """
-    from .base import as_generator
-
     rng = as_generator(seed)
     l1, l2 = 0.3, 0.25
     q = np.zeros(2)

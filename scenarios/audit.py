@@ -25,6 +25,8 @@ import numpy as np
 from agents.datasets import ensure
 from learners.features import image_cues, raw_taxels
 from learners.kernels import chi2_distance
+from sim.recorder import blueprint_for
+from sim.sensors.tactile import PADS
 
 from .collect import dataset_dir
 
@@ -206,8 +208,6 @@ def _record(rec, ds, baselines: dict[str, float]) -> None:
     (``samples`` timeline), and the single-cue accuracies as a bar chart."""
     if not rec.enabled:
         return
-    from sim.recorder import blueprint_for
-    from sim.sensors.tactile import PADS
 
     frames = np.arange(ds.n_frames)
     sums = ds.tactile_true_n.reshape(ds.n_frames, len(PADS), -1).sum(axis=2)

@@ -25,12 +25,14 @@ import time
 import mujoco
 import numpy as np
 
+from agents.babbling import run_keyboard_babbling
 from agents.primitives import VelocityPrimitiveBabbling
 from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
 from sim.run import StreamedRun
 from sim.scenes import ARM_JOINTS, build_identify_scene, mujoco_warnings
 from sim.scenes.arm import arm_streams
+from sim.scenes.keyboard import build_keyboard_scene
 
 from .base import RunContext
 
@@ -174,8 +176,7 @@ def run(config: dict, ctx: RunContext) -> dict:
 
 def _log_keyboard(rec, data, run, duration_s: float) -> None:
     """Fig. 4 of paper 002: commands, joint angles, key angles, notes, touch, hand path in the image."""
-    from sim.scenes import ARM_JOINTS as joints
-
+    joints = ARM_JOINTS
     proprio = run.samples("proprio")
     keys = run.samples("keys")
     names = [n.removeprefix("q_") for n in keys.channels[:len(run.scene.info["notes"])]]
@@ -218,8 +219,6 @@ def run_keyboard(config: dict, ctx: RunContext) -> dict:
     """Babbling on the keyboard (see the module docstring)."""
     from pathlib import Path
 
-    from agents.babbling import run_keyboard_babbling
-    from sim.scenes.keyboard import build_keyboard_scene
 
     kb = config["keyboard"]
     rec = ctx.recorder

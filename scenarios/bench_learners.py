@@ -10,23 +10,19 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+from . import bench_forward, bench_oew, bench_recognize
+
 
 def _recognize(seed: int, quick: bool) -> dict:
-    from . import bench_recognize
-
     return bench_recognize.run_bench(seed=seed, quick=quick)
 
 
 def _oew(seed: int, quick: bool) -> dict:
-    from . import bench_oew
-
     # its scenario entry builds the timing table and the notes around run_bench
     return bench_oew.run({"quick": quick, "tables": False}, SimpleNamespace(seed=seed))
 
 
 def _forward(seed: int, quick: bool) -> dict:
-    from . import bench_forward
-
     return bench_forward.run_bench(seed=seed, quick=quick)
 
 

@@ -22,6 +22,14 @@ import numpy as np
 
 from learners.base import as_generator
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights, rounds_to_concentrate
+from learners.offline import (
+    PAPER_GAMMA_RANGE,
+    KernelSVM,
+    LinearSVM,
+    LogisticRegression,
+    dictionary_samples,
+    select_kernel_parameter,
+)
 
 __all__ = ["synthetic_grasps", "scaled_copy", "run_bench", "run_tables", "default_config", "quick_config", "run"]
 
@@ -174,15 +182,6 @@ def run_tables(seed: int = 0, quick: bool = False) -> dict:
     heavier on the bottle), L-SVM, P-SVM (degree searched over 2..4), G-SVM. Offline times include
     fitting and prediction for the selected parameter; ``search_s`` is the parameter search.
     """
-    from learners.offline import (
-        PAPER_GAMMA_RANGE,
-        KernelSVM,
-        LinearSVM,
-        LogisticRegression,
-        dictionary_samples,
-        select_kernel_parameter,
-    )
-
     M, n_objects, n_individuals = 20, 15, 3
     low, high = np.log10(PAPER_GAMMA_RANGE)
     gammas = np.logspace(low, high, 4 if quick else 7).tolist()  # the paper's [0.001, 1000], log-spaced

@@ -39,7 +39,11 @@ import numpy as np
 
 from learners.evaluation import progressive_validation
 from learners.kernels import ExpChi2Kernel, RBFKernel, StackedSupportStore, SupportStore, median_gamma
+from learners.om2 import OM2
 from learners.om_elm import OMELM
+from learners.omcl import OMCL
+from learners.omkc import OMKC
+from learners.oselm import OSELMEnsemble
 from learners.random_features import StackedFeatureMaps
 
 __all__ = ["synthetic_objects10", "make_learners", "run_bench", "default_config", "quick_config", "run",
@@ -153,11 +157,6 @@ def kernels_for(X: np.ndarray, seed: int = 0, n_calibration: int = 500) -> list:
 def make_learners(cue_dims: list, kernels: list, quick: bool = False, seed: int = 0,
                   om_elm_hidden: int | None = None, oselm_hidden: int | None = None) -> dict[str, Callable]:
     """Factories of the five learners with the benchmark's settings."""
-    from learners.om2 import OM2
-    from learners.omcl import OMCL
-    from learners.omkc import OMKC
-    from learners.oselm import OSELMEnsemble
-
     L = om_elm_hidden or (100 if quick else 300)
     L_os = oselm_hidden or (200 if quick else 2000)  # 2000 in the paper (Section 4.2)
     return {

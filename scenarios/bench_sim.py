@@ -32,10 +32,12 @@ import time
 import mujoco
 import numpy as np
 
+from agents.grasp import replay_physics, run_grasp_episode
 from agents.primitives import VelocityPrimitiveBabbling
 from sim.render import camera_renderer
 from sim.run import Run
 from sim.scenes import ARM_JOINTS, build_identify_scene
+from sim.scenes.grasp import build_grasp_scene
 from sim.streams import sample_instants
 
 
@@ -162,9 +164,6 @@ def _bench_grasp(repeats: int, seed: int) -> list[dict]:
     physics step, against bare ``mj_step`` of the same episode's contacts (replayed from its scan states,
     :func:`sim.scenes.grasp.replay_physics`: the baseline) and, for scale, against ``mj_step`` of the scene
     under random commands, where the hand meets nothing and a step costs a fifth as much."""
-    from agents.grasp import replay_physics, run_grasp_episode
-    from sim.scenes.grasp import build_grasp_scene
-
     scene = build_grasp_scene(np.random.default_rng(seed), "can_1")
     model = scene.model
     episode = run_grasp_episode("can_1", seed=seed, camera=False, keep_replay=True)

@@ -21,6 +21,8 @@ from pathlib import Path
 from common.atomic import check_output_dir, check_output_path, remove_stale_temporaries
 from common.errors import ConfigError, OutputError, TestbedError
 from common.keyvalue import split_assignment
+from sim.recorder import Recorder
+from sim.scenes import SCENE_ALIASES, SCENES, build_scene
 
 from .base import (
     RunContext,
@@ -32,6 +34,8 @@ from .base import (
     write_json_atomic,
 )
 from .registry import BENCHMARKS, SCENARIOS, get_benchmark, get_scenario
+from .sweep import add_arguments as _sweep_arguments
+from .sweep import run_cli
 
 log = logging.getLogger("testbed")
 
@@ -80,7 +84,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="shorter measurement")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the results as JSON")
-    from .sweep import add_arguments as _sweep_arguments
 
     _sweep_arguments(sub.add_parser("sweep", help="a scenario over seeds (and a grid) as Ray tasks, mean +- std"))
     sub.add_parser("list", help="list scenarios, scenes and benchmarks")
@@ -131,8 +134,6 @@ def _check_outputs(paths: list[tuple[str, Path]]) -> None:
 
 
 def _run_scenario(args: argparse.Namespace) -> int:
-    from sim.recorder import Recorder
-
     _check_seed("--seed", args.seed)
     _check_seed("--data-seed", args.data_seed)
     module = get_scenario(args.scenario)
@@ -194,7 +195,6 @@ def _run_scenario(args: argparse.Namespace) -> int:
 def _write_scene(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from sim.scenes import build_scene
 
     _check_seed("--seed", args.seed)
     check_output_path(args.xml, "--xml")
@@ -233,8 +233,6 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 
 def _list() -> int:
-    from sim.scenes import SCENE_ALIASES, SCENES
-
     print("scenarios:")
     for name, (_, description) in SCENARIOS.items():
         print(f"  {name:10s} {description}")
@@ -287,8 +285,6 @@ def _main(argv: list[str] | None) -> int:
         if args.command == "list":
             return _list()
         if args.command == "sweep":
-            from .sweep import run_cli
-
             return run_cli(args)
         if args.command is None:
             parser.print_help()

@@ -48,7 +48,17 @@ from typing import Any
 
 import numpy as np
 
+from agents.babbling import run_keyboard_babbling
+from agents.demonstrator import Demonstrator
+from agents.sensorimotor import forward_sequences, setpoint_velocity, state_from_streams
 from common.errors import ConfigError
+from learners.ensemble import DEFAULT_ALPHA
+from learners.forward_eval import run_forward_experiment
+from learners.forward_pool import FAMILIES, build_pool, default_pool_config
+from sim.recorder import blueprint_for
+from sim.run import Run
+from sim.scenes.arm import ARM_JOINTS
+from sim.scenes.keyboard import build_keyboard_scene
 
 from .base import RunContext
 
@@ -57,9 +67,6 @@ PAPER_FIG9 = {"ens-all": "lowest on train and test", "lwpr": "best single family
 
 
 def default_config() -> dict:
-    from learners.ensemble import DEFAULT_ALPHA
-    from learners.forward_pool import FAMILIES, default_pool_config
-
     return {
         "n_primitives": 80,              # paper 002 sec. 5.1: 80 babbling primitives
         "primitive_duration_s": 4.0,     # D of eq. 10
@@ -122,11 +129,6 @@ def demonstration(scene, notes: list[int], seed: int, options: dict, stream_over
     ``x`` as babbling's (:func:`agents.sensorimotor.state_from_streams`), ``m`` from the set-points
     (:func:`agents.sensorimotor.setpoint_velocity`). Also ``notes_played`` and ``x_names``.
     """
-    from agents.demonstrator import Demonstrator
-    from agents.sensorimotor import setpoint_velocity, state_from_streams
-    from sim.run import Run
-    from sim.scenes.arm import ARM_JOINTS
-
     demo = Demonstrator(scene, list(notes), **options)
     logged = _LoggedController(demo)
     specs = scene.stream_specs(list(stream_overrides))
@@ -163,7 +165,6 @@ def _record(rec, out: dict, period_s: float, test_runs: list[dict], x_names: lis
     """
     if not rec.enabled:
         return
-    from sim.recorder import blueprint_for
 
     rows, families = out["rows"], out["weights"]["families"]
     samples = np.asarray(out["curves"]["samples"], dtype=np.int64)
@@ -295,13 +296,6 @@ def _claims(out: dict, x_names: list[str], y_test: np.ndarray) -> tuple[list[lis
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from agents.babbling import run_keyboard_babbling
-    from agents.demonstrator import Demonstrator
-    from agents.sensorimotor import forward_sequences
-    from learners.forward_eval import run_forward_experiment
-    from learners.forward_pool import build_pool
-    from sim.scenes.keyboard import build_keyboard_scene
-
     _check_test_notes(config["test_notes"])
     exp_cfg = {"alpha": config["alpha"], "families": list(config["families"]),
                "reset_between_sequences": bool(config["reset_between_sequences"]),

@@ -54,6 +54,7 @@ from common.errors import ConfigError
 from sim.recorder import blueprint_for
 
 from .base import RunContext
+from .play import _parse_notes
 
 #: paper 002, section 5.2 and Table 1
 PAPER_SUCCESSES = (45, 50)
@@ -90,8 +91,6 @@ def add_arguments(parser) -> None:
 
 
 def config_from_args(config: dict, args) -> dict:
-    from .play import _parse_notes
-
     config = dict(config)
     for key in ("repeat", "constrain", "proprio_reference", "radius", "primitives"):
         value = getattr(args, key, None)

@@ -21,6 +21,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 from common.errors import ConfigError
+from models import model_path
+from sim.scenes import ARM_JOINTS
+from sim.scenes.keyboard import KEYBOARD_NOTES
+from sim.streams import parse_override
 
 __all__ = ["Limit", "LIMITS", "RELATIONS", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
            "check_stream_override"]
@@ -122,8 +126,6 @@ def arm_joint_ranges_rad() -> list[tuple[str, float, float]]:
     """(joint, low, high) of the arm's joints, in ``sim.scenes.ARM_JOINTS`` order, from models/arm4/arm4.xml."""
     import xml.etree.ElementTree as ET
 
-    from models import model_path
-    from sim.scenes import ARM_JOINTS
 
     ranges = {j.get("name"): j.get("range") for j in ET.parse(model_path("arm4")).getroot().iter("joint")}
     return [(name, *(float(v) for v in ranges[name].split())) for name in ARM_JOINTS]
@@ -145,8 +147,6 @@ def _prior_problem(value: Any) -> str | None:
 
 
 def _note_lists_problem(value: Any) -> str | None:
-    from sim.scenes.keyboard import KEYBOARD_NOTES
-
     for i, notes in enumerate(value if isinstance(value, list) else []):
         if not isinstance(notes, list) or not notes:
             return f"element {i} ({notes!r}) is not a non-empty list of notes"
@@ -376,8 +376,6 @@ def check_stream_override(text: str) -> None:
 
     The text is parsed as ``sim.streams`` parses it, so what is checked is what the run would get.
     """
-    from sim.streams import parse_override
-
     try:
         stream, name, value = parse_override(text)
     except ValueError as exc:

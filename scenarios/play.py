@@ -14,7 +14,11 @@ import time
 
 import numpy as np
 
+from agents.demonstrator import play_notes
 from common.errors import ConfigError
+from sim.midi import note_name, note_number, write_midi
+from sim.recorder import blueprint_for
+from sim.scenes.keyboard import build_keyboard_scene
 
 from .base import RunContext
 
@@ -42,8 +46,6 @@ def add_arguments(parser) -> None:
 
 
 def _parse_notes(text) -> list[int]:
-    from sim.midi import note_number
-
     if isinstance(text, (list, tuple)):
         items = list(text)
     else:
@@ -73,10 +75,6 @@ def config_from_args(config: dict, args) -> dict:
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    from agents.demonstrator import play_notes
-    from sim.midi import note_name, write_midi
-    from sim.scenes.keyboard import build_keyboard_scene
-
     notes = _parse_notes(config["notes"])
     rng_scene, _ = ctx.rng.spawn(2)
     scene = build_keyboard_scene(rng_scene)
@@ -108,7 +106,6 @@ def run(config: dict, ctx: RunContext) -> dict:
         for e in result.events:
             rec.set_time(float(e["t_s"]))
             rec.log_text("sensors/sound/events", f"{'note_on' if e['on'] else 'note_off'} {int(e['note'])}")
-        from sim.recorder import blueprint_for
 
         rec.send_blueprint(blueprint_for(
             plots=[{"name": "joint angles (rad)", "paths": ["sensors/proprio/q"]},

@@ -33,6 +33,11 @@ from agents.datasets import ensure
 from common.keyvalue import split_list
 from learners.evaluation import accuracy, epoch_accuracy, progressive_validation, stratified_split, stream_order
 from learners.kernels import ExpChi2Kernel, RBFKernel, median_gamma
+from learners.om2 import OM2
+from learners.om_elm import OMELM
+from learners.omcl import OMCL
+from learners.omkc import OMKC
+from learners.oselm import OSELMEnsemble
 from sim.recorder import blueprint_for
 
 from .base import RunContext
@@ -103,12 +108,6 @@ def make_kernels(X: np.ndarray, cue_dims: list[int], cue_names: list[str], seed:
 
 
 def make_learner(name: str, cue_dims, kernels, config: dict, seed: int, p: float | None = None):
-    from learners.om2 import OM2
-    from learners.om_elm import OMELM
-    from learners.omcl import OMCL
-    from learners.omkc import OMKC
-    from learners.oselm import OSELMEnsemble
-
     if name == "OM-ELM":
         return OMELM(cue_dims, kernels, C=10.0, n_hidden=config["om_elm_hidden"], p=p, seed=seed,
                      hidden_layer=config.get("om_elm_hidden_layer", "nystroem"))

@@ -31,8 +31,17 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from common.keyvalue import split_list
+from sim.recorder import Recorder
 
-from .base import RunContext, apply_config_overrides, format_table, merge_config, to_jsonable, write_json_atomic
+from .base import (
+    RunContext,
+    _progress_factory,
+    apply_config_overrides,
+    format_table,
+    merge_config,
+    to_jsonable,
+    write_json_atomic,
+)
 from .parallel import BLAS_ENV_VARS
 from .registry import SCENARIOS, get_scenario
 
@@ -124,8 +133,6 @@ def run_scenario(name: str, seed: int = 0, *, quick: bool = False, overrides: It
     recording; the results carry ``scenario``, ``seed``, ``quick``, ``config`` and ``wall_time_s``.
     Scenario flags other than ``--set``/``--stream`` are not read: set their configuration keys.
     """
-    from sim.recorder import Recorder
-
     module = get_scenario(name)
     config = module.default_config()
     if quick:
@@ -284,8 +291,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_cli(args: argparse.Namespace) -> int:
     """``testbed sweep``: run, print the summary and the failures, write the JSON; 1 if any task failed."""
-    from .base import _progress_factory
-
     results = sweep(args.scenario, parse_seeds(args.seeds), parse_grid(args.grid), quick=args.quick,
                     overrides=args.set, streams=args.stream, address=args.address, num_cpus=args.num_cpus,
                     data_dir=args.data_dir, progress=_progress_factory(not args.no_progress))

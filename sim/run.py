@@ -47,7 +47,7 @@ from mujoco import rollout
 
 from common.errors import SimulationError, StreamError
 from sim.scenes.base import Scene, mujoco_warnings
-from sim.sensors import PhysicsChunk, Sensor, make_sensor
+from sim.sensors import PhysicsChunk, Sensor, make_sensor, sensor_slice
 from sim.streams import TIME_TOLERANCE_S, StreamData, StreamSpec, sample_instants
 
 __all__ = ["StreamedRun", "Run", "Action", "Controller", "Observations", "RunResult", "MAX_JOINT_SPEED"]
@@ -532,8 +532,6 @@ class Run:
 
     def result(self, wrench_sensors: tuple[str, ...] = ("ft_force", "ft_torque")) -> RunResult:
         """The run so far as a :class:`RunResult` (streams and physics-rate truth)."""
-        from sim.sensors import sensor_slice
-
         tr = self.trace()
         try:
             idx = sensor_slice(self.model, *wrench_sensors)

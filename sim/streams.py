@@ -30,6 +30,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from common.keyvalue import literal, split_assignment
+
 __all__ = [
     "all_valid",
     "Corruption",
@@ -356,8 +358,6 @@ _CORRUPTION_FIELDS = {f.name for f in fields(Corruption)}
 
 def parse_override(text: str) -> tuple[str, str, Any]:
     """Split ``"stream.field=value"`` into (stream, field, parsed value) (``common.keyvalue``, as ``--set``)."""
-    from common.keyvalue import literal, split_assignment
-
     parts, raw = split_assignment(text, what="stream override", min_parts=2,
                                   form="STREAM.FIELD=VALUE, e.g. wrench.rate_hz=500")
     stream, name = parts[0], ".".join(parts[1:])

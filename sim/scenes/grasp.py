@@ -26,6 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from common.errors import ConfigError
 from models import MODELS_DIR, model_path
 from sim.render import camera_renderer
 from sim.scenes.base import Scene, look_at_quat
@@ -38,8 +39,8 @@ from sim.sensors.kinect import (
     KinectRgbSensor,
     _kinect_model,
 )
-from sim.sensors.tactile import HandTactileSensor, TactileCellModel
-from sim.streams import Corruption, StreamSpec
+from sim.sensors.tactile import CELL_OPTIONS, HandTactileSensor, TactileCellModel, cell_chain
+from sim.streams import Corruption, StreamSpec, select_streams
 
 __all__ = [
     "build_grasp_scene", "grasp_streams", "episode_streams", "grasp_sensor", "DATASET_OBJECTS", "object_class",
@@ -400,8 +401,6 @@ def grasp_streams(hand_joints: list[str]) -> dict[str, StreamSpec]:
     0.4-4 m range) and 80 x 60 RGB with 3 counts of noise; ``wrench``: the wrist force at 500 Hz (noise
     0.05 N, estimate for a 6-axis F/T sensor of the arm's size).
     """
-    from sim.sensors.tactile import CELL_OPTIONS
-
     cells = TactileCellModel()
     kinect = KinectDepthModel()
     proprio_joints = list(FINGER_JOINTS) + [j for j in hand_joints if j not in FINGER_JOINTS]
@@ -440,9 +439,6 @@ def episode_streams(*, tactile_rate_hz: float = 25.0, camera: bool = True, overr
     :class:`common.errors.ConfigError` naming it."""
     from dataclasses import replace
 
-    from common.errors import ConfigError
-    from sim.sensors.tactile import cell_chain
-    from sim.streams import select_streams
 
     specs = dict(grasp_streams(list(_hand_joints())) if base is None else base)
     specs["tactile"] = replace(specs["tactile"], rate_hz=float(tactile_rate_hz))

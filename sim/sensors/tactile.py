@@ -51,7 +51,7 @@ import mujoco
 import numpy as np
 
 from ..streams import all_valid
-from .base import PhysicsChunk, Sensor
+from .base import PhysicsChunk, Sensor, sensor_slice
 
 __all__ = ["TactileSensor", "TouchSensor", "HandTactileSensor", "CELL_OPTIONS", "cell_chain", "PADS", "N_ROWS",
            "N_COLS", "TactileReader", "read_taxels", "spread_kernel", "link_normal_force", "TactileCellModel",
@@ -130,7 +130,6 @@ class TouchSensor(Sensor):
 
     def __init__(self, spec, scene, rng):
         super().__init__(spec, scene, rng)
-        from .base import sensor_slice
 
         names = list(spec.options.get("taxels") or scene.info.get("taxels", []))
         if not names:
