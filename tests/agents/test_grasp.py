@@ -1,56 +1,22 @@
-"""Grasp scene and controller: lifts, loaded fingertips, slip, extents, variability, depth geometry, windows."""
+"""The grasp controller and episode: lifts, loaded fingertips, slip, variability, windows, replay."""
 
 import mujoco
 import numpy as np
 import pytest
 
+import agents.grasp as episode
 import sim  # noqa: F401  (headless rendering backend)
 import sim.scenes.grasp as grasp
 from agents.grasp import PHASES, GraspController, GraspPlan, HandObservation, run_grasp_episode
 from sim.scenes.grasp import (
-    CAMERA_NAME,
-    CLASS_PALETTES,
     DATASET_OBJECTS,
-    DEPTH_SIZE_PX,
-    OBJECT_PREFIX,
-    KinectCamera,
     build_grasp_scene,
     instance_properties,
     object_class,
-    object_extent,
 )
+from sim.sensors.tactile import TactileReader
 
 CLASSES10 = ["can", "bottle", "box", "ball", "mug", "cone", "spray", "block", "tube", "sponge"]
-
-
-def test_catalogue_sizes_and_classes():
-    assert len(DATASET_OBJECTS["objects10"]) == 30
-    assert sorted({object_class(o) for o in DATASET_OBJECTS["objects10"]}) == sorted(CLASSES10)
-    assert len(DATASET_OBJECTS["bottles5"]) == 10
-    assert {object_class(o) for o in DATASET_OBJECTS["bottles5"]} == {"empty", "full"}
-    assert len(DATASET_OBJECTS["dictionary15"]) == 15
-    assert {"book", "water_bottle", "flask"} <= set(DATASET_OBJECTS["dictionary15"])
-    with pytest.raises(KeyError, match="unknown object"):
-        object_class("teapot")
-
-
-def test_bottles_differ_only_in_mass_not_in_look():
-    rng = np.random.default_rng(0)
-    empty = build_grasp_scene(rng, "bottle1_empty", jitter=False)
-    full = build_grasp_scene(np.random.default_rng(0), "bottle1_full", jitter=False)
-    water_kg = full.info["mass_kg"] - empty.info["mass_kg"]
-    # bottle 1: 90 % of pi x (30 mm inner radius)^2 x 145 mm of water at 1000 kg/m^3, scaled with the
-    # drawn shell
-    props = instance_properties("bottle1_full")
-    assert props == instance_properties("bottle1_empty")          # one shell, one draw
-    scale = full.info["geometry_scale"] ** 3 * props["mass_scale"]
-    assert water_kg == pytest.approx(1000 * 0.9 * np.pi * 0.030**2 * 0.145 * scale, rel=1e-3)
-    def visible(scene):
-        m = scene.model
-        body = m.body(OBJECT_PREFIX + scene.info["object_name"]).id
-        return [(int(m.geom_type[g]), tuple(np.round(m.geom_size[g], 6)), tuple(m.geom_rgba[g]))
-                for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_group[g] < 3]
-    assert visible(empty) == visible(full)
 
 
 @pytest.mark.parametrize("name", ["can_1", "box_0", "tube_2"])
@@ -68,7 +34,7 @@ def test_quick_grasp_lifts(name):
     # while the object is held, the three fingertip pads and the palm carry load (a wrap)
     held = ep.tactile_n[ep.phase == PHASES.index("lift")].sum(axis=(2, 3))
     assert np.all(held[-1] > 0.5), held[-1]
-    assert ep.info["fingertips_loaded"] and ep.info["pad_support_rel"] >= grasp.PAD_SUPPORT_MIN_REL
+    assert ep.info["fingertips_loaded"] and ep.info["pad_support_rel"] >= episode.PAD_SUPPORT_MIN_REL
     # every contact on a pad's link passed through one taxel: the sums equal mj_contactForce on the link
     np.testing.assert_allclose(ep.tactile_n.sum(axis=(2, 3)), ep.link_force_n, rtol=0.05, atol=0.05)
 
@@ -105,8 +71,8 @@ def test_every_dataset_object_lifts_with_all_fingertip_pads_loaded(dataset):
 def test_slippery_object_slips_at_a_grip_that_holds_a_grippy_one(monkeypatch):
     """Same can, same light grip (1 N per finger, no grip-load coupling): friction 1.0 holds it, 0.05
     lets it slide out; with MuJoCo's max rule both would take the pads' 1.2 and hold."""
-    monkeypatch.setattr(grasp, "BASE_GRIP_FORCE_N", 1.0)
-    monkeypatch.setattr(grasp, "GRIP_LOAD_RATIO", 0.0)
+    monkeypatch.setattr(episode, "BASE_GRIP_FORCE_N", 1.0)
+    monkeypatch.setattr(episode, "GRIP_LOAD_RATIO", 0.0)
     props = instance_properties("can_1")
     lifted = {}
     for mu in (0.05, 1.0):
@@ -116,45 +82,11 @@ def test_slippery_object_slips_at_a_grip_that_holds_a_grippy_one(monkeypatch):
     assert lifted == {0.05: False, 1.0: True}
 
 
-def test_mixed_friction_of_hand_object_pairs_is_the_geometric_mean():
-    scene = build_grasp_scene(np.random.default_rng(2), "ball_1")
-    m = scene.model
-    mu_obj = scene.info["friction"]
-    pad = m.geom("hand/f1_tax_1_3").id
-    pairs = [i for i in range(m.npair) if pad in (m.pair_geom1[i], m.pair_geom2[i])]
-    assert len(pairs) == 1
-    assert m.pair_friction[pairs[0], 0] == pytest.approx(np.sqrt(1.2 * mu_obj))
-    # the hand meets the object only through the pairs
-    obj = [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("obj/ball_1").id and m.geom_contype[g]]
-    assert not (m.geom_contype[obj[0]] & m.geom_conaffinity[pad])
-    assert not (m.geom_contype[pad] & m.geom_conaffinity[obj[0]])
-
-
-@pytest.mark.parametrize("yaw_deg", [0.0, 7.0, 30.0])
-def test_object_extent_of_a_yawed_cylinder_is_its_diameter(yaw_deg):
-    """Rotated bounding-box corners made a can at 7 deg yaw look 40 mm deep; the exact extent does not."""
-    xml = f"""<mujoco><worldbody><body euler="0 0 {yaw_deg}" pos="0.1 0 0" name="can">
-              <geom type="cylinder" size="0.033 0.061" pos="0 0 0.061"/>
-              <geom type="box" size="0.02 0.01 0.03" pos="0 0 0.2" euler="0 0 30"/></body></worldbody></mujoco>"""
-    m = mujoco.MjModel.from_xml_string(xml.replace('euler="0 0 30"/>', 'euler="0 0 30" contype="0"/>'))
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    lo, hi = object_extent(m, d, m.body("can").id)
-    np.testing.assert_allclose(hi - lo, [0.066, 0.066, 0.122], atol=1e-9)   # the contype-0 box is ignored
-    m2 = mujoco.MjModel.from_xml_string(xml)
-    d2 = mujoco.MjData(m2)
-    mujoco.mj_forward(m2, d2)
-    lo2, hi2 = object_extent(m2, d2, m2.body("can").id)
-    # a box yawed by (30 + yaw) deg: half extent |cos| a + |sin| b along x
-    a = np.radians(30.0 + yaw_deg)
-    assert hi2[0] - 0.1 == pytest.approx(max(0.033, abs(np.cos(a)) * 0.02 + abs(np.sin(a)) * 0.01), abs=1e-9)
-
-
 def test_controller_reacts_only_to_observations():
     """No simulator: a palm-pad load ends the guarded approach; pad loads stop the fingers one by one."""
     plan = GraspPlan(start_m=np.zeros(3), stop_m=np.array([0.1, 0, 0]), base_force_n=4.0, hold_s=1.0,
                      flex_kp_nm_per_rad=np.full(3, 8.0), dist_kp_nm_per_rad=np.full(3, 4.0),
-                     profile=grasp.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0)
+                     profile=episode.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0)
     ctrl = GraspController(plan)
     zero3 = np.zeros(3)
 
@@ -179,23 +111,6 @@ def test_controller_reacts_only_to_observations():
     assert np.all(ctrl.motor_rad[:2] > before[:2]) and ctrl.motor_rad[2] == before[2]
 
 
-def test_instances_vary_within_a_class_and_colours_overlap_across_classes():
-    owners: dict = {}
-    for cls, palette in CLASS_PALETTES.items():
-        for colour in palette:
-            owners.setdefault(colour, set()).add(cls)
-    assert min(len(v) for v in owners.values()) >= 3            # no colour names a class
-    props = [instance_properties(o) for o in DATASET_OBJECTS["objects10"]]
-    sizes = np.array([p["size_scale"] for p in props])
-    assert sizes.min() >= 0.85 and sizes.max() <= 1.15 and sizes.std() > 0.05
-    assert len({p["colour"] for p in props}) >= 7
-    assert instance_properties("can_1") == instance_properties("can_1")
-    for cls in ("can", "ball"):
-        names = [o for o in DATASET_OBJECTS["objects10"] if object_class(o) == cls]
-        frictions = [instance_properties(o)["friction"] for o in names]
-        assert len(set(np.round(frictions, 6))) == 3 and min(frictions) >= 0.5 and max(frictions) <= 1.0
-
-
 def test_same_seed_same_episode_and_hold_window():
     a = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False)
     b = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False)
@@ -205,7 +120,7 @@ def test_same_seed_same_episode_and_hold_window():
     assert np.all(a.phase == PHASES.index("hold"))
     # the reading is the true force through the cells' chain: counts of 0.01 N/cm^2 of each cell's area,
     # clipped at 0 and the 10 N/cm^2 full scale, gains within a few percent
-    area = grasp.TactileReader(build_grasp_scene(np.random.default_rng(0), "tube_1").model).cell_area_cm2
+    area = TactileReader(build_grasp_scene(np.random.default_rng(0), "tube_1").model).cell_area_cm2
     counts = a.tactile_reading / (0.01 * area)
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
     assert np.all(a.tactile_reading >= 0) and np.all(a.tactile_reading <= 10.0 * area + 1e-9)
@@ -222,46 +137,6 @@ def test_empty_and_full_bottles_give_different_tactile_sums_in_the_hold():
         sums[state] = ep.tactile_n.sum(axis=(1, 2, 3)).mean()
     # the grip rises with the load felt at the wrist: about 0.45 kg of water adds several newtons
     assert sums["full"] > sums["empty"] + 3.0, sums
-
-
-def test_depth_frame_shows_the_object_where_the_geometry_says():
-    scene = build_grasp_scene(np.random.default_rng(7), "box_1")
-    m = scene.model
-    d = scene.make_data(keyframe=None)
-    # move the hand out of view
-    d.mocap_pos[0] = [-0.6, 0.0, 0.5]
-    d.qpos[m.jnt_qposadr[m.joint("carrier_free").id]:][:3] = [-0.6, 0.0, 0.5]
-    mujoco.mj_forward(m, d)
-    cam = KinectCamera(m)
-    depth, rgb = cam.grab(d)
-    cam.close()
-    assert depth.shape == DEPTH_SIZE_PX and depth.dtype == np.float32 and rgb.dtype == np.uint8
-    cid = m.camera(CAMERA_NAME).id
-    rot = d.cam_xmat[cid].reshape(3, 3)
-    h, w = DEPTH_SIZE_PX
-    tan_half = np.tan(np.radians(m.cam_fovy[cid]) / 2)
-    obj_body = m.body(OBJECT_PREFIX + "box_1").id
-    n_obj, errors = 0, []
-    geomid = np.zeros(1, dtype=np.int32)
-    for r in range(0, h, 3):
-        for c in range(0, w, 3):
-            # pixel ray in the camera frame (MuJoCo cameras look along -z, +y up), scaled to unit depth
-            x = (c + 0.5 - w / 2) / (h / 2) * tan_half
-            y = -(r + 0.5 - h / 2) / (h / 2) * tan_half
-            vec = rot @ np.array([x, y, -1.0])
-            dist = mujoco.mj_ray(m, d, d.cam_xpos[cid], vec, np.array([1, 1, 1, 0, 0, 0], np.uint8), 1, -1, geomid)
-            if dist < 0:
-                continue
-            if m.geom_bodyid[geomid[0]] == obj_body:
-                n_obj += 1
-                errors.append(abs(depth[r, c] - dist))
-    assert n_obj >= 10
-    # z-depth of the object pixels matches ray casting on the scene geometry to 5 mm
-    # (pixels on the object's silhouette may see the table behind it: compare the median)
-    assert np.median(errors) < 0.005
-    # the camera is 0.6 m from the object's middle (the scene says so)
-    target = np.array(scene.info["position_jitter_m"] + [0.08])
-    assert np.linalg.norm(d.cam_xpos[cid] - target) == pytest.approx(0.6, abs=1e-9)
 
 
 @pytest.mark.slow
@@ -326,68 +201,6 @@ def test_tremor_shows_in_the_hold_spectrum():
     assert freq[band][np.argmax(power[band])] == pytest.approx(profiles[ind]["tremor_hz"], abs=0.5)
 
 
-def test_grasp_scene_declares_its_streams_for_the_run_engine():
-    """The scene's proprio, tactile and wrench streams run in ``sim.run.Run`` (the tactile stream reads
-    the caps' contact sensors from the physics trace)."""
-    from sim.run import Run
-    scene = build_grasp_scene(np.random.default_rng(0), "can_1")
-    assert set(scene.streams) == {"proprio", "tactile", "depth", "rgb", "wrench"}
-    run = Run(scene, scene.stream_specs(disabled=("depth", "rgb")), rng=np.random.default_rng(1))
-    hold = scene.make_data(keyframe=None).ctrl.copy()
-    run.advance(0.1, commands=lambda t: np.tile(hold, (len(t), 1)))
-    tactile = run.samples("tactile")
-    assert len(tactile) == 25 and tactile.value.shape[1:] == (4, 3, 8)
-    # the object stands on the table and the hand hangs in the air: the pads read nothing true
-    assert np.all(tactile.truth == 0.0)
-    assert len(run.samples("proprio")) == 25 and len(run.samples("wrench")) == 50
-
-
-def _chunks(model, sensordata, t0_s, splits):
-    """PhysicsChunks of the sensordata rows, cut at ``splits`` (row indices)."""
-    from sim.sensors import PhysicsChunk
-    dt = model.opt.timestep
-    n_state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    edges = [0, *splits, len(sensordata)]
-    for a, b in zip(edges, edges[1:]):
-        t = t0_s + np.arange(a, b) * dt
-        yield PhysicsChunk(model, t, t0_s + b * dt, np.zeros((b - a, n_state)), sensordata[a:b],
-                           np.zeros((b - a, model.nu)), np.zeros((b - a, model.nv)))
-
-
-def test_tactile_cell_chain_continues_across_chunks_bit_for_bit():
-    """The pads' reading chain (gains, dead cells, noise, hysteresis) is the tactile stream's sensor: cut
-    anywhere, the readings are those of one long chunk, and they are the chain read sample by sample."""
-    from dataclasses import replace
-
-    from sim.sensors.tactile import TactileCellModel, TactileReader, TactileSensor
-    scene = build_grasp_scene(np.random.default_rng(0), "can_1")
-    m = scene.model
-    spec = scene.streams["tactile"]
-    spec = replace(spec, options={**spec.options, "dead_cell_prob": 0.1, "hysteresis_rel": 0.05})
-    reader = TactileReader(m)
-    rng = np.random.default_rng(7)
-    sensordata = np.zeros((300, m.nsensordata))
-    # a load that rises and falls (hysteresis) on the normal-force slots of every taxel
-    load = 2.0 * np.sin(np.linspace(0, 3 * np.pi, 300))[:, None] ** 2 * rng.random(reader.normal_idx[..., 0].size)
-    sensordata[:, reader.normal_idx[..., 0].ravel()] = load
-    runs = []
-    for splits in ([], [1, 2, 77, 150, 151], list(range(3, 300, 7))):
-        sensor = TactileSensor(spec, scene, np.random.default_rng(11))
-        parts = [sensor.sample(c) for c in _chunks(m, sensordata, 0.0, splits)]
-        runs.append(np.concatenate([p.value for p in parts]))
-        truth = np.concatenate([p.truth for p in parts])
-    assert runs[0].shape == (150, 4, 3, 8)        # 250 Hz over 0.6 s
-    np.testing.assert_array_equal(runs[0], runs[1])
-    np.testing.assert_array_equal(runs[0], runs[2])
-    # the same numbers as the cell model read one sample at a time, from the sensor's own generator
-    chain = TactileCellModel(cell_area_cm2=reader.cell_area_cm2, dead_cell_prob=0.1, hysteresis_rel=0.05)
-    gen = np.random.default_rng(11)
-    gen.spawn(3)   # the sensor's Corruption takes the first three children
-    cells = chain.stream((4, 3, 8), gen.spawn(1)[0])
-    np.testing.assert_array_equal(runs[0], np.array([cells.read(x) for x in truth]))
-    assert np.any(runs[0] != truth) and np.any(cells.dead)
-
-
 def test_grasp_primitive_acts_on_the_streams_it_is_given():
     """``GraspPrimitive`` builds the hand's observation from the run's streams only: a palm load in the
     tactile stream ends the approach, whatever the simulator holds."""
@@ -398,7 +211,7 @@ def test_grasp_primitive_acts_on_the_streams_it_is_given():
     data = scene.make_data(keyframe=None)
     plan = GraspPlan(start_m=np.zeros(3), stop_m=np.array([0.1, 0, 0]), base_force_n=4.0, hold_s=1.0,
                      flex_kp_nm_per_rad=np.full(3, 8.0), dist_kp_nm_per_rad=np.full(3, 4.0),
-                     profile=grasp.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0)
+                     profile=episode.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0)
     flex = np.array([m.actuator(f"hand/{f}_flex").id for f in ("f1", "f2", "f3")])
     dist = np.array([m.actuator(f"hand/{f}_dist").id for f in ("f1", "f2", "f3")])
     prim = GraspPrimitive(GraspController(plan), m, data, flex_act=flex, dist_act=dist,
@@ -430,21 +243,6 @@ def test_grasp_primitive_acts_on_the_streams_it_is_given():
     assert fresh.act(0.0, Obs({})).done is False
 
 
-def test_episode_streams_take_overrides_and_refuse_bad_ones():
-    from common.errors import ConfigError
-    from sim.scenes.grasp import episode_streams
-    specs = episode_streams(tactile_rate_hz=25.0, overrides=["tactile.rate_hz=12.5", "tactile.hysteresis_rel=0"])
-    assert specs["tactile"].rate_hz == 12.5 and specs["tactile"].options["scan_rate_hz"] == 250.0
-    assert specs["tactile"].options["hysteresis_rel"] == 0
-    assert set(episode_streams(camera=False)) == {"proprio", "tactile", "wrench"}
-    with pytest.raises(ConfigError, match="unknown stream 'depth'"):
-        episode_streams(camera=False, overrides=["depth.rate_hz=5"])
-    with pytest.raises(ConfigError, match="dead_cell_prob"):
-        episode_streams(overrides=["tactile.dead_cell_prob=1.5"])
-    with pytest.raises(ConfigError, match="cannot be disabled"):
-        episode_streams(overrides=["proprio.enabled=false"])
-
-
 def test_tactile_frames_follow_the_stream_rate_and_the_scan_feeds_the_controller():
     """Recording the tactile stream at 12.5 Hz instead of 25 Hz halves its frames and leaves the grasp
     alone (the controller reacts to the 250 Hz scan either way)."""
@@ -474,11 +272,11 @@ def test_replay_steps_the_episodes_own_contacts_from_its_scan_states():
         # the kept state leaves out; without the scan's controls or mount target it misses by over 1)
         part = {**rp, "states": states[k:k + 1], "ctrl": rp["ctrl"][k:k + 1], "mount_m": rp["mount_m"][k:k + 1],
                 "scan_t_s": t[k:k + 1], "episode_s": float(t[k + 1])}
-        assert grasp.replay_physics(part, d) == round((t[k + 1] - t[k]) / model.opt.timestep)
+        assert episode.replay_physics(part, d) == round((t[k + 1] - t[k]) / model.opt.timestep)
         mujoco.mj_getState(model, d, reached, full)
         gaps.append(np.abs(reached - states[k + 1]).max())
         contact_steps += d.ncon > 0
     assert np.median(gaps) < 1e-3, np.median(gaps)
     # the hand is on the object for most of the episode: the replay meets contacts, unlike random commands
     assert contact_steps >= 0.5 * len(scans), contact_steps
-    assert grasp.replay_physics(rp) == round((rp["episode_s"] - t[0]) / model.opt.timestep)
+    assert episode.replay_physics(rp) == round((rp["episode_s"] - t[0]) / model.opt.timestep)
