@@ -96,16 +96,42 @@ def _writer_alive(tmp: Path, name: str) -> bool:
     return True
 
 
+def _umask() -> int:
+    """The process's umask: read from ``/proc`` where there is one (setting it to read it back would
+    change it for a moment for every thread), else set and put back."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _new_file_mode(path: Path) -> int:
+    """The mode writing ``path`` in place would leave: an existing file's own, else 0o666 less the umask."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        return 0o666 & ~_umask()
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) -> Path:
     """Call ``write(fh)`` on a temporary file in ``path``'s folder, then rename it onto ``path``.
 
     The folder is created. On any error the temporary file is removed and ``path`` is untouched, so
-    an interrupted run never leaves a half-written file where a complete one is expected.
+    an interrupted run never leaves a half-written file where a complete one is expected. The file
+    gets the mode writing it in place would leave: an existing file keeps its mode, a new one gets
+    ``0o666`` less the process's umask (``mkstemp`` makes its temporary ``0o600`` whatever the umask).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.p{os.getpid()}.", suffix=".tmp")
     try:
+        os.fchmod(fd, _new_file_mode(path))
         with os.fdopen(fd, "wb") as fh:
             write(fh)
             fh.flush()
