@@ -23,14 +23,22 @@ def _check_nearest_folder(start: Path, path: Path, what: str) -> None:
         raise OutputError(f"{what} {path}: {node} is a file, not a folder")
     if not os.access(node, os.W_OK | os.X_OK):
         raise OutputError(f"{what} {path}: folder {node} is not writable")
+    # the permission bits do not tell the whole story (a read-only mount, /proc, root's access to
+    # every folder): create and remove a file where the first missing folder or the file would go
+    try:
+        fd, probe = tempfile.mkstemp(dir=node, prefix=f".{path.name}.p{os.getpid()}.", suffix=".tmp")
+    except OSError as exc:
+        raise OutputError(f"{what} {path}: cannot create a file in folder {node} ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
     """Check, before any work starts, that a file can be written at ``path``; raise :class:`OutputError` if not.
 
     ``path`` must not be a directory, no folder on its way may be a file, and the nearest existing
-    folder must be writable (missing folders are created only when the file is written). Nothing
-    is created here.
+    folder must be writable (missing folders are created only when the file is written). Nothing is
+    left behind: a probe file is made and removed in the nearest existing folder.
     """
     path = Path(path)
     if str(path) in ("", "."):
@@ -128,8 +136,11 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], object]) 
     ``0o666`` less the process's umask (``mkstemp`` makes its temporary ``0o600`` whatever the umask).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.p{os.getpid()}.", suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.p{os.getpid()}.", suffix=".tmp")
+    except OSError as exc:  # named by the user's path, not the temporary's
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         os.fchmod(fd, _new_file_mode(path))
         with os.fdopen(fd, "wb") as fh:

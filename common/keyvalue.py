@@ -53,12 +53,20 @@ def literal(raw: str) -> Any:
 _OPENING = {"(": ")", "[": "]", "{": "}"}
 
 
-def split_list(text: str, sep: str = ",") -> list[str]:
-    """The stripped, non-empty items of ``text`` split at every ``sep`` outside brackets.
+def split_list(text: str, sep: str = ",", *, what: str | None = None,
+               error: type[Exception] = ValueError) -> list[str]:
+    """The stripped items of ``text`` split at every ``sep`` outside brackets.
 
     Names such as ``OMKC(S,D)`` hold the separator; splitting at every comma would cut them in two.
     An unbalanced bracket leaves the rest of the text as one item (the caller's check of the names
-    then reports it).
+    then reports it). Without ``what`` empty items are dropped; with it (the flag or key the text
+    came from, for the message) an empty item, as in ``60,,64`` or ``60,``, raises ``error``. A text
+    with nothing in it gives ``[]`` either way: whether a list may be empty is the caller's to say.
+
+    >>> split_list("60,,64", what="--notes")
+    Traceback (most recent call last):
+    ...
+    ValueError: --notes '60,,64': item 2 of 3 is empty; separate the items with single commas
     """
     items, depth, start = [], [], 0
     for i, ch in enumerate(text):
@@ -70,4 +78,10 @@ def split_list(text: str, sep: str = ",") -> list[str]:
             items.append(text[start:i])
             start = i + 1
     items.append(text[start:])
-    return [item.strip() for item in items if item.strip()]
+    stripped = [item.strip() for item in items]
+    if what is not None and len(stripped) > 1:
+        for i, item in enumerate(stripped):
+            if not item:
+                raise error(f"{what} {text!r}: item {i + 1} of {len(stripped)} is empty; separate the items "
+                            f"with single commas")
+    return [item for item in stripped if item]

@@ -197,7 +197,7 @@ def coerce_value(key: str, raw: Any, default: Any, limit: Limit | None = None, s
             if not isinstance(value, list):
                 # a bracketed list of bare words ("[OM-ELM,OMKC(S,D)]") is no JSON: split inside the brackets
                 bare = text[1:-1] if text.startswith("[") and text.endswith("]") else text
-                value = split_list(bare)
+                value = split_list(bare, what=f"{source} {key}=", error=ConfigError)
         if not isinstance(value, list):
             raise ConfigError(f"{source} {key}={shown}: {key} must be a list, e.g. {json.dumps(default)}")
         types = _element_types(default, limit)

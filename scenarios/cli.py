@@ -22,11 +22,34 @@ from common.atomic import check_output_dir, check_output_path, remove_stale_temp
 from common.errors import ConfigError, OutputError, TestbedError
 from common.keyvalue import split_assignment
 
+from .limits import output_files
 from .base import (RunContext, apply_config_overrides, check_config, describe_config, format_table, merge_config,
                    write_json_atomic)
 from .registry import BENCHMARKS, SCENARIOS, get_benchmark, get_scenario
 
 log = logging.getLogger("testbed")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are :class:`ConfigError`: the CLI prints them as its one line."""
+
+    def error(self, message: str):  # argparse's own prints the usage and exits
+        where = self.prog.removeprefix("testbed").strip()
+        raise ConfigError(f"{where}: {message}" if where else message)
+
+
+def _workers(text: str) -> int:
+    """``--workers``: a whole number from 1 to :data:`scenarios.parallel.MAX_WORKERS`."""
+    from .parallel import MAX_WORKERS, check_workers
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (1 to {MAX_WORKERS})") from None
+    try:
+        return check_workers(value, "--workers")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--workers: ")) from None
 
 
 def _add_common(parser: argparse.ArgumentParser, name: str) -> None:
@@ -49,12 +72,12 @@ def _add_common(parser: argparse.ArgumentParser, name: str) -> None:
     parser.add_argument("--show-config", action="store_true",
                         help="print the configuration with each value's type and allowed values, and exit")
     parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    parser.add_argument("--workers", type=int, default=1, metavar="N",
-                        help="processes for independent fits, episodes or learners (same results as 1)")
+    parser.add_argument("--workers", type=_workers, default=1, metavar="N",
+                        help="processes for independent fits, episodes or learners, 1 to 64 (same results as 1)")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="testbed", description="MuJoCo testbed with online learners for multimodal robot sensing.",
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log more")
@@ -109,8 +132,9 @@ def _viewer_on_path() -> None:
                           f"in this environment, or leave out --spawn and open the recording later")
 
 
-def _check_outputs(paths: list[tuple[str, Path]]) -> None:
-    """Every output can be written (checked before the run) and no two outputs are the same file."""
+def _check_outputs(paths: list[tuple[str, Path]], folders: list[tuple[str, Path]] = ()) -> None:
+    """Every output can be written (checked before the run), no two outputs are the same file and no
+    output file is one of the ``folders`` the run writes into (the data directory)."""
     seen: dict[Path, str] = {}
     for what, path in paths:
         check_output_path(path, what)
@@ -118,6 +142,10 @@ def _check_outputs(paths: list[tuple[str, Path]]) -> None:
         if key in seen:
             raise OutputError(f"{what} and {seen[key]} are the same file {path}; give them different paths")
         seen[key] = what
+    for what, folder in folders:
+        key = Path(folder).resolve()
+        if key in seen:
+            raise OutputError(f"{seen[key]} {folder} is also the {what} folder; give them different paths")
     for _, path in paths:
         for tmp in remove_stale_temporaries(path):
             log.info("removed %s, left by an interrupted write", tmp)
@@ -148,10 +176,11 @@ def _run_scenario(args: argparse.Namespace) -> int:
     outputs = [("--out", out)] if out is not None else []
     if args.json:
         outputs.append(("--json", args.json))
-    _check_outputs(outputs)
-    check_output_dir(args.data_dir, "--data-dir")
-    if config.get("dir"):
-        check_output_dir(config["dir"], "--dir")
+    outputs += output_files(args.scenario, config)
+    folders = [("--data-dir", Path(args.data_dir))] + ([("--dir", Path(config["dir"]))] if config.get("dir") else [])
+    _check_outputs(outputs, folders)
+    for what, folder in folders:
+        check_output_dir(folder, what)
     if args.spawn:
         _viewer_on_path()
     started = time.perf_counter()

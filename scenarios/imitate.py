@@ -129,7 +129,7 @@ def config_from_args(config: dict, args) -> dict:
         value = getattr(args, key, None)
         if value is not None:
             config[key] = value
-    if getattr(args, "notes", None):
+    if getattr(args, "notes", None) is not None:
         try:
             config["notes"] = _parse_notes(args.notes)
         except ConfigError as exc:

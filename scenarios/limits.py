@@ -23,7 +23,7 @@ from typing import Any, Callable
 from common.errors import ConfigError
 
 __all__ = ["Limit", "LIMITS", "RELATIONS", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
-           "check_stream_override"]
+           "check_stream_override", "output_files"]
 
 #: the arm scenes' physics rate: models/arm4/arm4.xml ``<option timestep="0.001">``; a sampling
 #: rate above it would only repeat samples (and allocates arrays of rate x duration)
@@ -157,23 +157,68 @@ def _note_lists_problem(value: Any) -> str | None:
     return None
 
 
+def _existing_file_problem(value: Any) -> str | None:
+    if not value or Path(str(value)).is_file():
+        return None
+    return "is not an existing file"
+
+
+def _output_file_problem(value: Any) -> str | None:
+    if not value:
+        return None
+    from common.atomic import check_output_path
+    from common.errors import OutputError
+
+    try:
+        check_output_path(value, "path")
+    except OutputError as exc:
+        return f"cannot be written ({str(exc).removeprefix('path ')})"
+    return None
+
+
+def _note_list_problem(value: Any) -> str | None:
+    from sim.keyboard import KEYBOARD_NOTES
+
+    for i, n in enumerate(value if isinstance(value, list) else []):
+        if n not in KEYBOARD_NOTES:
+            return f"element {i} ({n!r}) is not on the keyboard; keys: MIDI {KEYBOARD_NOTES[0]}-{KEYBOARD_NOTES[-1]}"
+    return None
+
+
 _POSITIVE = Limit(gt=0)
 _COUNT = Limit(ge=1)
 _RATE = Limit(gt=0, le=PHYSICS_RATE_HZ, note="the arm's physics rate")
 _PROBABILITY_OPEN = Limit(gt=0, lt=1)
+_FLAG = Limit(types=(bool,), note="true or false")
+_STREAMS = Limit(types=(str,), note="STREAM.FIELD=VALUE texts, each checked as --stream checks it")
+_OUTPUT_FILE = Limit(types=(str,), check=_output_file_problem, note="a writable file path, or empty for none")
+_INPUT_FILE = Limit(types=(str,), check=_existing_file_problem, note="an existing file, or empty for none")
+_STREAM_ORDER = Limit(choices="learners.evaluation:STREAM_ORDERS")
+#: joint speed of a velocity primitive, rad/s: at 10 rad/s one 1 ms physics step (models/arm4/arm4.xml)
+#: already turns a joint by 0.01 rad, and a 0.5 s half primitive by 5 rad, more than any joint's range
+_JOINT_SPEED = Limit(ge=-10, le=10, note="rad/s; 10 rad/s crosses any arm joint's range in half a second")
+#: a wall-clock sanity bound on simulated durations (s): an hour of simulated time per run
+_DURATION = Limit(gt=0, le=3600, note="s, at most an hour of simulated time")
 
 #: scenario -> dotted key -> limit
 LIMITS: dict[str, dict[str, Limit]] = {
     "babble": {
         "duration_s": _POSITIVE,
         "primitive_duration_s": _POSITIVE,
-        "v_min_rad_s": Limit(),
-        "v_max_rad_s": Limit(),
+        "scene": Limit(choices="sim.scenes:SCENES"),
+        "v_min_rad_s": _JOINT_SPEED,
+        "v_max_rad_s": _JOINT_SPEED,
+        "stream_overrides": _STREAMS,
         "actuator_mode": Limit(choices=("position", "velocity")),
         "start_pose_rad": Limit(length=4, check=_start_pose_problem,
                                 note="one angle per arm joint, inside its range in models/arm4/arm4.xml"),
         "payload_kg": Limit(ge=0),
         "record_rate_hz": _RATE,
+        "keyboard.n_primitives": _COUNT,
+        "keyboard.primitive_duration_s": _POSITIVE,
+        "keyboard.v_max_rad_s": Limit(gt=0, le=10, note="rad/s, as v_max_rad_s"),
+        "keyboard.key_rate_hz": _RATE,
+        "keyboard.save_npz": _OUTPUT_FILE,
     },
     "identify": {
         "arm": Limit(choices="sim.identification:ARM_PRESETS"),
@@ -198,6 +243,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "detection.false_alarm_quantile": _PROBABILITY_OPEN,
         "detection.input": Limit(choices="scenarios.identify:INPUTS"),
         "detection.reliable_rate": Limit(gt=0, le=1),
+        "stream_overrides": _STREAMS,
     },
     "imitate": {
         "notes": Limit(ge=48, le=72, min_length=1,
@@ -224,10 +270,21 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "table1_repeat": _COUNT,
         "ann_hidden_units": _COUNT,
         "steps_in_json": Limit(ge=0),
+        "sweeps": _FLAG,
+        "table1": _FLAG,
+        "babbling_path": _INPUT_FILE,
+        "stream_overrides": _STREAMS,
+        "camera_eye_m": Limit(types=(float,), check=lambda v: None if len(v) in (0, 3) else f"has {len(v)} value(s), expected 0 or 3",
+                              note="[] for the model's eye, or x,y,z in metres (world)"),
+        "camera_target_m": Limit(types=(float,), check=lambda v: None if len(v) in (0, 3) else f"has {len(v)} value(s), expected 0 or 3",
+                                 note="[] for the model's aim, or x,y,z in metres (world)"),
     },
     "collect": {
         "dataset": Limit(choices="sim.datasets:DATASETS"),
-        "dir": Limit(types=(str, _NONE)),
+        "dir": Limit(types=(str, _NONE), note="a writable folder, or null for data/DATASET(-quick)"),
+        "quick": _FLAG,
+        "repair": _FLAG,
+        "stream_overrides": _STREAMS,
     },
     "audit": {
         "dataset": Limit(choices="sim.datasets:DATASETS"),
@@ -236,6 +293,8 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "fingertip_n": _POSITIVE,
         "tail_fraction": Limit(gt=0, le=1),
         "loaded_share": Limit(gt=0, le=1),
+        "quick": _FLAG,
+        "stream_overrides": _STREAMS,
     },
     "recognize": {
         "dataset": Limit(choices=("objects10", "bottles5")),
@@ -250,6 +309,10 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "om_elm_hidden_layer": Limit(choices=("nystroem", "random")),
         "oselm_hidden": _COUNT,
         "curve_points": Limit(ge=2),
+        "dataset_quick": _FLAG,
+        "stream_overrides": _STREAMS,
+        "order": _STREAM_ORDER,
+        "tactile_only": _FLAG,
     },
     "forward": {
         "n_primitives": _COUNT,
@@ -280,6 +343,12 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "pool.rarx_forgetting": Limit(gt=0, le=1),
         "pool.lwpr_w_gen": Limit(gt=0, lt=1, min_length=1),
         "pool.lwpr_init_D": _POSITIVE,
+        "reset_between_sequences": _FLAG,
+        "pool.esn_input_scaling": Limit(gt=0, min_length=1),
+        "pool.esn_initial_cov": _POSITIVE,
+        "pool.oesgp_eps": _PROBABILITY_OPEN,
+        "pool.oesgp_input_scaling": _POSITIVE,
+        "stream_overrides": _STREAMS,
     },
     "match": {
         "dataset": Limit(choices=("dictionary15",)),
@@ -292,6 +361,23 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "offline.gammas": Limit(gt=0, types=(float,)),
         "offline.degrees": Limit(ge=1),
         "top_objects": _COUNT,
+        "dataset_quick": _FLAG,
+        "stream_overrides": _STREAMS,
+        "individual": Limit(note="index of the held-out individual (-1: the last), checked against the dataset's "
+                                 "number of individuals"),
+        "all": _FLAG,
+        "order": _STREAM_ORDER,
+    },
+    "play": {
+        "notes": Limit(min_length=1, check=lambda v: _note_list_problem(v),
+                       note="MIDI keys of the keyboard; reach is checked at the start"),
+        "midi_path": _OUTPUT_FILE,
+        "rate_hz": _RATE,
+        "move_s": Limit(gt=0, le=60, note="s, at least one control period 1/rate_hz"),
+        "press_s": Limit(gt=0, le=60, note="s, at least one control period 1/rate_hz"),
+        "hold_timeout_s": Limit(gt=0, le=60, note="s"),
+        "record_rate_hz": _RATE,
+        "stream_overrides": _STREAMS,
     },
 }
 
@@ -303,10 +389,51 @@ def _babble_velocity_range(config: dict) -> str | None:
     return None
 
 
+def _play_ramps_cover_a_control_period(config: dict) -> str | None:
+    period = 1.0 / config["rate_hz"]
+    for key in ("move_s", "press_s"):
+        if config[key] < period:
+            return (f"{key}={config[key]!r} is shorter than one control period 1/rate_hz = {period:g} s; "
+                    f"allowed: {key} >= 1/rate_hz")
+    return None
+
+
+def _match_individual_exists(config: dict) -> str | None:
+    from sim.datasets import dataset_config
+
+    count = int(dataset_config(config["dataset"], quick=bool(config["dataset_quick"]))["individuals"])
+    value = config["individual"]
+    if not -count <= value < count:
+        size = "quick " if config["dataset_quick"] else ""
+        return (f"individual={value!r}: the {size}{config['dataset']} dataset has {count} individual(s); "
+                f"allowed: 0 to {count - 1}, or -1 to -{count} counted from the last")
+    return None
+
+
 #: scenario -> checks over several keys (each returns an error text or None)
 RELATIONS: dict[str, list[Callable[[dict], str | None]]] = {
     "babble": [_babble_velocity_range],
+    "play": [_play_ramps_cover_a_control_period],
+    "match": [_match_individual_exists],
 }
+
+
+#: configuration keys that a flag of their own sets (named so in messages about them)
+FLAG_OF_KEY = {"midi_path": "--midi", "dir": "--dir"}
+
+
+def output_files(scenario: str | None, config: dict) -> list[tuple[str, Path]]:
+    """``(name, path)`` of every file the configuration asks a run to write (keys of limit ``_OUTPUT_FILE``)."""
+    out = []
+    for key, limit in limits_for(scenario).items():
+        if limit is not _OUTPUT_FILE:
+            continue
+        node: Any = config
+        for part in key.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        if node:
+            out.append((FLAG_OF_KEY.get(key, f"--set {key}"), Path(str(node))))
+    return out
 
 
 def limits_for(scenario: str | None) -> dict[str, Limit]:

@@ -33,6 +33,7 @@ from learners.offline import (PAPER_GAMMA_RANGE, KernelSVM, LinearSVM, LogisticR
                               select_kernel_parameter)
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights
 from sim.datasets import ensure
+from common.errors import ConfigError
 from common.keyvalue import split_list
 from sim.recorder import blueprint_for
 
@@ -91,8 +92,8 @@ def config_from_args(config: dict, args) -> dict:
             config[key] = getattr(args, key)
     if getattr(args, "all", False):
         config["all"] = True
-    if getattr(args, "methods", None):
-        config["methods"] = split_list(args.methods)
+    if getattr(args, "methods", None) is not None:
+        config["methods"] = split_list(args.methods, what="--methods", error=ConfigError)
     return config
 
 

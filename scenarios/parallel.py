@@ -30,8 +30,16 @@ from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from common.blas import BLAS_ENV_VARS
+from common.errors import ConfigError
 
-__all__ = ["parallel_map", "parallel_imap", "draw_seeds", "check_workers", "blas_thread_counts", "BLAS_ENV_VARS"]
+__all__ = ["parallel_map", "parallel_imap", "draw_seeds", "check_workers", "blas_thread_counts", "BLAS_ENV_VARS",
+           "MAX_WORKERS"]
+
+#: the most worker processes one pool may have. Each worker is a fresh interpreter that loads numpy,
+#: MuJoCo and its share of the work (a few hundred MB each); past a few per core they only queue for
+#: the CPU. 64 is a fixed number, not one that follows this machine's core count, so a command that is
+#: valid on one machine is valid on every other.
+MAX_WORKERS = 64
 
 
 _NOTHING = object()
@@ -39,9 +47,10 @@ _worker_state: dict = {}  # the worker's copy of ``shared`` under "shared", when
 
 
 def check_workers(workers: Any, owner: str = "workers") -> int:
-    """A worker count as an int >= 1, or a ValueError naming the bad value."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"{owner}: the number of workers must be an integer >= 1, got {workers!r}")
+    """A worker count as an int in [1, MAX_WORKERS], or a :class:`ConfigError` (a ValueError) naming the bad value."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(f"{owner}: the number of workers must be a whole number from 1 to {MAX_WORKERS}, "
+                          f"got {workers!r}")
     return int(workers)
 
 

@@ -41,13 +41,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--midi", default=None, metavar="PATH", help="write the performance as a MIDI file")
 
 
-def _parse_notes(text) -> list[int]:
+def _parse_notes(text, what: str = "--notes") -> list[int]:
+    from common.keyvalue import split_list
     from sim.midi import note_number
 
     if isinstance(text, (list, tuple)):
         items = list(text)
     else:
-        items = [t for t in str(text).split(",") if t.strip()]
+        items = split_list(str(text), what=f"play: {what}", error=ConfigError)
     out = []
     for item in items:
         item = str(item).strip() if not isinstance(item, int) else item
@@ -65,9 +66,11 @@ def _parse_notes(text) -> list[int]:
 
 def config_from_args(config: dict, args) -> dict:
     config = dict(config)
-    if getattr(args, "notes", None):
+    if getattr(args, "notes", None) is not None:  # "" is refused by _parse_notes, not read as the default
         config["notes"] = _parse_notes(args.notes)
-    if getattr(args, "midi", None):
+    if getattr(args, "midi", None) is not None:
+        if not str(args.midi).strip():
+            raise ConfigError("play: --midi '': give a file name")
         config["midi_path"] = args.midi
     return config
 

@@ -32,6 +32,7 @@ from learners.evaluation import accuracy, epoch_accuracy, progressive_validation
 from learners.features import recognition_cues, uses_images
 from learners.kernels import ExpChi2Kernel, RBFKernel, median_gamma
 from sim.datasets import ensure
+from common.errors import ConfigError
 from common.keyvalue import split_list
 from sim.recorder import blueprint_for
 
@@ -80,8 +81,8 @@ def add_arguments(parser) -> None:
 def config_from_args(config: dict, args) -> dict:
     if getattr(args, "dataset", None):
         config["dataset"] = args.dataset
-    if getattr(args, "learners", None):
-        config["learners"] = split_list(args.learners)
+    if getattr(args, "learners", None) is not None:
+        config["learners"] = split_list(args.learners, what="--learners", error=ConfigError)
     if getattr(args, "p", None) is not None:
         config["p"] = args.p
     return config

@@ -106,7 +106,7 @@ def parse_grid(assignments: Iterable[str]) -> list[dict]:
         if key.strip() in keys:
             raise ValueError(f"--grid: key {key.strip()!r} is given twice")
         keys.append(key.strip())
-        values.append([_parse_value(v) for v in split_list(raw)])
+        values.append([_parse_value(v) for v in split_list(raw, what=f"--grid {key.strip()}=")])
     return [dict(zip(keys, combo)) for combo in itertools.product(*values)]
 
 

@@ -80,6 +80,27 @@ CONFIG_CASES = {
     "grasp cell chain negative": (["match", "--stream", "tactile.gain_spread_rel=-1"], ["gain_spread_rel", ">= 0"]),
     "negative seed": (["babble", "--seed", "-1"], ["--seed", ">= 0"]),
     "negative data seed": (["recognize", "--data-seed", "-2"], ["--data-seed", ">= 0"]),
+    "play move of zero": (["play", "--set", "move_s=0"], ["move_s", "> 0"]),
+    "play negative press": (["play", "--set", "press_s=-1"], ["press_s", "> 0"]),
+    "play control rate above physics": (["play", "--set", "rate_hz=1e9"], ["rate_hz", "<= 1000"]),
+    "play recording rate of zero": (["play", "--set", "record_rate_hz=0"], ["record_rate_hz", "> 0"]),
+    "play move shorter than a control period": (["play", "--set", "move_s=0.001"], ["move_s", "1/rate_hz"]),
+    "play empty notes": (["play", "--notes", ""], ["at least one note"]),
+    "play empty note in the list": (["play", "--notes", "60,,64"], ["60,,64", "item 2 of 3 is empty"]),
+    "play trailing comma": (["play", "--notes", "60,"], ["item 2 of 2 is empty"]),
+    "imitate empty notes": (["imitate", "--notes", ""], ["at least one note"]),
+    "set list with an empty item": (["identify", "--set", "train_sizes=10,,20"], ["train_sizes", "empty"]),
+    "recognize empty learner list": (["recognize", "--learners", ""], ["learners", "at least 1"]),
+    "match no such individual": (["match", "--individual", "99"], ["individual=99", "2 individual(s)"]),
+    "match individual below the first": (["match", "--individual", "-3"], ["individual=-3"]),
+    "babble unknown scene": (["babble", "--set", "scene=moon"], ["scene", "moon", "identify"]),
+    "forward unknown stream order": (["recognize", "--set", "order=random"], ["order", "interleaved"]),
+    "workers zero": (["babble", "--workers", "0"], ["--workers", "1 to 64"]),
+    "workers negative": (["babble", "--workers", "-1"], ["--workers", "1 to 64"]),
+    "workers too many": (["babble", "--workers", "1000"], ["--workers", "1 to 64", "1000"]),
+    "workers not a number": (["babble", "--workers", "abc"], ["--workers", "abc"]),
+    "seed not a number": (["babble", "--seed", "x"], ["--seed", "invalid int value"]),
+    "unknown flag": (["babble", "--bogus"], ["--bogus"]),
 }
 
 
@@ -99,6 +120,27 @@ def test_show_config_lists_types_and_ranges(capsys):
     assert 'duration_s = 4.0  (a number; allowed: > 0)' in lines
     assert any(line.startswith('actuator_mode = "position"  (a string; allowed: one of position, velocity)')
                for line in lines)
+
+
+SHOW_CONFIG_COMMANDS = [[name] for name in ("babble", "identify", "imitate", "audit", "recognize", "forward",
+                                            "match", "play")] + [["collect", name] for name in
+                                                                 ("objects10", "bottles5", "dictionary15")]
+
+
+@pytest.mark.parametrize("quick", [False, True])
+@pytest.mark.parametrize("command", SHOW_CONFIG_COMMANDS, ids=" ".join)
+def test_every_configuration_key_has_a_declared_range(command, quick, capsys):
+    assert main(command + ["--show-config"] + (["--quick"] if quick else [])) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines
+    unbounded = [line for line in lines if "allowed: any" in line or "any values" in line]
+    assert unbounded == [], f"keys without a range in scenarios/limits.py: {unbounded}"
+
+
+def test_every_scenario_is_walked_by_the_range_test():
+    from scenarios.registry import SCENARIOS
+
+    assert {c[0] for c in SHOW_CONFIG_COMMANDS} == set(SCENARIOS)
 
 
 def test_show_config_shows_a_rejected_value_as_an_error(capsys):

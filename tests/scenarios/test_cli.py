@@ -62,9 +62,9 @@ def test_unknown_stream_override_is_named(capsys):
 
 
 def test_unknown_scenario_lists_valid_ones(capsys):
-    with pytest.raises(SystemExit):
-        main(["dance"])
-    assert "babble" in capsys.readouterr().err
+    assert main(["dance"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("testbed: error: ") and "babble" in err[0]
 
 
 def test_scene_command_writes_a_loadable_scene(tmp_path):

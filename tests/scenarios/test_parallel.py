@@ -73,10 +73,15 @@ def test_a_failing_item_raises_its_own_error_naming_the_item():
         parallel_map(_fail_on_three, [1, 2, 3], workers=1)
 
 
-@pytest.mark.parametrize("bad", [0, -1, 1.5, "2", True])
+@pytest.mark.parametrize("bad", [0, -1, 65, 1000, 1.5, "2", True])
 def test_bad_worker_counts_are_refused(bad):
-    with pytest.raises(ValueError, match="integer >= 1"):
+    with pytest.raises(ValueError, match="whole number from 1 to 64"):
         check_workers(bad)
+
+
+@pytest.mark.parametrize("good", [1, 2, 64])
+def test_worker_counts_up_to_the_bound_are_taken(good):
+    assert check_workers(good) == good
 
 
 @pytest.mark.slow
