@@ -193,9 +193,25 @@ def test_reset_between_sequences_starts_each_sequence_from_zero_state(data):
     assert carry["rmse_test"] != reset["rmse_test"]
 
 
+EPS = np.finfo(float).eps
+
+
+def _gp_tolerance(member) -> float:
+    """What two summation orders of a sparse GP's update may differ by: (basis size + input size) x eps x
+    cond(Q), relative (a prediction sums a kernel over the input's dimensions, then over the basis).
+
+    The pool's batched OESGP path and the member's own path multiply the same matrices with different
+    BLAS kernels (gemm against gemv), which sum in different orders on some CPUs (OpenBLAS's SSE kernels);
+    a GP whose inverse Gram matrix Q has condition number k loses up to log10(k) digits of that."""
+    Q, basis = member.gp.Q, np.asarray(member.gp.basis)
+    terms = len(Q) + (basis.shape[1] if basis.ndim == 2 else 1)
+    return terms * EPS * (float(np.linalg.cond(Q)) if len(Q) else 1.0)
+
+
 def _assert_same_members(pool, twin):
-    """Every state and learned quantity of the pool's members equals its twin's, bit for bit: the pool's
-    stacked reservoir step sums each row as the member does, and the updates are the members' own."""
+    """Every state and learned quantity of the pool's members equals its twin's: bit for bit for the
+    reservoirs, RARX and LWPR (the pool's stacked reservoir step sums each row as the member does, and
+    the updates are the members' own), within :func:`_gp_tolerance` for the sparse GPs' matrices."""
     for name, a, b in zip(pool.names, pool.members, twin.members):
         keys = {"esn": ("state", "W_out", "cov"), "rarx": ("state", "theta", "cov"), "oesgp": ("state",),
                 "lwpr": ("mean_x", "var_x", "n_data", "_n_rf")}[name.split("-")[0]]
@@ -207,7 +223,11 @@ def _assert_same_members(pool, twin):
         for key, x, y in arrays:
             x, y = np.asarray(x), np.asarray(y)
             assert x.shape == y.shape, (name, key)
-            np.testing.assert_array_equal(x, y, err_msg=f"{name}.{key}")
+            if name.startswith("oesgp") and key != "basis":
+                scale = max(1.0, float(np.abs(y).max())) if y.size else 1.0
+                np.testing.assert_allclose(x, y, rtol=0, atol=_gp_tolerance(b) * scale, err_msg=f"{name}.{key}")
+            else:
+                np.testing.assert_array_equal(x, y, err_msg=f"{name}.{key}")
 
 
 def test_batched_pool_of_20_equals_its_members_run_one_by_one():
@@ -219,7 +239,12 @@ def test_batched_pool_of_20_equals_its_members_run_one_by_one():
     for t, (u, y) in enumerate(zip(U, Y)):
         batch = pool.predict(u)
         one = np.stack([m.predict_one(u) for m in twin.members])
-        np.testing.assert_allclose(batch, one, rtol=0, atol=1e-12)
+        # reservoirs, RARX, LWPR: the same sums in the same order; GPs: within their conditioning
+        tol = np.array([[_gp_tolerance(m) * max(1.0, float(np.abs(o).max()))] if n.startswith("oesgp") else [1e-12]
+                        for n, m, o in zip(twin.names, twin.members, one)])
+        gap = np.abs(batch - one)
+        assert (gap <= tol).all(), (t, [(n, float(g.max()), float(b[0])) for n, g, b in zip(twin.names, gap, tol)
+                                        if (g > b).any()])
         worst = max(worst, float(np.abs(one).max()))
         if t % 50 == 49:  # a test-run stretch: states advance, nothing learns
             pool.advance(u)
