@@ -69,7 +69,46 @@ def _limit_blas() -> None:
     threadpool_limits(limits=1)
 
 
-def _init_worker(has_shared: bool, shared: Any) -> None:
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _end_with_parent(parent_pid: int) -> None:
+    """End this worker when the process that started it dies, however it died (``kill -9`` included).
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``); a parent
+    that died before the call is caught by comparing ``getppid``. Elsewhere a daemon thread polls
+    ``getppid`` once a second and ends the worker when it changes. Without this a worker whose parent
+    was killed would finish its item (and its queue) for nobody.
+    """
+    import signal
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent_pid:  # the parent died before the call
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):  # no prctl in this libc: fall back on polling
+            pass
+
+    def watch() -> None:
+        import time
+
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="testbed-parent-watch", daemon=True).start()
+
+
+def _init_worker(has_shared: bool, shared: Any, parent_pid: int | None = None) -> None:
+    if parent_pid is not None:
+        _end_with_parent(parent_pid)
     _limit_blas()
     if has_shared:  # (the sentinel itself would not survive pickling)
         _worker_state["shared"] = shared
@@ -135,7 +174,8 @@ def parallel_map(fn: Callable, items: Iterable, workers: int = 1, *, shared: Any
         with _single_threaded_env():
             pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context,
                                        initializer=_init_worker,
-                                       initargs=(shared is not _NOTHING, None if shared is _NOTHING else shared))
+                                       initargs=(shared is not _NOTHING, None if shared is _NOTHING else shared,
+                                             os.getpid()))
             try:
                 futures = {pool.submit(_call, fn, items[i]): i for i in order}
             except BaseException:
@@ -185,7 +225,8 @@ def parallel_imap(fn: Callable, items: Iterable, workers: int = 1, *, shared: An
     with _single_threaded_env():
         pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context,
                                    initializer=_init_worker,
-                                   initargs=(shared is not _NOTHING, None if shared is _NOTHING else shared))
+                                   initargs=(shared is not _NOTHING, None if shared is _NOTHING else shared,
+                                             os.getpid()))
     futures: dict = {}
     try:
         submitted = 0
