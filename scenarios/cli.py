@@ -16,6 +16,7 @@ import os
 import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 
 from common.atomic import check_output_dir, check_output_path, remove_stale_temporaries
@@ -276,14 +277,30 @@ def _message(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
+def _warning_to_log(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warnings.showwarning`` for the command line: one line through the ``testbed`` logger (no source line)."""
+    text = " ".join(str(message).split())
+    if category is UserWarning or category.__name__.endswith("UserWarning"):
+        log.warning("%s", text)
+    else:
+        log.warning("%s: %s", category.__name__, text)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 done, 2 a user error, 130 interrupted)."""
+    """Run the command line; returns the exit status (0 done, 2 a user error, 130 interrupted).
+
+    Warnings raised by the library (``warnings.warn``) are shown as one logged line while it runs.
+    """
+    shown = warnings.showwarning
+    warnings.showwarning = _warning_to_log
     try:
         return _main(argv)
     except KeyboardInterrupt:
         # the recorder and every atomic write drop their temporaries when the interrupt unwinds them
         print("testbed: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = shown
 
 
 def _main(argv: list[str] | None) -> int:

@@ -133,3 +133,21 @@ def test_run_seed_and_data_seed_reach_the_scenario_apart(monkeypatch, tmp_path):
     assert main(["collect", "bottles5", "--quick", "--no-record", "--no-progress", "--seed", "5",
                  "--data-seed", "2", "--repair", "--dir", str(tmp_path / "d")]) == 0
     assert seen == {"name": "bottles5", "seed": 2, "repair": True}
+
+
+def test_a_library_warning_reaches_the_user_as_one_logged_line(monkeypatch, capsys, caplog):
+    import warnings
+
+    import scenarios.babble as babble
+
+    def run(config, ctx):
+        warnings.warn("episode 3 of objects10 is corrupt;\n  collecting it again", stacklevel=2)
+        return {"table": None}
+
+    monkeypatch.setattr(babble, "run", run)
+    shown = warnings.showwarning
+    assert main(["babble", "--quick", "--no-record", "--no-progress"]) == 0
+    assert warnings.showwarning is shown  # put back after the command
+    assert [(r.name, r.levelname, r.getMessage()) for r in caplog.records] == [
+        ("testbed", "WARNING", "episode 3 of objects10 is corrupt; collecting it again")]
+    assert "warnings.warn" not in capsys.readouterr().err  # no source line
