@@ -30,9 +30,11 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from common.errors import ConfigError
 from common.keyvalue import split_list
 
-from .base import RunContext, apply_config_overrides, format_table, merge_config, to_jsonable, write_json_atomic
+from .base import (RunContext, apply_config_overrides, check_config, format_table, merge_config, to_jsonable,
+                   write_json_atomic)
 from .parallel import BLAS_ENV_VARS
 from .registry import SCENARIOS, get_scenario
 
@@ -49,6 +51,9 @@ TIMING_KEYS = frozenset({
 PRESENTATION_KEYS = frozenset({"table", "extra_tables", "notes"})
 #: keys that describe how a run was made rather than what it found
 _RUN_KEYS = ("scenario", "seed", "quick", "config", "recording")
+#: result keys that echo what the run was asked for (the configuration), not what it found; the
+#: summary leaves them out with the timings
+ECHO_KEYS = frozenset({"notes_asked", "config", "grid", "overrides", "streams"})
 
 
 def without_timings(results: Any) -> Any:
@@ -76,8 +81,8 @@ def parse_seeds(text: str) -> list[int]:
             else:
                 seeds.append(int(part))
         except ValueError:
-            raise ValueError(f"--seeds {text!r}: expected seeds like 0-9 or 0,3,7 (non-negative integers, "
-                             f"ranges low-high)") from None
+            raise ConfigError(f"--seeds {text!r}: expected seeds like 0-9 or 0,3,7 (non-negative integers, "
+                              f"ranges low-high)") from None
     if not seeds or min(seeds) < 0:
         raise ValueError(f"--seeds {text!r}: expected at least one non-negative seed")
     if len(set(seeds)) != len(seeds):
@@ -130,7 +135,7 @@ def run_scenario(name: str, seed: int = 0, *, quick: bool = False, overrides: It
     config = module.default_config()
     if quick:
         config = merge_config(config, module.quick_config())
-    config = apply_config_overrides(config, list(overrides))
+    config = apply_config_overrides(config, list(overrides), scenario=name)
     streams = list(streams)
     if streams:
         if "stream_overrides" not in config:
@@ -161,7 +166,7 @@ def _flatten(value: Any, prefix: str = "") -> dict[str, float]:
     out: dict[str, float] = {}
     if isinstance(value, dict):
         for k, v in value.items():
-            if k in PRESENTATION_KEYS or (not prefix and k in _RUN_KEYS):
+            if k in PRESENTATION_KEYS or k in TIMING_KEYS or k in ECHO_KEYS or (not prefix and k in _RUN_KEYS):
                 continue
             out.update(_flatten(v, f"{prefix}{k}."))
     elif isinstance(value, list):
@@ -175,6 +180,9 @@ def _flatten(value: Any, prefix: str = "") -> dict[str, float]:
 
 def summarise(runs: list[dict], grid: list[dict]) -> dict:
     """Table of mean +- std over the successful runs of each grid point, one row per numeric metric.
+
+    Metrics only: timings (:data:`TIMING_KEYS`) and echoes of the configuration (:data:`ECHO_KEYS`)
+    are left out; each run's own results, timings included, stay in the JSON.
 
     ``std`` is the sample standard deviation (ddof = 1; 0 for a single run). A metric missing from some
     runs is averaged over the runs that have it (``runs`` column).
@@ -223,7 +231,18 @@ def sweep(name: str, seeds: list[int], grid: list[dict] | None = None, *, quick:
     if quick:
         base = merge_config(base, module.quick_config())
     for point in grid:
-        apply_config_overrides(copy.deepcopy(base), overrides + [f"{k}={json.dumps(v)}" for k, v in point.items()])
+        # the checks `testbed NAME` makes before it runs: types, ranges, relations, stream overrides
+        config = apply_config_overrides(copy.deepcopy(base),
+                                        overrides + [f"{k}={json.dumps(v)}" for k, v in point.items()], scenario=name)
+        if streams:
+            if "stream_overrides" not in config:
+                raise ConfigError(f"testbed sweep {name}: this scenario has no sensor streams to override")
+            config["stream_overrides"] = list(config["stream_overrides"]) + streams
+        try:
+            check_config(config, module.default_config(), scenario=name)
+        except ConfigError as exc:
+            where = f" (grid point {_grid_label(point)})" if point else ""
+            raise ConfigError(f"{exc}{where}") from None
     started = time.perf_counter()
     init = {"include_dashboard": False, "log_to_driver": False, "logging_level": "warning",
             "runtime_env": {"env_vars": _ray_env()}}
@@ -284,8 +303,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_cli(args: argparse.Namespace) -> int:
     """``testbed sweep``: run, print the summary and the failures, write the JSON; 1 if any task failed."""
-    from .base import _progress_factory
+    from common.atomic import check_output_dir, check_output_path
 
+    from .base import _progress_factory
+    from .parallel import MAX_WORKERS
+
+    if args.num_cpus is not None and not 1 <= args.num_cpus <= MAX_WORKERS:
+        raise ConfigError(f"--num-cpus {args.num_cpus}: give a whole number from 1 to {MAX_WORKERS}")
+    if args.json:
+        check_output_path(args.json, "--json")
+        if Path(args.json).resolve() == Path(args.data_dir).resolve():
+            raise ConfigError(f"--json {args.json} is also the --data-dir folder; give them different paths")
+    check_output_dir(args.data_dir, "--data-dir")
     results = sweep(args.scenario, parse_seeds(args.seeds), parse_grid(args.grid), quick=args.quick,
                     overrides=args.set, streams=args.stream, address=args.address, num_cpus=args.num_cpus,
                     data_dir=args.data_dir, progress=_progress_factory(not args.no_progress))

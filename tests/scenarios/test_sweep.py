@@ -61,3 +61,27 @@ def test_sweep_on_local_ray_equals_each_run_made_alone_and_reports_a_failed_task
     assert without_timings(ok[0]["results"]) != without_timings(ok[1]["results"])  # the seeds differ
     metrics = {row[1] for row in sweep["table"]["rows"]}
     assert "summary.force_norm_n.mean" in metrics
+
+
+def test_the_summary_holds_metrics_only():
+    from scenarios.sweep import summarise
+
+    runs = [{"seed": s, "grid": {}, "grid_index": 0,
+             "results": {"rmse": 0.1 * (s + 1), "wall_time_s": 3.0 + s, "realtime_factor": 10.0 + s,
+                         "notes_asked": [60, 64], "nested": {"accuracy": 0.5, "fit_s": 1.0}}} for s in range(2)]
+    metrics = {row[1] for row in summarise(runs, [{}])["rows"]}
+    assert metrics == {"rmse", "nested.accuracy"}
+
+
+def test_a_bad_grid_point_is_refused_before_any_task(monkeypatch, capsys):
+    import sys
+    import types
+
+    from scenarios.cli import main
+
+    fake = types.ModuleType("ray")
+    fake.init = lambda **kw: (_ for _ in ()).throw(AssertionError("ray started before the checks"))
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    assert main(["sweep", "babble", "--quick", "--seeds", "0-1", "--grid", "duration_s=1,0", "--no-progress"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("testbed: error: ") and "duration_s" in err[0] and "grid point" in err[0]
