@@ -30,7 +30,7 @@ from sim.sensors.tactile import PADS
 
 from .collect import dataset_dir
 
-FINGERTIP_PADS = (0, 1, 2)  # pads in sim.tactile.PADS order: finger1..3 distal, then the palm
+FINGERTIP_PADS = (0, 1, 2)  # pads in sim.sensors.tactile.PADS order: finger1..3 distal, then the palm
 
 
 def default_config() -> dict:

@@ -29,6 +29,7 @@ import numpy as np
 
 from agents.cues import dictionary_arrays
 from agents.datasets import PADS, ensure
+from common.errors import ConfigError
 from common.keyvalue import split_list
 from learners.evaluation import stream_order
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights
@@ -97,8 +98,8 @@ def config_from_args(config: dict, args) -> dict:
             config[key] = getattr(args, key)
     if getattr(args, "all", False):
         config["all"] = True
-    if getattr(args, "methods", None):
-        config["methods"] = split_list(args.methods)
+    if getattr(args, "methods", None) is not None:
+        config["methods"] = split_list(args.methods, what="--methods", error=ConfigError)
     return config
 
 

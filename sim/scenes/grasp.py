@@ -395,7 +395,7 @@ def grasp_streams(hand_joints: list[str]) -> dict[str, StreamSpec]:
     differentiate at their own kHz loop, finer than the 2 ms physics step) and the six finger servos'
     efforts (N m);
     ``tactile``: the pads scanned at 250 Hz through the capacitive cells' reading chain
-    (``reading_chain = "cells"``: ``sim.sensor_models.TactileCellModel`` at BH8-280 figures, see
+    (``reading_chain = "cells"``: ``sim.sensors.tactile.TactileCellModel`` at BH8-280 figures, see
     ``sim.sensors.tactile``); ``depth`` and ``rgb``: the Kinect at 15 Hz, 33 ms latency, 50 x 50 depth
     through ``sim.sensors.kinect.KinectDepthModel`` (axial noise, disparity steps, edge dropout, the
     0.4-4 m range) and 80 x 60 RGB with 3 counts of noise; ``wrench``: the wrist force at 500 Hz (noise

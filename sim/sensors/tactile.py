@@ -108,7 +108,7 @@ CELL_OPTIONS = ("full_scale_n_per_cm2", "resolution_n_per_cm2", "gain_spread_rel
 
 
 def cell_chain(spec, cell_area_cm2: np.ndarray):
-    """The :class:`sim.sensor_models.TactileCellModel` a tactile stream's options describe."""
+    """The :class:`sim.sensors.tactile.TactileCellModel` a tactile stream's options describe."""
     params = {k: float(spec.options[k]) for k in CELL_OPTIONS if k in spec.options}
     try:
         return TactileCellModel(cell_area_cm2=cell_area_cm2, **params)
