@@ -4,7 +4,7 @@ Each primitive drives every joint at ``+v`` for ``D/2`` and ``-v`` for ``D/2`` w
 uniformly per joint. Paper 002 babbles 80 primitives and gathers 1600 points at 5 Hz, so its D is
 1600 / 5 / 80 = 4 s; it gives no speed range.
 
-``--scene identify`` (default): the arm alone; all arm streams (proprioception, shoulder F/T,
+``--scene arm`` (default; ``identify`` is kept as its former name for one release): the arm alone; all arm streams (proprioception, shoulder F/T,
 head-camera depth and the hand's pixel position from segmentation) are sampled, corrupted and
 recorded. The summary reports how many samples each stream produced against its rate, and what the
 streams saw.
@@ -30,18 +30,20 @@ from agents.primitives import VelocityPrimitiveBabbling
 from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
 from sim.run import StreamedRun
-from sim.scenes import ARM_JOINTS, build_identify_scene, mujoco_warnings
+from sim.scenes import ARM_JOINTS, SCENE_ALIASES, build_identify_scene, mujoco_warnings
 from sim.scenes.arm import arm_streams
 from sim.scenes.keyboard import build_keyboard_scene
 
 from .base import RunContext
 
-SCENES = ("identify", "keyboard")
+#: the scenes babble runs in, and their former names (``sim.scenes.SCENE_ALIASES``) kept for one release
+SCENES = ("arm", "keyboard")
+SCENE_CHOICES = SCENES + tuple(old for old, new in SCENE_ALIASES.items() if new in SCENES)
 
 
 def default_config() -> dict:
     return {
-        "scene": "identify",
+        "scene": "arm",
         "duration_s": 60.0,
         # D of eq. 10 for the arm alone: 1 s (paper 002's is 4 s, see the module docstring; the
         # keyboard babbling uses it). The paper gives no speed range: +-0.6 rad/s for 0.5 s moves a
@@ -72,7 +74,7 @@ def quick_config() -> dict:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--scene", default=None, help=f"scene to babble in: {', '.join(SCENES)} (default identify)")
+    parser.add_argument("--scene", default=None, help=f"scene to babble in: {', '.join(SCENES)} (default arm)")
 
 
 def config_from_args(config: dict, args) -> dict:
@@ -82,9 +84,9 @@ def config_from_args(config: dict, args) -> dict:
 
 
 def run(config: dict, ctx: RunContext) -> dict:
-    if config["scene"] not in SCENES:
+    if config["scene"] not in SCENE_CHOICES:
         raise ConfigError(f"babble: unknown scene {config['scene']!r}; scenes: {', '.join(SCENES)}")
-    if config["scene"] == "keyboard":
+    if SCENE_ALIASES.get(config["scene"], config["scene"]) == "keyboard":
         return run_keyboard(config, ctx)
     rng_scene, rng_ctrl, rng_streams = ctx.rng.spawn(3)
     scene = build_identify_scene(rng_scene, actuator_mode=config["actuator_mode"], payload_kg=config["payload_kg"])

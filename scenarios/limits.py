@@ -209,7 +209,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
     "babble": {
         "duration_s": _POSITIVE,
         "primitive_duration_s": _POSITIVE,
-        "scene": Limit(choices="sim.scenes:SCENES"),
+        "scene": Limit(choices="scenarios.babble:SCENE_CHOICES"),
         "v_min_rad_s": _JOINT_SPEED,
         "v_max_rad_s": _JOINT_SPEED,
         "stream_overrides": _STREAMS,
@@ -299,6 +299,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
                                            note="per finger f1, f2, f3; the proximal servos' range in bhand.xml"),
         "hand.dist_torque_limit_nm": Limit(gt=0, le=1.0, length=3,
                                            note="per finger f1, f2, f3; the distal servos' range in bhand.xml"),
+        "stream_overrides": _STREAMS,
     },
     "audit": {
         "dataset": Limit(choices="agents.datasets:DATASETS"),

@@ -49,4 +49,4 @@ def test_saved_sensorimotor_data_matches_the_json(keyboard_run):
 def test_unknown_scene_lists_the_scenes(capsys):
     rc = main(["babble", "--scene", "piano", "--quick", "--no-record"])
     assert rc == 2
-    assert "scenes: identify, keyboard" in capsys.readouterr().err
+    assert "one of arm, keyboard" in capsys.readouterr().err

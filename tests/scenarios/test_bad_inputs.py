@@ -123,7 +123,7 @@ def test_show_config_lists_types_and_ranges(capsys):
 
 
 SHOW_CONFIG_COMMANDS = [[name] for name in ("babble", "identify", "imitate", "audit", "recognize", "forward",
-                                            "match", "play")] + [["collect", name] for name in
+                                            "match", "play", "grasp")] + [["collect", name] for name in
                                                                  ("objects10", "bottles5", "dictionary15")]
 
 

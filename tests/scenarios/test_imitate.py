@@ -16,7 +16,7 @@ from scenarios.cli import main
     (["--set", "proprio_reference=joints"], "proprio_reference"),
     (["--notes", "90"], "notes"),
     (["--primitives", "0"], "primitives"),
-    (["--set", "camera_eye_m=[0.1,0.2]"], "camera_eye_m must be [x, y, z]"),
+    (["--set", "camera_eye_m=[0.1,0.2]"], "camera_eye_m has 2 value(s), expected 0 or 3"),
 ])
 def test_bad_input_is_refused_with_a_named_error(args, message, capsys):
     rc = main(["imitate", "--no-record", "--no-progress", *args])
