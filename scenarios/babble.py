@@ -4,10 +4,10 @@ Each primitive drives every joint at ``+v`` for ``D/2`` and ``-v`` for ``D/2`` w
 uniformly per joint. Paper 002 babbles 80 primitives and gathers 1600 points at 5 Hz, so its D is
 1600 / 5 / 80 = 4 s; it gives no speed range.
 
-``--scene arm`` (default; ``identify`` is kept as its former name for one release): the arm alone; all arm streams (proprioception, shoulder F/T,
-head-camera depth and the hand's pixel position from segmentation) are sampled, corrupted and
-recorded. The summary reports how many samples each stream produced against its rate, and what the
-streams saw.
+``--scene arm`` (default; ``identify`` is kept as its former name for one release): the arm alone;
+all arm streams (proprioception, shoulder F/T, head-camera depth and the hand's pixel position from
+segmentation) are sampled, corrupted and recorded. The summary reports how many samples each stream
+produced against its rate, and what the streams saw.
 
 ``--scene keyboard``: the paper's setting (sections 4-5): the arm before the MIDI keyboard, the
 fingertip starting 2 cm above E4, n = 80 primitives of D = 4 s with speeds uniform in +-0.1 rad/s

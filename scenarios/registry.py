@@ -30,10 +30,10 @@ SCENARIOS: dict[str, tuple[str, str]] = {
 
 #: benchmark name -> (module, description); each module has run_bench(...) -> dict with a "table"
 BENCHMARKS: dict[str, tuple[str, str]] = {
-    "sim": ("scenarios.bench_sim", "physics and streaming speed per scene, as ratios to raw mj_step"),
-    "learners": ("scenarios.bench_learners", "per-sample update/prediction time of the learners"),
-    "forward": ("scenarios.bench_forward", "per-call time of paper 002's forward models and their pool of 20"),
-    "scale": ("scenarios.bench_scale",
+    "sim": ("scenarios.bench.sim", "physics and streaming speed per scene, as ratios to raw mj_step"),
+    "learners": ("scenarios.bench.learners", "per-sample update/prediction time of the learners"),
+    "forward": ("scenarios.bench.forward", "per-call time of paper 002's forward models and their pool of 20"),
+    "scale": ("scenarios.bench.scale",
               "a seed sweep serially, on 2 worker processes and on Ray: speed-up, equal results"),
 }
 

@@ -141,7 +141,7 @@ def linear_id_stream(n=12, seed=8, n_params=4):
 
 
 def grasp_stream():
-    from scenarios.bench_oew import scaled_copy, synthetic_grasps
+    from scenarios.bench.oew import scaled_copy, synthetic_grasps
 
     refs, ids, templates = synthetic_grasps(4, 2, 4, n_samples=24, n_channels=3)
     unknown = scaled_copy(templates[0], 1)

@@ -5,7 +5,7 @@ import pytest
 
 from learners.checks import check_learner
 from learners.oew import ExponentialWeights, OptimisticExponentialWeights, adaptive_step_size, rounds_to_concentrate
-from scenarios.bench_oew import scaled_copy, synthetic_grasps
+from scenarios.bench.oew import scaled_copy, synthetic_grasps
 
 
 def _dictionary(seed=0, n_objects=4, n_individuals=2, n_samples=200, n_channels=3):
@@ -221,7 +221,7 @@ def test_reset_starts_over_with_a_new_prior():
 def test_bench_quick_reports_consistent_numbers():
     from types import SimpleNamespace
 
-    from scenarios import bench_oew
+    from scenarios.bench import oew as bench_oew
 
     config = {**bench_oew.default_config(), **bench_oew.quick_config()}
     results = bench_oew.run(config, SimpleNamespace(seed=0))

@@ -2,6 +2,7 @@
 
 import json
 
+from scenarios.bench.recognize import OSELM_TIMED_SAMPLES, run_bench
 from scenarios.cli import main
 
 
@@ -46,8 +47,6 @@ def test_bench_learners_covers_every_learner(tmp_path):
 
 
 def test_bench_recognize_times_oselm_in_blocks_beside_the_one_sample_loop():
-    from scenarios.bench_recognize import OSELM_TIMED_SAMPLES, run_bench
-
     # more frames than OS-ELM is timed on: both runs time the same prefix and extrapolate
     out = run_bench(n_samples=OSELM_TIMED_SAMPLES + 100, quick=True, learners=["OS-ELM"], label_noise=0.0, epochs=0)
     assert set(out["per_learner"]) == {"OS-ELM"}  # the reference is reported in its own table only

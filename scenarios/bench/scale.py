@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import time
 
-from .parallel import parallel_map
-from .sweep import run_scenario, sweep, without_timings
+from ..parallel import parallel_map
+from ..sweep import run_scenario, sweep, without_timings
 
 __all__ = ["run_bench"]
 

@@ -42,7 +42,7 @@ from learners.ensemble import EnsembleWeights
 from learners.forward_eval import synthetic_arm_sequences
 from learners.forward_pool import FAMILIES, build_pool
 
-from .bench_recognize import single_threaded_blas
+from .recognize import single_threaded_blas
 
 __all__ = ["run_bench", "run", "default_config", "PAPER_POOL_PREDICT_US"]
 
@@ -115,28 +115,9 @@ def _baseline_step_us(n_in: int, U: np.ndarray, seed: int) -> float:
     return float(np.median(_time_calls(lambda u: np.tanh(W @ s + W_in @ u + b), U)))
 
 
-def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n_timed: int | None = None) -> dict:
-    """Time the pool's members, the batched pool and the ensemble update (module docstring).
-
-    Returns ``per_model`` (name -> predict/learn medians and means in microseconds), ``per_family``
-    (mean over the family's members of the median predict and learn, ratio to the baseline step, and
-    ``batched``: the family's members as one pool), ``pool`` (batched predict, one-by-one predict,
-    learn, CPU times, ensemble update; ratio to the paper's 0.2 ms), ``load_average``,
-    ``baseline_step_us``, ``reservoirpy`` (per ESN: its step and ours, or None), ``table``,
-    ``extra_tables`` and ``notes``.
-    """
-    n_warm = int(n_warmup if n_warmup is not None else (100 if quick else 600))
-    n_time = int(n_timed if n_timed is not None else (60 if quick else 300))
-    n_prim = int(np.ceil((n_warm + 2 * n_time) / 20)) + 1
-    U, Y = synthetic_arm_sequences(n_prim, 20, seed=seed)
-    n_state, n_in = Y.shape[1], U.shape[1]
-    notes: list[str] = []
-    load_before = _load_average()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        pool = build_pool(n_state, n_in - n_state, seed=seed)
-        twin = build_pool(n_state, n_in - n_state, seed=seed)
-    notes.extend(dict.fromkeys(str(w.message) for w in caught))
+def _time_pool(pool, twin, U, Y, n_warm: int, n_time: int, n_state: int, n_in: int, seed: int) -> dict:
+    """Learn ``n_warm`` samples, then time the members one by one (on ``twin``), the batched pool with the
+    ensemble update, the pool in a test run, each family's batch, the baseline step and reservoirpy's."""
     members = pool.members
     ens = EnsembleWeights(len(pool))
     with single_threaded_blas():
@@ -197,6 +178,39 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
                 rpy[name] = {"units": m.reservoir.n_units, "ours_step_us": ours, "reservoirpy_step_us": theirs,
                              "reservoirpy_over_ours": None if theirs is None else theirs / ours}
 
+    return {"predict_us": predict_us, "learn_us": learn_us, "pool_predict": pool_predict, "pool_learn": pool_learn,
+            "ens_update": ens_update, "pool_predict_cpu": pool_predict_cpu, "pool_learn_cpu": pool_learn_cpu,
+            "pool_only": pool_only, "pool_advance": pool_advance, "baseline": baseline, "batched": batched,
+            "rpy": rpy}
+
+
+def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n_timed: int | None = None) -> dict:
+    """Time the pool's members, the batched pool and the ensemble update (module docstring).
+
+    Returns ``per_model`` (name -> predict/learn medians and means in microseconds), ``per_family``
+    (mean over the family's members of the median predict and learn, ratio to the baseline step, and
+    ``batched``: the family's members as one pool), ``pool`` (batched predict, one-by-one predict,
+    learn, CPU times, ensemble update; ratio to the paper's 0.2 ms), ``load_average``,
+    ``baseline_step_us``, ``reservoirpy`` (per ESN: its step and ours, or None), ``table``,
+    ``extra_tables`` and ``notes``.
+    """
+    n_warm = int(n_warmup if n_warmup is not None else (100 if quick else 600))
+    n_time = int(n_timed if n_timed is not None else (60 if quick else 300))
+    n_prim = int(np.ceil((n_warm + 2 * n_time) / 20)) + 1
+    U, Y = synthetic_arm_sequences(n_prim, 20, seed=seed)
+    n_state, n_in = Y.shape[1], U.shape[1]
+    notes: list[str] = []
+    load_before = _load_average()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        pool = build_pool(n_state, n_in - n_state, seed=seed)
+        twin = build_pool(n_state, n_in - n_state, seed=seed)
+    notes.extend(dict.fromkeys(str(w.message) for w in caught))
+    t = _time_pool(pool, twin, U, Y, n_warm, n_time, n_state, n_in, seed)
+    predict_us, learn_us, baseline, batched, rpy = t["predict_us"], t["learn_us"], t["baseline"], t["batched"], t["rpy"]
+    pool_predict, pool_learn, ens_update = t["pool_predict"], t["pool_learn"], t["ens_update"]
+    pool_predict_cpu, pool_learn_cpu = t["pool_predict_cpu"], t["pool_learn_cpu"]
+    pool_only, pool_advance = t["pool_only"], t["pool_advance"]
     per_model = {name: {"family": fam, "predict": _summary(predict_us[i]), "learn": _summary(learn_us[i])}
                  for i, (name, fam) in enumerate(zip(pool.names, pool.families))}
     per_family = {}

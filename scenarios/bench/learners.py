@@ -1,8 +1,8 @@
 """``testbed bench learners``: per-sample cost of the learners, measured in one run.
 
-Combines the recognition learners' benchmark (``scenarios.bench_recognize``: update and prediction
+Combines the recognition learners' benchmark (``scenarios.bench.recognize``: update and prediction
 time per sample at the ``objects10`` scale, against the paper's 6.36-65.51 ms per sample) and the
-dictionary matcher's (``scenarios.bench_oew``: time per OEW / Exponential Weights round at K = 15
+dictionary matcher's (``scenarios.bench.oew``: time per OEW / Exponential Weights round at K = 15
 and K = 1000, against the paper's 0.128 s for 50 rounds).
 """
 
@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from . import bench_forward, bench_oew, bench_recognize
+from . import forward as bench_forward
+from . import oew as bench_oew
+from . import recognize as bench_recognize
 
 
 def _recognize(seed: int, quick: bool) -> dict:
