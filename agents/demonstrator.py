@@ -7,7 +7,7 @@ set-points offset for gravity); ``play_notes(...)`` runs it and returns the note
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Iterable
 
 import numpy as np
@@ -149,3 +149,13 @@ def play_notes(scene: Scene, notes: Iterable[int], *, seed: int = 0, max_duratio
     events = events_array(sound.events)
     played = [int(e.note) for e in sound.events if e.on]
     return PlayResult(played, events, run, demo, run.now_s)
+
+
+#: the demonstrator's settings that a run may change (its pace and control rate), each field's default
+#: the source of ``testbed play``'s configuration
+DEMONSTRATOR_KEYS = ("rate_hz", "move_s", "press_s", "hold_timeout_s")
+
+
+def demonstrator_defaults() -> dict:
+    """The defaults of :data:`DEMONSTRATOR_KEYS` as the :class:`Demonstrator` dataclass declares them."""
+    return {f.name: f.default for f in fields(Demonstrator) if f.name in DEMONSTRATOR_KEYS}

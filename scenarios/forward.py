@@ -1,11 +1,11 @@
 """``testbed forward``: forward models by an online heterogeneous ensemble (paper 002, sections 3.1 and 5.1).
 
-Training data: motor babbling on the keyboard scene (``sim.scenes.keyboard.run_keyboard_babbling``, eq. 10:
+Training data: motor babbling on the keyboard scene (``agents.babbling.run_keyboard_babbling``, eq. 10:
 80 primitives of 4 s at 5 Hz, 1600 points). Each point is ``u = [x, m]`` and its target ``x'``: ``x``
 the normalised multimodal state (joint angles by joint range, hand pixel by image size, mean touch,
 note / 127; :func:`agents.sensorimotor.state_from_streams`), ``m`` the joint velocity command (rad/s).
 
-Test data: runs of the scripted keyboard demonstrator (``sim.scenes.keyboard.Demonstrator``, closed loop
+Test data: runs of the scripted keyboard demonstrator (``agents.demonstrator.Demonstrator``, closed loop
 from the home pose) on the note sequences of ``test_notes``, trajectories the babbling never made.
 Their states come from their streams through the same normalisation. The demonstrator commands
 position set-points; its ``m`` is the set-point's rate of change over each sample interval,

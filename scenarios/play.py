@@ -2,7 +2,7 @@
 
 ``--notes 64,67`` (MIDI numbers or names such as E4,G4) are pressed in order with the fingertip:
 inverse kinematics (``dm_control.utils.inverse_kinematics``) gives the hover and press poses, and
-the :class:`sim.scenes.keyboard.Demonstrator` runs closed loop through the scene's streams (proprio to wait
+the :class:`agents.demonstrator.Demonstrator` runs closed loop through the scene's streams (proprio to wait
 for the arm, sound to know the note sounded). ``notes_played`` are the note-ons of the sound stream;
 ``--midi PATH`` writes the performance as a MIDI file. A note outside the keyboard or out of reach
 is refused with the reachable keys listed. This demonstrator is the imitation target.
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from agents.demonstrator import play_notes
+from agents.demonstrator import DEMONSTRATOR_KEYS, demonstrator_defaults, play_notes
 from common.errors import ConfigError
 from common.keyvalue import split_list
 from sim.midi import note_name, note_number, write_midi
@@ -28,10 +28,9 @@ def default_config() -> dict:
     return {
         "notes": [60, 64, 67],
         "midi_path": "",             # write the performance here ("" = not written)
-        "rate_hz": 50.0,             # demonstrator's control rate
-        "move_s": 1.0,               # minimum-jerk move from key to key (s)
-        "press_s": 0.25,             # press and release (s)
-        "hold_timeout_s": 1.0,       # give up waiting for the note after this (s)
+        # the demonstrator's control rate (Hz), its minimum-jerk move from key to key, press and release,
+        # and how long it waits for the note (s): agents.demonstrator.Demonstrator's own defaults
+        **demonstrator_defaults(),
         "record_rate_hz": 30.0,
         "stream_overrides": [],
     }
@@ -87,9 +86,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     started = time.perf_counter()
     result = play_notes(scene, notes, seed=ctx.seed, stream_overrides=config["stream_overrides"],
                         recorder=rec if rec.enabled else None, record_rate_hz=config["record_rate_hz"],
-                        demonstrator_options={"rate_hz": float(config["rate_hz"]), "move_s": float(config["move_s"]),
-                                              "press_s": float(config["press_s"]),
-                                              "hold_timeout_s": float(config["hold_timeout_s"])})
+                        demonstrator_options={k: float(config[k]) for k in DEMONSTRATOR_KEYS})
     wall_s = time.perf_counter() - started
     run_ = result.run
     if rec.enabled:

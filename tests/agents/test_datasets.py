@@ -1,7 +1,7 @@
 """Datasets on disk: reproducibility, resumption, verification, config checks, loading.
 
 The physics is replaced by a fast stand-in episode generator of the same shape as
-``sim.scenes.grasp.run_grasp_episode``, so these tests exercise only the dataset machinery.
+``agents.grasp.run_grasp_episode``, so these tests exercise only the dataset machinery.
 """
 
 from __future__ import annotations
