@@ -28,7 +28,7 @@ from sim.scenes import ARM_JOINTS
 from sim.scenes.keyboard import KEYBOARD_NOTES
 from sim.streams import parse_override
 
-__all__ = ["Limit", "LIMITS", "RELATIONS", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
+__all__ = ["Limit", "LIMITS", "RELATIONS", "SHORTEST_RUN_S", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
            "check_stream_override", "output_files"]
 
 #: the arm scenes' physics rate: models/arm4/arm4.xml ``<option timestep="0.001">``; a sampling
@@ -423,12 +423,64 @@ def _match_individual_exists(config: dict) -> str | None:
     return None
 
 
+# -- streams that must deliver samples during the run ---------------------------------------------
+# A stream whose latency reaches past the end of a run gives the robot nothing: its samples arrive after
+# the run. Each entry is a lower bound (s) on the shortest run of the scenario that reads its streams
+# (the babbling, a demonstration, a trial, an episode), from the configuration alone.
+
+def _demonstration_s(notes, move_s: float, press_s: float) -> float:
+    """At least one move and one press-and-release per note (agents.demonstrator.Demonstrator)."""
+    return len(notes) * (float(move_s) + 2 * float(press_s))
+
+
+#: the keyboard streams' rate (sim.scenes.keyboard.KEYBOARD_STREAMS, 5 Hz as in paper 002): an imitation
+#: trial lasts at least one control step per reference point
+_KEYBOARD_RATE_HZ = 5.0
+#: the imitation babbling's primitive D (agents.babbling.run_keyboard_babbling, 4 s as in paper 002)
+_IMITATION_PRIMITIVE_S = 4.0
+
+SHORTEST_RUN_S: dict[str, Callable[[dict], float]] = {
+    "babble": lambda c: (c["keyboard"]["n_primitives"] * c["keyboard"]["primitive_duration_s"]
+                         if c["scene"] == "keyboard" else c["duration_s"]),
+    "forward": lambda c: min([c["n_primitives"] * c["primitive_duration_s"]]
+                             + [_demonstration_s(n, c["demonstrator"]["move_s"], c["demonstrator"]["press_s"])
+                                for n in c["test_notes"]]),
+    "imitate": lambda c: min(c["primitives"] * _IMITATION_PRIMITIVE_S,
+                             _demonstration_s(c["notes"], c["demo_move_s"], c["demo_press_s"]),
+                             c["n_target"] / _KEYBOARD_RATE_HZ),
+    "play": lambda c: _demonstration_s(c["notes"], c["move_s"], c["press_s"]),
+    "identify": lambda c: min(c["n_samples"] / c["rate_hz"], c["detection"]["duration_s"]),
+    "grasp": lambda c: c["hold_s"],
+}
+
+
+def _streams_arrive(scenario: str) -> Callable[[dict], str | None]:
+    def check(config: dict) -> str | None:
+        delays = {}
+        for text in config.get("stream_overrides", []) or []:
+            stream, name, value = parse_override(str(text))
+            if name == "delay_s" and isinstance(value, (int, float)) and not isinstance(value, bool):
+                delays[stream] = float(value)
+        if not delays:
+            return None
+        shortest = float(SHORTEST_RUN_S[scenario](config))
+        for stream, delay in delays.items():
+            if delay >= shortest:
+                return (f"stream override {stream}.delay_s={delay:g}: the {stream} stream's samples would arrive "
+                        f"after the end of the run (the shortest run of {scenario} here lasts {shortest:g} s), so "
+                        f"the robot would get no {stream} sample; allowed: {stream}.delay_s < {shortest:g} s")
+        return None
+    return check
+
+
 #: scenario -> checks over several keys (each returns an error text or None)
 RELATIONS: dict[str, list[Callable[[dict], str | None]]] = {
     "babble": [_babble_velocity_range],
     "play": [_play_ramps_cover_a_control_period],
     "match": [_match_individual_exists],
 }
+for _scenario in SHORTEST_RUN_S:
+    RELATIONS.setdefault(_scenario, []).append(_streams_arrive(_scenario))
 
 
 #: configuration keys that a flag of their own sets (named so in messages about them)
