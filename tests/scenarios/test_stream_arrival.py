@@ -43,5 +43,6 @@ def test_a_delay_past_the_run_is_refused_naming_the_stream(name, tmp_path, capsy
 @pytest.mark.parametrize("name", sorted(SHORTEST_RUN_S))
 def test_a_delay_within_the_run_passes(name, capsys):
     shortest = _shortest(name, quick=True)
-    rc = main([name, "--quick", "--no-record", "--show-config", "--stream", f"{STREAM[name]}.delay_s={shortest * 0.99}"])
+    override = f"{STREAM[name]}.delay_s={shortest * 0.99}"
+    rc = main([name, "--quick", "--no-record", "--show-config", "--stream", override])
     assert rc == 0, capsys.readouterr().err
