@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.primitives import MinimumJerkPointToPoint
 from sim.run import StreamedRun
-from sim.scenes import ARM_JOINTS, Scene, build_identify_scene
+from sim.scenes import ARM_JOINTS, Scene, build_arm_scene
 from sim.scenes.arm import MINI45_FORCE_RESOLUTION_N, MINI45_TORQUE_RESOLUTION_NM, arm_streams
 from sim.streams import TIME_TOLERANCE_S, Corruption, interpolate_trace
 
@@ -158,7 +158,7 @@ def collect_identification_data(preset_name: str, n_samples: int, rng: np.random
     preset = ARM_PRESETS[preset_name]
     rng_scene, rng_moves, rng_streams, rng_bias = rng.spawn(4)
     if scene is None:
-        scene = build_identify_scene(rng_scene, actuator_mode="position", **preset["scene"])
+        scene = build_arm_scene(rng_scene, actuator_mode="position", **preset["scene"])
     if specs is None:
         specs = identification_streams(preset, rng_bias, rate_hz, window, stream_overrides)
     model = scene.model

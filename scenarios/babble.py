@@ -30,7 +30,7 @@ from agents.primitives import VelocityPrimitiveBabbling
 from common.errors import ConfigError
 from sim.recorder import blueprint_for, log_stream_data
 from sim.run import StreamedRun
-from sim.scenes import ARM_JOINTS, SCENE_ALIASES, build_identify_scene, mujoco_warnings
+from sim.scenes import ARM_JOINTS, SCENE_ALIASES, build_arm_scene, mujoco_warnings
 from sim.scenes.arm import arm_streams
 from sim.scenes.keyboard import build_keyboard_scene
 
@@ -89,7 +89,7 @@ def run(config: dict, ctx: RunContext) -> dict:
     if SCENE_ALIASES.get(config["scene"], config["scene"]) == "keyboard":
         return run_keyboard(config, ctx)
     rng_scene, rng_ctrl, rng_streams = ctx.rng.spawn(3)
-    scene = build_identify_scene(rng_scene, actuator_mode=config["actuator_mode"], payload_kg=config["payload_kg"])
+    scene = build_arm_scene(rng_scene, actuator_mode=config["actuator_mode"], payload_kg=config["payload_kg"])
     specs = arm_streams(config["stream_overrides"])
     model = scene.model
     if config["duration_s"] < model.opt.timestep:

@@ -13,7 +13,7 @@ Baselines measured in the same run, on the same scene and the same commands:
 Measured: the testbed's run (``sim.run.Run``) with every non-image stream on (proprio with DSP
 differentiation and wrench at 1 kHz, corrupted), and with the camera streams (depth, vision) on at
 their default rates. Ratios are steps per second of a measured run over steps per second of the
-baseline named in the row, from wall-clock time and (for the identify rows) from the process's CPU
+baseline named in the row, from wall-clock time and (for the arm rows) from the process's CPU
 time; the real-time factor is simulated over wall-clock seconds.
 
 Each time is the best of several repeats, and the repeats of a baseline and of the runs compared with it
@@ -36,7 +36,7 @@ from agents.grasp import replay_physics, run_grasp_episode
 from agents.primitives import VelocityPrimitiveBabbling
 from sim.render import camera_renderer
 from sim.run import Run
-from sim.scenes import ARM_JOINTS, build_identify_scene
+from sim.scenes import ARM_JOINTS, build_arm_scene
 from sim.scenes.grasp import build_grasp_scene
 from sim.streams import sample_instants
 
@@ -69,7 +69,7 @@ def _load_average() -> float:
 
 def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
     rng = np.random.default_rng(seed)
-    scene = build_identify_scene(rng, actuator_mode="velocity")
+    scene = build_arm_scene(rng, actuator_mode="velocity")
     model = scene.model
     ranges = np.array([model.joint(j).range for j in ARM_JOINTS])
     data0 = scene.make_data()
@@ -138,16 +138,16 @@ def _bench_arm(duration_s: float, repeats: int, seed: int) -> list[dict]:
     imaged, imaged_cpu = _best_of_each({"renders": bare_renders, "testbed": streamed(with_images)}, 2 * repeats + 1)
     raw_s, rollout_s, renders_s = plain["raw"], plain["rollout"], imaged["renders"]
     raw_cpu, camera_cpu = plain_cpu["raw"], plain_cpu["rollout"] + imaged_cpu["renders"]
-    rows = [{"scene": "identify", "run": "raw mj_step (baseline)", "seconds": raw_s, "baseline_s": raw_s,
+    rows = [{"scene": "arm", "run": "raw mj_step (baseline)", "seconds": raw_s, "baseline_s": raw_s,
              "cpu_s": raw_cpu, "baseline_cpu_s": raw_cpu},
-            {"scene": "identify", "run": "raw rollout", "seconds": rollout_s, "baseline_s": raw_s,
+            {"scene": "arm", "run": "raw rollout", "seconds": rollout_s, "baseline_s": raw_s,
              "cpu_s": plain_cpu["rollout"], "baseline_cpu_s": raw_cpu},
-            {"scene": "identify", "run": "testbed run, no images", "seconds": plain["testbed"], "baseline_s": raw_s,
+            {"scene": "arm", "run": "testbed run, no images", "seconds": plain["testbed"], "baseline_s": raw_s,
              "cpu_s": plain_cpu["testbed"], "baseline_cpu_s": raw_cpu},
-            {"scene": "identify", "run": "raw rollout + bare renders (camera baseline)",
+            {"scene": "arm", "run": "raw rollout + bare renders (camera baseline)",
              "seconds": rollout_s + renders_s, "baseline_s": rollout_s + renders_s,
              "cpu_s": camera_cpu, "baseline_cpu_s": camera_cpu},
-            {"scene": "identify", "run": "testbed run, depth+vision 10 Hz",
+            {"scene": "arm", "run": "testbed run, depth+vision 10 Hz",
              "seconds": imaged["testbed"], "baseline_s": rollout_s + renders_s,
              "cpu_s": imaged_cpu["testbed"], "baseline_cpu_s": camera_cpu}]
     for row in rows:
@@ -220,7 +220,7 @@ def run_bench(seed: int = 0, quick: bool = False) -> dict:
              "with the Kinect); the controller and pad scans at 250 Hz run in Python between 2-step chunks",
              f"1-minute load average {load_before:.2f} before the bench, {load_after:.2f} after "
              f"({os.cpu_count()} CPUs)"]
-    table = {"title": f"bench sim (identify: {duration_s:.0f} s of simulated time, best of {10 * repeats} "
+    table = {"title": f"bench sim (arm: {duration_s:.0f} s of simulated time, best of {10 * repeats} "
                       f"without images, {2 * repeats + 1} with; grasp: one episode, best of {repeats})",
              "columns": ["scene", "run", "steps/s", "ratio to baseline", "ratio by CPU time", "x real time"],
              "rows": [[r["scene"], r["run"], r["steps_per_s"], r["ratio_to_baseline"],

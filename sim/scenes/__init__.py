@@ -16,6 +16,7 @@ from sim.scenes.arm import (  # noqa: F401
     ARM_STREAMS,
     add_cable,
     add_series_elastic_transmissions,
+    build_arm_scene,
     build_identify_scene,
     set_actuator_mode,
 )
@@ -23,12 +24,12 @@ from sim.scenes.base import Scene, load_spec, mujoco_warnings  # noqa: F401
 from sim.scenes.grasp import build_grasp_scene
 from sim.scenes.keyboard import build_keyboard_scene
 
-__all__ = ["Scene", "SCENES", "SCENE_ALIASES", "scene_name", "build_scene", "build_identify_scene", "ARM_JOINTS",
+__all__ = ["Scene", "SCENES", "SCENE_ALIASES", "scene_name", "build_scene", "build_arm_scene", "ARM_JOINTS",
            "set_actuator_mode", "mujoco_warnings"]
 
 #: scene name -> (builder, description)
 SCENES: dict[str, tuple[Callable[..., Scene], str]] = {
-    "arm": (build_identify_scene, "4-DoF arm with shoulder F/T sensor on a fixed torso, head camera, payload"),
+    "arm": (build_arm_scene, "4-DoF arm with shoulder F/T sensor on a fixed torso, head camera, payload"),
     "keyboard": (build_keyboard_scene, "4-DoF arm with a fingertip and 60 skin taxels before a 25-key MIDI keyboard"),
     "grasp": (build_grasp_scene,
               "Barrett-style hand on a position-controlled mount above a table, one object, depth camera"),

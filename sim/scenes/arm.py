@@ -1,4 +1,4 @@
-"""The 4-DoF arm scene (``identify``): the iCub-like arm of ``models/arm4`` on its fixed torso, with the
+"""The 4-DoF arm scene (``arm``; ``identify`` is its former name): the iCub-like arm of ``models/arm4`` on its fixed torso, with the
 shoulder F/T sensor, the head camera and the realism options of paper 003, and the streams it declares.
 
 Streams (``ARM_STREAMS``):
@@ -22,7 +22,7 @@ from models import model_path
 from sim.scenes.base import Scene, load_spec
 from sim.streams import Corruption, StreamSpec, select_streams
 
-__all__ = ["ARM_JOINTS", "ARM_STREAMS", "build_identify_scene", "set_actuator_mode",
+__all__ = ["ARM_JOINTS", "ARM_STREAMS", "build_arm_scene", "build_identify_scene", "set_actuator_mode",
            "add_series_elastic_transmissions", "add_cable", "MINI45_FORCE_RESOLUTION_N",
            "MINI45_TORQUE_RESOLUTION_NM", "ENCODER_RESOLUTION_RAD", "arm_streams"]
 
@@ -212,7 +212,7 @@ def _restore_home_key(spec: mujoco.MjSpec, values: dict[str, float], ctrl: np.nd
     return spec.compile()
 
 
-def build_identify_scene(rng: np.random.Generator, *, actuator_mode: str = "position",
+def build_arm_scene(rng: np.random.Generator, *, actuator_mode: str = "position",
                          payload_kg: float | list = 0.0, payload_radius_m: float = 0.03,
                          inertia_perturbation: float = 0.0, light_jitter: float = 0.1,
                          armature_kg_m2: float = ARM_ARMATURE_KG_M2, series_elastic: bool = False,
@@ -282,3 +282,7 @@ def build_identify_scene(rng: np.random.Generator, *, actuator_mode: str = "posi
 def arm_streams(overrides: list[str] | tuple = (), disabled: tuple = ()) -> dict[str, StreamSpec]:
     """The arm's default streams with ``STREAM.FIELD=VALUE`` overrides and some streams turned off."""
     return select_streams(ARM_STREAMS, overrides, disabled)
+
+
+#: the former name of :func:`build_arm_scene` (the scene was registered as ``identify``), kept for one release
+build_identify_scene = build_arm_scene

@@ -10,8 +10,8 @@ def test_bench_sim_reports_ratios_for_every_scene(tmp_path):
     out = tmp_path / "s.json"
     assert main(["bench", "sim", "--quick", "--json", str(out)]) == 0
     rows = json.loads(out.read_text())["rows"]
-    assert {r["scene"] for r in rows} == {"identify", "grasp"}
-    for scene, name in (("identify", "raw mj_step"), ("grasp", "mj_step replaying the episode's contacts")):
+    assert {r["scene"] for r in rows} == {"arm", "grasp"}
+    for scene, name in (("arm", "raw mj_step"), ("grasp", "mj_step replaying the episode's contacts")):
         baseline = [r for r in rows if r["scene"] == scene and r["run"].startswith(name)]
         assert len(baseline) == 1 and baseline[0]["ratio_to_baseline"] == 1.0
     grasp = {r["run"]: r for r in rows if r["scene"] == "grasp"}
@@ -27,7 +27,7 @@ def test_bench_sim_reports_ratios_for_every_scene(tmp_path):
     # the same ratios by the process's CPU time, against the same baselines
     assert cam["baseline_cpu_s"] == base["cpu_s"]
     for r in rows:
-        if r["scene"] == "identify":
+        if r["scene"] == "arm":
             assert abs(r["cpu_ratio_to_baseline"] - r["baseline_cpu_s"] / r["cpu_s"]) < 1e-9
 
 

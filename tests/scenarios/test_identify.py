@@ -9,7 +9,7 @@ from agents.identification import collect_identification_data
 from learners.linear_id import RecursiveLeastSquares, weighted_least_squares
 from scenarios.cli import main
 from sim.arm_dynamics import ArmDynamics
-from sim.scenes import ARM_JOINTS, build_identify_scene
+from sim.scenes import ARM_JOINTS, build_arm_scene
 
 
 @pytest.fixture(scope="module")
@@ -42,13 +42,13 @@ def test_wls_recovers_the_base_parameters_from_20_samples_and_rls_converges_to_i
 
 def test_series_elastic_encoders_read_the_motor_side_and_the_cable_loads_the_sensor():
     rng = np.random.default_rng(0)
-    sea = build_identify_scene(rng, series_elastic=True)
+    sea = build_arm_scene(rng, series_elastic=True)
     assert sea.info["encoder_joints"] == [f"{j}_motor" for j in ARM_JOINTS]
     data, _, _ = collect_identification_data("realistic", 300, np.random.default_rng(0))
     deflection = np.abs(data.q - data.q_true).max(axis=0)
     assert np.all(deflection > 1e-3) and np.all(deflection < 0.1)  # stiff springs: mrad to cents of rad
-    plain = build_identify_scene(np.random.default_rng(0))
-    cabled = build_identify_scene(np.random.default_rng(0), cable=True)
+    plain = build_arm_scene(np.random.default_rng(0))
+    cabled = build_arm_scene(np.random.default_rng(0), cable=True)
     import mujoco
 
     forces = []

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim.render import CameraRenderer
-from sim.scenes import build_identify_scene
+from sim.scenes import build_arm_scene
 
 WALL_XML = """
 <mujoco>
@@ -48,7 +48,7 @@ def test_depth_of_a_wall_at_a_known_distance(distance_m, yaw_deg):
 
 
 def test_hand_pixel_follows_the_hand():
-    scene = build_identify_scene(np.random.default_rng(0))
+    scene = build_arm_scene(np.random.default_rng(0))
     model = scene.model
     data = scene.make_data()
     cam = CameraRenderer(model, width=160, height=120)
@@ -81,7 +81,7 @@ def test_hand_pixel_follows_the_hand():
 def test_shared_renderer_without_shadows_draws_the_same_geometry_faster_to_build():
     from sim.render import camera_renderer
 
-    scene = build_identify_scene(np.random.default_rng(0))
+    scene = build_arm_scene(np.random.default_rng(0))
     data = scene.make_data()
     plain = camera_renderer(scene.model, 64, 48)
     assert camera_renderer(scene.model, 64, 48) is plain          # one per model and size
@@ -97,7 +97,7 @@ def test_centroid_is_that_of_the_geoms_pixels_in_the_segmentation():
     """The centroid reads the segmentation pass's colour codes without mapping each pixel to its object:
     it must find exactly the pixels the object map (``segmentation``) gives to the geoms, partly in view
     or not at all, and for geoms that are not the hand's."""
-    scene = build_identify_scene(np.random.default_rng(0))
+    scene = build_arm_scene(np.random.default_rng(0))
     model = scene.model
     data = scene.make_data()
     cam = CameraRenderer(model, width=96, height=72)

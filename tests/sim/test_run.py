@@ -246,10 +246,10 @@ def test_proprio_samples_are_the_dsp_differences_of_the_whole_corrupted_encoder_
     """The stream samples (zero-order hold at 50 Hz) the backward differences of paper 003, eq. 1.1,
     applied twice to the encoder corrupted at every physics step: whatever the chunks (shorter than the
     two windows the differences reach back, or longer), every sample equals that run-long computation."""
-    from sim.scenes import build_identify_scene
+    from sim.scenes import build_arm_scene
     from sim.streams import CorruptionState, backward_difference
 
-    scene = build_identify_scene(np.random.default_rng(0), series_elastic=True)   # encoders on the motor side
+    scene = build_arm_scene(np.random.default_rng(0), series_elastic=True)   # encoders on the motor side
     specs = scene.stream_specs(["proprio.noise_std=0.002", "proprio.drift_std_per_sqrt_s=0.01", "proprio.window=9"],
                                disabled=("depth", "vision"))
     moves = _moves(scene)

@@ -6,14 +6,14 @@ import pytest
 
 from agents.primitives import MinimumJerkPointToPoint
 from sim.run import StreamedRun
-from sim.scenes import ARM_JOINTS, build_identify_scene
+from sim.scenes import ARM_JOINTS, build_arm_scene
 from sim.scenes.arm import arm_streams
 from sim.streams import backward_difference_error_bound
 
 
 @pytest.fixture(scope="module")
 def scene():
-    return build_identify_scene(np.random.default_rng(0), actuator_mode="position")
+    return build_arm_scene(np.random.default_rng(0), actuator_mode="position")
 
 
 def _moves(scene, seed=0):
