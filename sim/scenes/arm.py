@@ -1,5 +1,6 @@
-"""The 4-DoF arm scene (``arm``; ``identify`` is its former name): the iCub-like arm of ``models/arm4`` on its fixed torso, with the
-shoulder F/T sensor, the head camera and the realism options of paper 003, and the streams it declares.
+"""The 4-DoF arm scene (``arm``; ``identify`` is its former name): the iCub-like arm of ``models/arm4`` on
+its fixed torso, with the shoulder F/T sensor, the head camera and the realism options of paper 003, and
+the streams it declares.
 
 Streams (``ARM_STREAMS``):
 
