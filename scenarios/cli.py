@@ -37,6 +37,9 @@ from .base import (
 from .limits import output_files
 from .parallel import MAX_WORKERS, check_workers
 from .registry import BENCHMARKS, SCENARIOS, get_benchmark, get_scenario
+from .reproduce import __doc__ as reproduce_doc
+from .reproduce import add_arguments as _reproduce_arguments
+from .reproduce import run_cli as run_reproduce
 from .sweep import add_arguments as _sweep_arguments
 from .sweep import run_cli
 
@@ -109,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the results as JSON")
 
     _sweep_arguments(sub.add_parser("sweep", help="a scenario over seeds (and a grid) as Ray tasks, mean +- std"))
+    _reproduce_arguments(sub.add_parser(
+        "reproduce", help="every headline claim of the four papers over seeds: one scorecard (REPORT.md)",
+        description=reproduce_doc.split("\n\n")[0]))
     sub.add_parser("list", help="list scenarios, scenes and benchmarks")
     return parser
 
@@ -331,6 +337,8 @@ def _main(argv: list[str] | None) -> int:
             return _list()
         if args.command == "sweep":
             return run_cli(args)
+        if args.command == "reproduce":
+            return run_reproduce(args)
         if args.command is None:
             parser.print_help()
             return 2
