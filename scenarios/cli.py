@@ -279,6 +279,9 @@ def _list() -> int:
     print("benchmarks (testbed bench NAME):")
     for name, (_, description) in BENCHMARKS.items():
         print(f"  {name:10s} {description}")
+    print("over seeds:")
+    print(f"  {'sweep':10s} a scenario over seeds and a grid as Ray tasks: mean +- std of every figure")
+    print(f"  {'reproduce':10s} every headline claim of the four papers over seeds: one scorecard (REPORT.md)")
     return 0
 
 
