@@ -28,6 +28,9 @@ import argparse
 import hashlib
 import json
 import math
+import os
+import platform
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -422,6 +425,8 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
     return {"rows": rows, "seeds": list(seeds), "papers": list(papers), "quick": bool(quick),
             "runs": {name: {"scenario": RUNS[name].scenario, "sets": RUNS[name].overrides(quick)} for name in names},
             "tasks_run": len(tasks), "tasks_cached": cached, "wall_time_s": time.perf_counter() - started,
+            "made": {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine_line(),
+                     "wall_time_s": time.perf_counter() - started, "workers": workers, "address": address},
             "table": _table(rows, seeds, quick)}
 
 
@@ -471,11 +476,28 @@ def _table(rows: list[dict], seeds: Sequence[int], quick: bool) -> dict:
 
 # -- the report ---------------------------------------------------------------------------------------
 
-def write_report(card: dict, out_dir: Path, results_dir: Path | None = None) -> Path:
-    """``REPORT.md`` (the table, each row's protocol, one figure per paper) and ``scorecard.json``."""
+def machine_line() -> str:
+    """The machine a scorecard was made on: cores and CPU model (Linux ``/proc/cpuinfo``)."""
+    model = platform.processor() or platform.machine()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+                 if line.startswith("model name")]
+        model = names[0] if names else model
+    return f"{os.cpu_count()} cores, {model}, Python {platform.python_version()}"
+
+
+def write_report(card: dict, out_dir: Path, *, command: str = "", doc: Path | None = None) -> Path:
+    """``REPORT.md`` (when, where and how it was made, the table, each row's protocol, one figure per
+    paper) and ``scorecard.json`` in ``out_dir``; with ``doc``, the same report as ``doc`` with its
+    figures in a folder beside it (``docs/REPRODUCTION.md`` and ``docs/reproduction/``)."""
     out_dir = Path(out_dir)
     figures = _figures(card, out_dir)
+    made = card.get("made", {})
     lines = [f"# {card['table']['title']}", "",
+             f"Made {made.get('date', '?')} on {made.get('machine', '?')}, in {made.get('wall_time_s', 0.0):.0f} s of "
+             f"wall time ({card['tasks_run']} runs made, {card['tasks_cached']} read from the cache)"
+             + (f", by `{command}`" if command else "") + ".", "",
              "| paper | claim | paper's figure | simulation (mean +- std) | criterion | verdict |",
              "|---|---|---|---|---|---|"]
     for r in card["rows"]:
@@ -485,12 +507,21 @@ def write_report(card: dict, out_dir: Path, results_dir: Path | None = None) -> 
     lines += [f"- `{r['key']}`: {r['protocol']}" + (f"; option: {r['option']['name']} gives "
                                                      f"{_fmt(r['option']['mean'], r['option']['std'], r['unit'])}"
                                                      if "option" in r else "") for r in card["rows"]]
-    if figures:
-        lines += ["", "## Figures", ""] + [f"![{name}]({path.name})" for name, path in figures.items()]
-    text = "\n".join(lines) + "\n"
+    figure_lines = ["", "## Figures", ""] if figures else []
     atomic_write(out_dir / "scorecard.json", lambda fh: fh.write((json.dumps(to_jsonable(card), indent=2) + "\n")
                                                                    .encode("utf-8")))
-    return atomic_write(out_dir / "REPORT.md", lambda fh: fh.write(text.encode("utf-8")))
+    text = "\n".join(lines + figure_lines + [f"![{name}]({path.name})" for name, path in figures.items()]) + "\n"
+    report = atomic_write(out_dir / "REPORT.md", lambda fh: fh.write(text.encode("utf-8")))
+    if doc is not None:
+        doc = Path(doc)
+        folder = doc.parent / doc.stem.lower()
+        folder.mkdir(parents=True, exist_ok=True)
+        for path in figures.values():
+            shutil.copyfile(path, folder / path.name)
+        text = "\n".join(lines + figure_lines + [f"![{name}]({folder.name}/{path.name})"
+                                                  for name, path in figures.items()]) + "\n"
+        atomic_write(doc, lambda fh: fh.write(text.encode("utf-8")))
+    return report
 
 
 def _figures(card: dict, out_dir: Path) -> dict[str, Path]:
@@ -592,6 +623,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/reproduce"),
                         help="folder of the report, scorecard, cache and recordings (default runs/reproduce)")
     parser.add_argument("--data-seed", type=int, default=0, help="seed of the grasp datasets (default 0)")
+    parser.add_argument("--doc", type=Path, default=None, metavar="PATH",
+                        help="also write the report as PATH (e.g. docs/REPRODUCTION.md), its figures beside it")
     parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
 
 
@@ -609,7 +642,11 @@ def run_cli(args: argparse.Namespace) -> int:
     card = run_scorecard(args.out, papers=papers, seeds=seeds, quick=args.quick, workers=args.workers,
                          address=args.address, data_seed=args.data_seed,
                          progress=_progress_factory(not args.no_progress))
-    report = write_report(card, args.out)
+    command = " ".join(["testbed reproduce"] + (["--quick"] if args.quick else []) + ["--papers", ",".join(papers),
+                        "--seeds", ",".join(map(str, seeds))]
+                       + (["--workers", str(args.workers)] if args.workers is not None else [])
+                       + (["--address", args.address] if args.address else []))
+    report = write_report(card, args.out, command=command, doc=args.doc)
     print(format_table(card["table"]))
     counts = {v: sum(r["verdict"].startswith(v) for r in card["rows"])
               for v in ("reproduced", "not reproduced")}
