@@ -81,6 +81,7 @@ def default_pool_config() -> dict:
         "oesgp_noise_var": 0.01,
         "oesgp_eps": 1e-3,
         "oesgp_input_scaling": 1.0,
+        "oesgp_update_rule": "otl",
         "rarx_na": [1, 1, 2, 2, 3],
         "rarx_nb": [1, 2, 1, 2, 3],
         "rarx_forgetting": 1.0,
@@ -118,13 +119,13 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[st
                          spectral_radius=sr[i], connectivity=cn[i], initial_cov=cov[i], seed=seed + 101 + i))
         for i in range(n)]
     n = len(config["oesgp_length_scale"])
-    units, lr, cap, nv, ep, sc = (_per_member(config, k, n) for k in
-                                  ("oesgp_units", "oesgp_leak_rate", "oesgp_capacity", "oesgp_noise_var",
-                                   "oesgp_eps", "oesgp_input_scaling"))
+    units, lr, cap, nv, ep, sc, rule = (_per_member(config, k, n) for k in
+                                        ("oesgp_units", "oesgp_leak_rate", "oesgp_capacity", "oesgp_noise_var",
+                                         "oesgp_eps", "oesgp_input_scaling", "oesgp_update_rule"))
     out["oesgp"] = [
         (lambda i=i: OESGP(n_in, n_out, int(units[i]), length_scale=config["oesgp_length_scale"][i],
                            leak_rate=lr[i], capacity=cap[i], noise_var=nv[i], eps=ep[i], input_scaling=sc[i],
-                           seed=seed + 201 + i))
+                           update_rule=rule[i], seed=seed + 201 + i))
         for i in range(n)]
     n = len(config["rarx_na"])
     nb, lam = _per_member(config, "rarx_nb", n), _per_member(config, "rarx_forgetting", n)

@@ -19,8 +19,8 @@ eqs 5-9 with the Gaussian likelihood):
 * otherwise the sparse update projects ``k(x, .)`` onto the basis: ``s = C k_x + e``,
   ``alpha <- alpha + s q^T``, ``C <- C + r s s^T``.
 
-When the basis exceeds ``capacity`` the vector with the least score ``|alpha_i|^2 / (Q_ii + C_ii)`` is
-removed (their eq. 31, summed over outputs; when that is the new vector, the sparse update is taken
+With ``"csato_opper"``, when the basis exceeds ``capacity`` the vector with the least score
+``|alpha_i|^2 / (Q_ii + C_ii)`` is removed (their eq. 31, summed over outputs; when that is the new vector, the sparse update is taken
 instead, which is the same thing) by their eqs 29-30: with ``a*, c*, q*`` the row ``i`` of
 ``alpha``, the entry ``C_ii``, ``Q_ii`` and ``C*, Q*`` the rest of column ``i``,
 
@@ -29,7 +29,31 @@ instead, which is the same thing) by their eqs 29-30: with ``a*, c*, q*`` the ro
     Q <- Q - Q* Q*^T / q*
 
 The outputs share the kernel and the noise, so ``C`` and ``Q`` are shared and only ``alpha`` has a
-column per output (as in Soh's OTL library). With ``eps = 0`` and a capacity that never fills, every
+column per output (as in Soh's OTL library).
+
+Two rules (``update_rule``):
+
+* ``"otl"`` (default): the update as the OESGP authors' library computes it (H. Soh, OTL,
+  ``SOGP::train`` and ``SOGP::reduceBasisVectorSet`` in ``src/libOTL/otl_sogp.cpp``). The latent
+  variance ``sigma^2(x)`` is floored at ``OTL_VARIANCE_FLOOR`` (1e-12) before ``q`` and ``r`` are
+  formed; the sparse (non-novel) update is scaled by ``eta = 1 / (1 + gamma r)`` (Csato and Opper
+  2002, eq. 23, the projection's correction to the step; with ``r < 0`` and ``0 <= gamma < 1 / |r|``,
+  ``eta >= 1``),
+
+      alpha <- alpha + eta s q^T,    C <- C + eta r s s^T,    s = C k_x + e;
+
+  a novel sample always joins the basis first, and when the basis then exceeds ``capacity`` the
+  vector of least score ``|alpha_i|^2 / (Q_ii + C_ii)`` is removed by OTL's formulas (Csato and Opper
+  2002, eqs 29-30 in the form OTL codes them), with ``a*``, ``c*``, ``q*``, ``C*``, ``Q*`` as below,
+
+      alpha <- alpha - (Q* + C*) a*^T / (q* + c*)
+      C <- C + Q* Q*^T / q* - (Q* + C*)(Q* + C*)^T / (q* + c*)
+      Q <- Q - Q* Q*^T / q*,
+
+  the last basis vector taking the removed one's place (OTL's order);
+* ``"csato_opper"``: the rule this module had before, named after the equations it follows: no
+  ``eta`` factor, no variance floor, removal by the formulas below, and a novel sample that would be
+  the one removed takes the sparse update instead. With ``eps = 0`` and a capacity that never fills, every
 sample joins the basis and the model is the exact full GP posterior: mean ``k_x^T (K + noise_var I)^-1 y``
 and variance ``k(x, x) - k_x^T (K + noise_var I)^-1 k_x``. A novelty below ``GAMMA_FLOOR k(x, x)`` always
 takes the sparse update, since ``1 / gamma`` would otherwise blow up for a repeated input.
@@ -50,10 +74,16 @@ import numpy as np
 
 from .base import OnlineRegressor, check_array
 
-__all__ = ["SparseOnlineGP", "GAMMA_FLOOR", "check_capacity"]
+__all__ = ["SparseOnlineGP", "GAMMA_FLOOR", "OTL_VARIANCE_FLOOR", "OTL_GAMMA_ZERO", "UPDATE_RULES", "check_capacity"]
 
 #: relative novelty below which a sample never joins the basis (numerical safety for repeated inputs)
 GAMMA_FLOOR = 1e-10
+#: OTL's floor on the latent variance ``sigma^2(x)`` before ``q`` and ``r`` (otl_sogp.cpp, ``s2 < 1e-12``)
+OTL_VARIANCE_FLOOR = 1e-12
+#: OTL sets a novelty below this to 0 after computing ``eta`` (otl_sogp.cpp, ``gamma < 1e-12``)
+OTL_GAMMA_ZERO = 1e-12
+#: the update rules (module docstring)
+UPDATE_RULES = ("otl", "csato_opper")
 
 
 def check_capacity(capacity: Any, owner: str) -> int:
@@ -68,11 +98,17 @@ class SparseOnlineGP(OnlineRegressor):
     """Csato-Opper sparse online GP with an RBF kernel (module docstring for the update equations).
 
     ``length_scale`` and ``signal_var`` parametrise the kernel, ``noise_var`` is the observation noise
-    variance, ``eps`` the relative novelty threshold (>= 0), ``capacity`` the largest basis size (>= 1).
+    variance, ``eps`` the relative novelty threshold (>= 0), ``capacity`` the largest basis size (>= 1),
+    ``update_rule`` one of :data:`UPDATE_RULES`.
     """
 
     def __init__(self, n_in: int, n_out: int, *, length_scale: float = 1.0, signal_var: float = 1.0,
-                 noise_var: float = 0.01, eps: float = 1e-3, capacity: int = 200, seed: int | None = None):
+                 noise_var: float = 0.01, eps: float = 1e-3, capacity: int = 200, update_rule: str = "otl",
+                 seed: int | None = None):
+        if update_rule not in UPDATE_RULES:
+            raise ValueError(f"SparseOnlineGP: update_rule must be one of {', '.join(UPDATE_RULES)}, "
+                             f"got {update_rule!r}")
+        self.update_rule = str(update_rule)
         if int(n_in) < 1 or int(n_out) < 1:
             raise ValueError(f"SparseOnlineGP: n_in and n_out must be >= 1, got {n_in} and {n_out}")
         for name, value in (("length_scale", length_scale), ("signal_var", signal_var), ("noise_var", noise_var)):
@@ -112,6 +148,73 @@ class SparseOnlineGP(OnlineRegressor):
         return k @ self.alpha, self.signal_var + float(k @ self.C @ k)
 
     def _update(self, x: np.ndarray, y: np.ndarray) -> None:
+        if self.update_rule == "otl":
+            self._update_otl(x, y)
+        else:
+            self._update_csato_opper(x, y)
+
+    def _update_otl(self, x: np.ndarray, y: np.ndarray) -> None:
+        """One sample as OTL's ``SOGP::train`` computes it (module docstring)."""
+        k = self._k(x)
+        kxx = self.signal_var
+        Ck = self.C @ k
+        mean = k @ self.alpha
+        s2 = max(kxx + float(k @ Ck), OTL_VARIANCE_FLOOR)
+        r = -1.0 / (s2 + self.noise_var)
+        q = (y - mean) * (-r)
+        e = self.Q @ k
+        gamma = kxx - float(k @ e)
+        eta = 1.0 / (1.0 + gamma * r)
+        if gamma < OTL_GAMMA_ZERO:
+            gamma = 0.0
+        # OTL adds when gamma >= eps k(x, x); a novelty within GAMMA_FLOOR of 0 would divide by ~0 (eps = 0)
+        if gamma >= self.eps * kxx and gamma > GAMMA_FLOOR * kxx:
+            self._add_basis(x, k, Ck, e, q, r, gamma)
+            if len(self.basis) > self.capacity:
+                self._remove_otl(int(np.argmin(self.scores())))
+        else:
+            s = Ck + e
+            self.alpha = self.alpha + np.outer(s, q * eta)
+            self.C = self.C + (r * eta) * np.outer(s, s)
+
+    def _add_basis(self, x, k, Ck, e, q, r, gamma) -> None:
+        """The full update: ``x`` joins the basis (module docstring)."""
+        n = len(k)
+        s = np.append(Ck, 1.0)
+        alpha = np.zeros((n + 1, self.n_outputs))
+        alpha[:n] = self.alpha
+        C = np.zeros((n + 1, n + 1))
+        C[:n, :n] = self.C
+        Q = np.zeros((n + 1, n + 1))
+        Q[:n, :n] = self.Q
+        e_ext = np.append(e, -1.0)
+        self.alpha = alpha + np.outer(s, q)
+        self.C = C + r * np.outer(s, s)
+        self.Q = Q + np.outer(e_ext, e_ext) / gamma
+        self.basis = np.vstack([self.basis, x[None, :]])
+        self.basis_sq_norm = np.append(self.basis_sq_norm, float(x @ x))
+        self.n_full_updates += 1
+
+    def _remove_otl(self, i: int) -> None:
+        """OTL's ``reduceBasisVectorSet(i)``: the last vector takes row ``i``, then eqs 29-30 as OTL codes them."""
+        n = len(self.basis)
+        order = np.arange(n - 1)
+        if i < n - 1:
+            order[i] = n - 1
+        a_star = self.alpha[i]
+        c_star = self.C[i, i]
+        q_star = self.Q[i, i]
+        C_col = self.C[order, i]
+        Q_col = self.Q[order, i]
+        qc = Q_col + C_col
+        self.alpha = self.alpha[order] - np.outer(qc / (q_star + c_star), a_star)
+        self.C = self.C[np.ix_(order, order)] + np.outer(Q_col, Q_col) / q_star - np.outer(qc, qc) / (q_star + c_star)
+        self.Q = self.Q[np.ix_(order, order)] - np.outer(Q_col, Q_col) / q_star
+        self.basis = self.basis[order]
+        self.basis_sq_norm = self.basis_sq_norm[order]
+        self.n_removed += 1
+
+    def _update_csato_opper(self, x: np.ndarray, y: np.ndarray) -> None:
         k = self._k(x)
         kxx = self.signal_var  # the RBF kernel is signal_var on the diagonal
         Ck = self.C @ k

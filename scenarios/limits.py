@@ -363,6 +363,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "pool.esn_initial_cov": _POSITIVE,
         "pool.oesgp_eps": _PROBABILITY_OPEN,
         "pool.oesgp_input_scaling": _POSITIVE,
+        "pool.oesgp_update_rule": Limit(choices="learners.sparse_gp:UPDATE_RULES"),
         "stream_overrides": _STREAMS,
     },
     "match": {

@@ -50,7 +50,7 @@ def test_basis_never_exceeds_capacity_and_q_stays_the_inverse_gram():
 
 def test_removal_drops_the_least_score_vector():
     X, Y = _data(60, seed=3)
-    small = SparseOnlineGP(3, 2, eps=0.0, capacity=10, length_scale=0.7)
+    small = SparseOnlineGP(3, 2, eps=0.0, capacity=10, length_scale=0.7, update_rule="csato_opper")
     for x, y in zip(X[:10], Y[:10]):
         small.learn_one(x, y)
     drops = set()
@@ -70,7 +70,7 @@ def test_removal_drops_the_least_score_vector():
 def test_adding_then_removing_a_point_equals_the_sparse_update():
     # Csato-Opper: deleting the vector just added is the projection (sparse) update of that sample
     X, Y = _data(12, seed=4)
-    a = SparseOnlineGP(3, 2, eps=0.0, capacity=20)
+    a = SparseOnlineGP(3, 2, eps=0.0, capacity=20, update_rule="csato_opper")
     for x, y in zip(X[:8], Y[:8]):
         a.learn_one(x, y)
     b = SparseOnlineGP.from_state(a.state_dict())
@@ -136,3 +136,91 @@ def test_novelty_threshold_is_eps_times_k_xx(x, joins):
     gp.learn_one(np.array([0.0]), np.array([1.0]))
     gp.learn_one(np.array([x]), np.array([1.0]))
     assert (len(gp.basis) == 2) is joins
+
+
+# -- OTL's rule (H. Soh's OTL, SOGP::train and reduceBasisVectorSet), worked by hand ------------------
+
+def _rbf1(a, b, ell=1.0):
+    return float(np.exp(-0.5 * (a - b) ** 2 / ell**2))
+
+
+def test_otl_sparse_update_is_scaled_by_eta_as_worked_by_hand():
+    # one basis vector at 0 (y = 1), then a sample at d with k = 0.9, within the span (gamma 0.19 < eps 0.5)
+    nv, d = 0.1, float(np.sqrt(-2.0 * np.log(0.9)))
+    gp = SparseOnlineGP(1, 1, noise_var=nv, eps=0.5, capacity=5)
+    gp.learn_one(np.array([0.0]), np.array([1.0]))
+    # first sample: alpha = y / (k + nv), C = -1 / (k + nv), Q = 1 / k (k(x, x) = 1)
+    assert gp.alpha[0, 0] == pytest.approx(1 / 1.1, rel=1e-15)
+    assert gp.C[0, 0] == pytest.approx(-1 / 1.1, rel=1e-15)
+    assert gp.Q[0, 0] == pytest.approx(1.0, rel=1e-15)
+    gp.learn_one(np.array([d]), np.array([2.0]))
+    k = 0.9
+    C0, a0 = -1 / 1.1, 1 / 1.1
+    s2 = 1 + k * C0 * k                  # sigma^2(x) = k(x, x) + k C k
+    r = -1 / (s2 + nv)
+    q = (2.0 - k * a0) * (-r)
+    gamma = 1 - k * 1.0 * k              # k(x, x) - k Q k
+    eta = 1 / (1 + gamma * r)
+    s = C0 * k + 1.0 * k                 # C k + Q k
+    assert len(gp.basis) == 1
+    assert gp.alpha[0, 0] == pytest.approx(a0 + eta * s * q, rel=1e-13)
+    assert gp.C[0, 0] == pytest.approx(C0 + r * eta * s * s, rel=1e-13)
+    # r = -1 / (1 - 0.81 / 1.1 + 0.1) = -11 / 4, eta = 1 / (1 - 0.19 * 11 / 4): a factor of about 2 here
+    assert r == pytest.approx(-2.75, rel=1e-14) and eta == pytest.approx(1 / 0.4775, rel=1e-14)
+    # the former rule is the same step without eta
+    old = SparseOnlineGP(1, 1, noise_var=nv, eps=0.5, capacity=5, update_rule="csato_opper")
+    old.learn_one(np.array([0.0]), np.array([1.0]))
+    old.learn_one(np.array([d]), np.array([2.0]))
+    assert old.alpha[0, 0] == pytest.approx(a0 + s * q, rel=1e-13)
+
+
+def test_otl_removal_of_a_basis_vector_as_worked_by_hand():
+    # capacity 1: two novel samples, the second joins, then the vector of least score |a|^2 / (Q_ii + C_ii) goes
+    nv, x1, x2, y1, y2 = 0.1, 0.0, 1.0, 1.0, -0.5
+    gp = SparseOnlineGP(1, 1, noise_var=nv, eps=1e-3, capacity=1)
+    gp.learn_one(np.array([x1]), np.array([y1]))
+    gp.learn_one(np.array([x2]), np.array([y2]))
+    k = _rbf1(x1, x2)
+    a1, c1, q1 = y1 / (1 + nv), -1 / (1 + nv), 1.0
+    # full update by hand (2 x 2)
+    s2 = 1 + k * c1 * k
+    r = -1 / (s2 + nv)
+    q = (y2 - k * a1) * (-r)
+    e = q1 * k
+    gamma = 1 - k * e
+    s = np.array([c1 * k, 1.0])
+    alpha = np.array([a1, 0.0]) + s * q
+    C = np.array([[c1, 0], [0, 0]]) + r * np.outer(s, s)
+    Q = np.array([[q1, 0], [0, 0]]) + np.outer([e, -1.0], [e, -1.0]) / gamma
+    score = alpha**2 / (np.diag(Q) + np.diag(C))
+    i = int(np.argmin(score))
+    j = 1 - i
+    a_s, c_s, q_s, C_s, Q_s = alpha[i], C[i, i], Q[i, i], C[j, i], Q[j, i]
+    alpha_new = alpha[j] - a_s * (Q_s + C_s) / (q_s + c_s)
+    C_new = C[j, j] + Q_s**2 / q_s - (Q_s + C_s) ** 2 / (q_s + c_s)
+    Q_new = Q[j, j] - Q_s**2 / q_s
+    assert len(gp.basis) == 1 and gp.n_removed == 1
+    assert gp.basis[0, 0] == [x1, x2][j]
+    assert gp.alpha[0, 0] == pytest.approx(alpha_new, rel=1e-12)
+    assert gp.C[0, 0] == pytest.approx(C_new, rel=1e-12)
+    assert gp.Q[0, 0] == pytest.approx(Q_new, rel=1e-12)
+    # the former removal (Csato-Opper as this module had it) gives another answer on the same samples
+    old = SparseOnlineGP(1, 1, noise_var=nv, eps=1e-3, capacity=1, update_rule="csato_opper")
+    old.learn_one(np.array([x1]), np.array([y1]))
+    old.learn_one(np.array([x2]), np.array([y2]))
+    assert abs(old.alpha[0, 0] - alpha_new) > 1e-3
+
+
+def test_otl_rule_keeps_q_the_inverse_gram_under_removals():
+    X, Y = _data(200, seed=2)
+    gp = SparseOnlineGP(3, 2, length_scale=0.8, eps=1e-3, capacity=15)
+    for x, y in zip(X, Y):
+        gp.learn_one(x, y)
+        assert len(gp.basis) <= 15
+    assert gp.n_removed > 0
+    np.testing.assert_allclose(gp.Q @ _k(gp.basis, gp.basis, 0.8, 1.0), np.eye(15), atol=1e-6)
+
+
+def test_unknown_update_rule_is_named():
+    with pytest.raises(ValueError, match="update_rule"):
+        SparseOnlineGP(1, 1, update_rule="fast")
