@@ -20,8 +20,8 @@ eqs 5-9 with the Gaussian likelihood):
   ``alpha <- alpha + s q^T``, ``C <- C + r s s^T``.
 
 With ``"csato_opper"``, when the basis exceeds ``capacity`` the vector with the least score
-``|alpha_i|^2 / (Q_ii + C_ii)`` is removed (their eq. 31, summed over outputs; when that is the new vector, the sparse update is taken
-instead, which is the same thing) by their eqs 29-30: with ``a*, c*, q*`` the row ``i`` of
+``|alpha_i|^2 / (Q_ii + C_ii)`` is removed (their eq. 31, summed over outputs; when that is the new
+vector, the sparse update is taken instead, which is the same thing) by their eqs 29-30: with ``a*, c*, q*`` the row ``i`` of
 ``alpha``, the entry ``C_ii``, ``Q_ii`` and ``C*, Q*`` the rest of column ``i``,
 
     alpha <- alpha - Q* a* / q*
