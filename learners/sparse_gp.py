@@ -21,8 +21,8 @@ eqs 5-9 with the Gaussian likelihood):
 
 With ``"csato_opper"``, when the basis exceeds ``capacity`` the vector with the least score
 ``|alpha_i|^2 / (Q_ii + C_ii)`` is removed (their eq. 31, summed over outputs; when that is the new
-vector, the sparse update is taken instead, which is the same thing) by their eqs 29-30: with ``a*, c*, q*`` the row ``i`` of
-``alpha``, the entry ``C_ii``, ``Q_ii`` and ``C*, Q*`` the rest of column ``i``,
+vector, the sparse update is taken instead, which is the same thing) by their eqs 29-30: with
+``a*, c*, q*`` the row ``i`` of ``alpha``, the entry ``C_ii``, ``Q_ii`` and ``C*, Q*`` the rest of column ``i``,
 
     alpha <- alpha - Q* a* / q*
     C <- C + c* Q* Q*^T / q*^2 - (Q* C*^T + C* Q*^T) / q*
