@@ -284,7 +284,8 @@ class _LWPRUnion:
     @staticmethod
     def compatible(members: Sequence[Any]) -> bool:
         """Members that one union can serve: same sizes, update settings, input scales and cutoff."""
-        keys = ("n_in", "n_out", "_R", "penalty", "init_lambda", "final_lambda", "tau_lambda", "cutoff")
+        keys = ("n_in", "n_out", "_R", "penalty", "init_lambda", "final_lambda", "tau_lambda", "cutoff", "meta",
+                "meta_rate")
         m0 = members[0]
         if not all(hasattr(m, k) for m in members for k in keys + ("_store", "_n_rf", "norm_in", "norm_out")):
             return False

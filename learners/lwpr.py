@@ -23,8 +23,18 @@ Vijayakumar and Schaal, LWPR library 1.2.6, MATLAB and C versions, LGPL), re-der
 
 - defaults: ``init_D = 25 I``, ``init_alpha = 50``, ``w_gen = 0.1``, ``penalty = 1e-6``,
   ``lambda`` annealed ``lambda <- tau lambda + (1 - tau) final`` from 0.999 towards 0.99999 with tau
-  0.9999, ``init_S2 = 1e-10``, ``add_threshold = 0.5``, a diagonal metric, no second-order (meta)
-  learning-rate adaptation, the Gaussian kernel;
+  0.9999, ``init_S2 = 1e-10``, ``add_threshold = 0.5``, a diagonal metric, the Gaussian kernel, and
+  meta-learning off (``meta=False``, ``meta_rate = 250``);
+- ``meta=True``: the library's second-order adaptation of the metric's learning rates by Sutton's
+  (1992) Incremental Delta-Bar-Delta (Vijayakumar et al. 2005, section 3.3 and appendix; the library's
+  ``lwpr_aux_update_distance_metric``, diagonal case): per metric element, with ``dJ/dM`` and the
+  second derivative ``d2J/dM2`` of the same cost,
+  ``b <- clip(b - clip(meta_rate trans dJ/dM h, +-0.1), +-10)``, ``alpha = exp(b)``,
+  ``h <- h max(0, 1 - alpha d2J/dM2 trans) - alpha trans dJ/dM``, before the step on ``M``; a new
+  field starts with ``b = log(alpha + 1e-10)`` and ``h = 0``;
+- not ported from the library: full (non-diagonal) distance matrices (``diag_only = 0``), a fixed
+  metric (``update_D = 0``; an ``init_alpha`` near 0 comes close), the bisquare kernel, and the
+  confidence bounds (below);
 - ``w_prune = 1.0``, the value the library's code sets (``lwpr_init``), which in effect disables
   pruning for the Gaussian kernel (w < 1 except at the centre). The library's supplementary
   documentation lists 0.9 as the default in one place; pass ``w_prune=0.9`` for that behaviour;
@@ -87,7 +97,7 @@ ADD_THRESHOLD = 0.5
 #: initial accumulated weight and data count of a field (library: 1e-10, avoids 0/0)
 _TINY_COUNT = 1e-10
 
-_FIELD_KEYS = ("out", "c", "M", "D", "alpha", "mean_x", "beta0", "sum_e2", "nreg", "trust",
+_FIELD_KEYS = ("out", "c", "M", "D", "alpha", "b", "hm", "mean_x", "beta0", "sum_e2", "nreg", "trust",
                "U", "P", "SXresYres", "SSXres", "beta", "SSs2", "SSYres", "H", "r", "sum_w", "sum_e_cv2",
                "n_data", "lam", "s", "slope", "icpt", "Dc", "cDc")
 
@@ -137,6 +147,8 @@ class LWPR(OnlineRegressor):
     penalty: gamma of the cost's smoothness penalty ``gamma / N sum D_ij^2`` (>= 0).
     init_lambda, final_lambda, tau_lambda: forgetting factor schedule
         ``lambda <- tau lambda + (1 - tau) final`` starting at ``init_lambda`` (per field and direction).
+    meta, meta_rate: the library's IDBD adaptation of the metric's learning rates (module docstring),
+        off and 250 by default (the library's defaults).
     seed: accepted for a uniform learner protocol; LWPR draws no random numbers.
     """
 
@@ -146,7 +158,8 @@ class LWPR(OnlineRegressor):
 
     def __init__(self, n_in: int, n_out: int, *, init_D: Any = 25.0, init_alpha: Any = 50.0, w_gen: float = 0.1,
                  w_prune: float = 1.0, penalty: float = 1e-6, init_lambda: float = 0.999,
-                 final_lambda: float = 0.99999, tau_lambda: float = 0.9999, seed: Any = 0):
+                 final_lambda: float = 0.99999, tau_lambda: float = 0.9999, meta: bool = False,
+                 meta_rate: float = 250.0, seed: Any = 0):
         for name, value in (("n_in", n_in), ("n_out", n_out)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise ConfigError(f"LWPR: {name} must be a positive integer, got {value!r}")
@@ -188,6 +201,10 @@ class LWPR(OnlineRegressor):
         self.init_lambda = float(init_lambda)
         self.final_lambda = float(final_lambda)
         self.tau_lambda = tau
+        if not isinstance(meta, (bool, np.bool_)):
+            raise ConfigError(f"LWPR: meta must be True or False, got {meta!r}")
+        self.meta = bool(meta)
+        self.meta_rate = _positive("meta_rate", meta_rate)
         self.rng = as_generator(seed)
         self.norm_in = np.ones(n_in)
         self.norm_out = np.ones(n_out)
@@ -215,7 +232,7 @@ class LWPR(OnlineRegressor):
     def _empty_fields(self, k: int) -> dict:
         N, R = self.n_in, self._R
         return {"out": np.zeros(k, np.int64), "c": np.zeros((k, N)), "M": np.zeros((k, N)), "D": np.zeros((k, N)),
-                "alpha": np.zeros((k, N)), "mean_x": np.zeros((k, N)),
+                "alpha": np.zeros((k, N)), "b": np.zeros((k, N)), "hm": np.zeros((k, N)), "mean_x": np.zeros((k, N)),
                 "beta0": np.zeros(k), "sum_e2": np.zeros(k), "nreg": np.zeros(k, np.int64),
                 "trust": np.zeros(k, bool), "U": np.zeros((k, N, R)), "P": np.zeros((k, N, R)),
                 "SXresYres": np.zeros((k, N, R)), "SSXres": np.zeros((k, N, R)), "beta": np.zeros((k, R)),
@@ -238,6 +255,7 @@ class LWPR(OnlineRegressor):
             for key in ("D", "M", "alpha", "beta0"):
                 f[key][0] = rf[key][template]
             nreg = int(rf["nreg"][template])
+        f["b"][0] = np.log(f["alpha"][0] + 1e-10)  # the library's lwpr_aux_init_rf; h starts at 0
         f["out"][0] = o
         f["c"][0] = xn
         f["Dc"][0] = f["D"][0] * xn
@@ -399,6 +417,8 @@ class LWPR(OnlineRegressor):
             dwdM = dx * dx * 2.0 * M * dwdq[:, None]
             dJ2dM = 2.0 * (self.penalty / N) * D * 2.0 * M
             dJdM = (w / W)[:, None] * dJ2dM + dwdM * dJ1dw[:, None]
+            if self.meta:
+                alpha = self._idbd(g, upd, w, W, E, e, e_cv_R, h, Ps, Pse, dx, dwdM, dJ1dw, dJdM, trans)
             max_M = np.abs(M).max(axis=1)
             delta = alpha * trans[:, None] * dJdM
             blocked = delta > 0.1 * max_M[:, None]
@@ -444,6 +464,35 @@ class LWPR(OnlineRegressor):
         g["cDc"] = (Dc * g["c"]).sum(axis=1)
         g["slope"] = slope = self._slope(g)
         g["icpt"] = g["beta0"] - (slope * g["mean_x"]).sum(axis=1)  # y_k = icpt + slope . x
+
+    def _idbd(self, g: dict, upd: np.ndarray, w, W, E, e, e_cv, h, Ps, Pse, dx, dwdM, dJ1dw, dJdM,
+              trans) -> np.ndarray:
+        """Incremental Delta-Bar-Delta on the metric's learning rates (module docstring), the library's
+        diagonal case; updates ``b`` and ``hm`` of the fields in ``upd`` and returns every field's ``alpha``.
+
+        Second derivatives (Gaussian kernel): ``d2w/dM2 = d2w/dq2 (dq/dM)^2 + 2 dw/dq dx^2`` with
+        ``dq/dM = 2 M dx^2``, ``dw/dq = -w / 2``, ``d2w/dq2 = w / 4``; ``d2J2/dM2 = 2 penalty / N (2 D + 4 M^2)``;
+        ``d2J1/dw2 = (2 (e^2 h / w - e_cv^2 / W) + E / W^2 + 4 sum_r (Pse_r / W + Ps_r S) H_r) / W`` with
+        ``S = sum_r s_r Pse_r``; ``d2J/dM2 = w / W d2J2/dM2 + d2w/dM2 dJ1/dw + (dw/dM)^2 d2J1/dw2``.
+        """
+        N = self.n_in
+        M, D, s = g["M"], g["D"], g["s"]
+        dqdM = dx * dx * 2.0 * M
+        ddwdMdM = (0.25 * w)[:, None] * dqdM * dqdM + (-w)[:, None] * dx * dx
+        ddJ2dMdM = (2.0 * self.penalty / N) * (2.0 * D + 4.0 * M * M)
+        sPse = (s * Pse).sum(axis=1)
+        ddJ1dwdw = 2.0 * (e * e * h / w - e_cv * e_cv / W) + E / (W * W)
+        ddJ1dwdw = (ddJ1dwdw + (4.0 * (Pse / W[:, None] + Ps * sPse[:, None]) * g["H"]).sum(axis=1)) / W
+        ddJdMdM = (w / W)[:, None] * ddJ2dMdM + ddwdMdM * dJ1dw[:, None] + dwdM * dwdM * ddJ1dwdw[:, None]
+        tr = trans[:, None]
+        step = np.clip(self.meta_rate * tr * dJdM * g["hm"], -0.1, 0.1)
+        b = np.clip(g["b"] - step, -10.0, 10.0)
+        alpha = np.exp(b)
+        hm = g["hm"] * np.maximum(1.0 - alpha * ddJdMdM * tr, 0.0) - alpha * tr * dJdM
+        sel = upd[:, None]
+        g["b"] = np.where(sel, b, g["b"])
+        g["hm"] = np.where(sel, hm, g["hm"])
+        return np.where(sel, alpha, g["alpha"])
 
     def _slope(self, g: dict) -> np.ndarray:
         """The local model as one linear map: ``y_k = beta0 + slope . (x - mean_x)`` (the library's ``slope``).

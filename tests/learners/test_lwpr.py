@@ -473,3 +473,43 @@ def test_bad_samples_raise_before_any_change():
 def test_bench_reports_both_timings():
     out = bench_lwpr(n_in=3, n_out=2, n_train=200, n_timed=20)
     assert out["predict_us"] > 0 and out["learn_us"] > 0 and sum(out["fields_per_output"]) >= 2
+
+
+# -- meta-learning (IDBD) against the library -------------------------------------------------------
+#: LWPR library 1.2.6 (C, diagonal metric, init_D 50, init_alpha 250, w_gen 0.2, other defaults), trained on
+#: the stream of ``_meta_stream`` and predicting ``_META_POINTS``: with meta = 1 and with meta = 0
+_META_POINTS = np.array([[0, 0], [0.3, -0.2], [-0.5, 0.5], [0.8, 0.1], [-0.1, -0.7]], float)
+_LIBRARY_META_1 = [1.1894249480925039, 0.71078810298860384, 0.12789061394302106, 0.67462348214094836,
+                   0.9212712610739906]
+_LIBRARY_META_0 = [1.1873634657824694, 0.7125824897936397, 0.12931943938036097, 0.67078195890110348,
+                   0.92466781267946019]
+
+
+def _meta_stream():
+    """400 noisy samples of the cross function, presented 10 times in the same order (4000 updates)."""
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, (400, 2))
+    Y = (_cross(X) + 0.1 * rng.normal(size=400))[:, None]
+    return np.tile(X, (10, 1)), np.tile(Y, (10, 1))
+
+
+@pytest.mark.parametrize("meta, expected", [(True, _LIBRARY_META_1), (False, _LIBRARY_META_0)])
+def test_meta_learning_equals_the_library(meta, expected):
+    """The port with ``meta`` on and off against the library's predictions on the same stream.
+
+    With mirrored settings the two agreed to 1e-14 here (sums in another order); the predictions are
+    O(1) and the stream well conditioned (48 fields, none near a zero weight sum), so 1e-10 is far
+    above round-off and far below the meta/no-meta difference (up to 4e-3 at these points).
+    """
+    X, Y = _meta_stream()
+    model = LWPR(2, 1, init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=meta)
+    for x, y in zip(X, Y):
+        model.learn_one(x, y)
+    assert model.n_fields.tolist() == [48]
+    np.testing.assert_allclose(model.predict_batch(_META_POINTS)[:, 0], expected, rtol=0, atol=1e-10)
+    rf = model._rf
+    if meta:  # IDBD moved the learning rates of trained fields away from init_alpha, with alpha = exp(b)
+        moved = np.abs(rf["b"] - np.log(250.0 + 1e-10)) > 1e-3
+        assert moved.any()
+    else:
+        assert np.all(rf["hm"] == 0.0)
