@@ -16,7 +16,16 @@ homogeneous ensembles (``ens-<family>``) and the heterogeneous one (``ens-all``)
   full per-member weights (Fig. 8 shows their distributions);
 * ``test_predictions``: the heterogeneous ensemble's predictions on each test sequence (Fig. 10);
   ``test_predictions_by_row`` the same for every row, ``rmse_test_per_dim`` each row's test RMSE per
-  output dimension, ``train_predictions`` the heterogeneous ensemble's online training predictions.
+  output dimension, ``train_predictions`` the heterogeneous ensemble's online training predictions;
+* several test sets: ``test_sequences`` may be a dict ``{name: sequences}``, tested one after the other
+  (stateful members carrying their state on); ``rmse_tests``, ``rmse_tests_per_dim`` and
+  ``test_predictions_by_set`` (set -> row -> sequences) hold each set's figures, and the
+  single-set keys above those of the first set;
+* eq. 3 both ways: beside the ensembles of the form ``normalise_beta`` chooses (default the
+  normalised ``beta``, :mod:`learners.ensemble`), the same five ensembles of the other form are run on
+  the same member predictions, as rows ``<ensemble>-printed`` (or ``-normalised``) listed in
+  ``rows_other_eq3``, with their RMSE in the same dicts;
+* ``fields``: receptive fields per output of each LWPR member after training.
 
 Sequences are lists of ``(U, X_next)`` pairs of arrays: ``U`` (T x (n_state + n_command)) holds
 ``u_t = [x_t, m_t]``, ``X_next`` (T x n_state) holds ``x_(t+1)``. By default the stateful members
@@ -44,8 +53,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .base import as_generator, check_array
-from .ensemble import DEFAULT_ALPHA, Ensemble, check_alpha
-from .forward_pool import FAMILIES, build_pool, default_pool_config
+from .ensemble import DEFAULT_ALPHA, Ensemble, EnsembleWeights, check_alpha
+from .forward_pool import FAMILIES, build_pool, default_pool_config, input_range
 
 __all__ = ["default_experiment_config", "run_forward_experiment", "check_sequences"]
 
@@ -53,7 +62,7 @@ __all__ = ["default_experiment_config", "run_forward_experiment", "check_sequenc
 def default_experiment_config() -> dict:
     """Settings of the experiment: ensemble ``alpha``, families, curve points, pool settings, seed."""
     return {"alpha": DEFAULT_ALPHA, "families": list(FAMILIES), "reset_between_sequences": False,
-            "n_curve_points": 30, "seed": 0, "pool": {}}
+            "n_curve_points": 30, "seed": 0, "pool": {}, "normalise_beta": True}
 
 
 def check_sequences(sequences: Any, name: str, n_in: int | None = None,
@@ -111,19 +120,34 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
     alpha = check_alpha(cfg["alpha"], "run_forward_experiment")
     train = check_sequences(train_sequences, "train_sequences")
     n_in, n_out = train[0][0].shape[1], train[0][1].shape[1]
-    test = check_sequences(test_sequences, "test_sequences", n_in, n_out) if test_sequences else []
+    if isinstance(test_sequences, dict):
+        test_sets = {str(k): check_sequences(v, f"test_sequences[{k!r}]", n_in, n_out)
+                     for k, v in test_sequences.items() if v}
+    else:
+        test_sets = {"test": check_sequences(test_sequences, "test_sequences", n_in, n_out)} if test_sequences else {}
     pool_cfg = dict(cfg["pool"])
     unknown = [k for k in pool_cfg if k not in default_pool_config()]
     if unknown:
         raise ValueError(f"run_forward_experiment: unknown pool setting(s) {unknown}")
-    pool = build_pool(n_out, n_in - n_out, pool_cfg, families=cfg["families"], seed=int(cfg["seed"]))
+    pool = build_pool(n_out, n_in - n_out, pool_cfg, families=cfg["families"], seed=int(cfg["seed"]),
+                      input_range=input_range(train))
     slices = pool.family_slices
     # the heterogeneous ensemble over the whole pool, the homogeneous ones as its groups (same predictions)
-    ensemble = Ensemble(pool, alpha=alpha, groups={f"ens-{f}": idx for f, idx in slices.items()})
+    normalised = bool(cfg["normalise_beta"])
+    ensemble = Ensemble(pool, alpha=alpha, groups={f"ens-{f}": idx for f, idx in slices.items()},
+                        normalise_beta=normalised)
     groups = list(ensemble.groups) + ["ens-all"]
     rows = list(pool.names) + groups
-    n_rows = len(rows)
     n_members = len(pool)
+    # the same ensembles with eq. 3's other form, on the same member predictions
+    suffix = "-printed" if normalised else "-normalised"
+    other = {g: EnsembleWeights(len(idx), alpha=alpha, normalise_beta=not normalised) for g, idx in
+             list(ensemble.groups.items()) + [("ens-all", np.arange(n_members))]}
+    other_idx = {g: (ensemble.groups[g] if g in ensemble.groups else np.arange(n_members)) for g in other}
+    rows_other = [g + suffix for g in other]
+    all_rows = rows + rows_other
+    n_rows = len(all_rows)
+    n_main = len(rows)
 
     n_train = sum(len(U) for U, _ in train)
     n_points = max(1, int(cfg["n_curve_points"]))
@@ -139,8 +163,10 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
 
     def predict_rows(u: np.ndarray) -> None:
         preds[:n_members] = ensemble.member_predictions(u)
-        preds[n_members:-1] = ensemble.group_predictions(u)
-        preds[-1] = ensemble.predict_one(u)
+        preds[n_members:n_main - 1] = ensemble.group_predictions(u)
+        preds[n_main - 1] = ensemble.predict_one(u)
+        for r, (g, comb) in enumerate(other.items()):
+            preds[n_main + r] = comb.weights @ preds[other_idx[g]]
 
     t = 0
     next_curve = 0
@@ -150,11 +176,13 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
         for u, y in zip(U, Y):
             predict_rows(u)
             w_member[t] = ensemble.weights
-            train_preds[t] = preds[-1]
+            train_preds[t] = preds[n_main - 1]
             sq_err = (preds - y) ** 2
             sq_sum += sq_err
             if t >= late_from:
                 sq_sum_late += sq_err
+            for g, comb in other.items():
+                comb._update_checked(preds[other_idx[g]], y)
             ensemble.learn_one(u, y)
             t += 1
             while next_curve < len(curve_samples) and curve_samples[next_curve] == t:
@@ -165,44 +193,59 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
     rmse_train = _rmse(sq_sum, n_train)
     rmse_train_late = _rmse(sq_sum_late, n_train - late_from)
 
-    test_sq = np.zeros((n_rows, n_out))
-    n_test = 0
-    test_predictions = []
-    test_by_row: list[np.ndarray] = []
-    for U, Y in test:
-        if cfg["reset_between_sequences"]:
-            ensemble.reset_state()
-        seq_preds = np.empty((len(U), n_rows, n_out))
-        for k, (u, y) in enumerate(zip(U, Y)):
-            predict_rows(u)
-            seq_preds[k] = preds
-            test_sq += (preds - y) ** 2
-            ensemble.advance_one(u)
-        n_test += len(U)
-        test_predictions.append(seq_preds[:, -1].tolist())
-        test_by_row.append(seq_preds)
-    rmse_test = _rmse(test_sq, n_test) if n_test else np.full(n_rows, np.nan)
+    by_set: dict[str, dict] = {}
+    for name, test in test_sets.items():
+        test_sq = np.zeros((n_rows, n_out))
+        n_set = 0
+        test_by_row: list[np.ndarray] = []
+        for U, Y in test:
+            if cfg["reset_between_sequences"]:
+                ensemble.reset_state()
+            seq_preds = np.empty((len(U), n_rows, n_out))
+            for k, (u, y) in enumerate(zip(U, Y)):
+                predict_rows(u)
+                seq_preds[k] = preds
+                test_sq += (preds - y) ** 2
+                ensemble.advance_one(u)
+            n_set += len(U)
+            test_by_row.append(seq_preds)
+        per_dim = np.sqrt(test_sq / n_set)
+        by_set[name] = {"n": n_set, "rmse": {r: float(v) for r, v in zip(all_rows, _rmse(test_sq, n_set))},
+                        "per_dim": {r: per_dim[i].tolist() for i, r in enumerate(all_rows)},
+                        "predictions": {r: [p[:, i].tolist() for p in test_by_row] for i, r in enumerate(all_rows)}}
+    first = by_set[next(iter(by_set))] if by_set else None
+    n_test = first["n"] if first else 0
+    nan_rows = {r: float("nan") for r in all_rows}
     final_weights = {g: ensemble.group_combiners[g].weights.tolist() for g in ensemble.groups}
     final_weights["ens-all"] = ensemble.weights.tolist()
 
     per_family = np.stack([w_member[:, idx].sum(axis=1) for idx in slices.values()], axis=1)
     return {
         "rows": rows,
+        "rows_other_eq3": rows_other,
+        "normalise_beta": normalised,
+        "test_sets": list(by_set),
         "families": {name: fam for name, fam in zip(pool.names, pool.families)},
-        "rmse_train": {r: float(v) for r, v in zip(rows, rmse_train)},
-        "rmse_train_second_half": {r: float(v) for r, v in zip(rows, rmse_train_late)},
-        "rmse_test": {r: float(v) for r, v in zip(rows, rmse_test)},
-        "curves": {"samples": curve_samples.tolist(), **{r: curves[i].tolist() for i, r in enumerate(rows)}},
+        "rmse_train": {r: float(v) for r, v in zip(all_rows, rmse_train)},
+        "rmse_train_second_half": {r: float(v) for r, v in zip(all_rows, rmse_train_late)},
+        "rmse_test": first["rmse"] if first else nan_rows,
+        "rmse_tests": {k: v["rmse"] for k, v in by_set.items()},
+        "rmse_tests_per_dim": {k: v["per_dim"] for k, v in by_set.items()},
+        "test_predictions_by_set": {k: v["predictions"] for k, v in by_set.items()},
+        "n_tests": {k: v["n"] for k, v in by_set.items()},
+        "curves": {"samples": curve_samples.tolist(), **{r: curves[i].tolist() for i, r in enumerate(all_rows)}},
         "weights": {"families": fam_names, "per_family": per_family.tolist(), "per_member": w_member.tolist(),
                     "members": list(pool.names)},
         "final_weights": final_weights,
-        "test_predictions": test_predictions,
-        "test_predictions_by_row": {r: [p[:, i].tolist() for p in test_by_row] for i, r in enumerate(rows)},
+        "test_predictions": first["predictions"]["ens-all"] if first else [],
+        "test_predictions_by_row": first["predictions"] if first else {},
         "train_predictions": train_preds.tolist(),
-        "rmse_test_per_dim": {r: (np.sqrt(test_sq[i] / n_test) if n_test else np.full(n_out, np.nan)).tolist()
-                              for i, r in enumerate(rows)},
+        "rmse_test_per_dim": first["per_dim"] if first else {r: [float("nan")] * n_out for r in all_rows},
         "n_train": n_train,
         "n_test": n_test,
+        # receptive fields per output of every member that has them (LWPR), after training
+        "fields": {name: np.asarray(m.n_fields).tolist() for name, m in zip(pool.names, pool.members)
+                   if hasattr(m, "n_fields")},
         "config": {**cfg, "alpha": alpha},
     }
 

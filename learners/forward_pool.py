@@ -46,7 +46,7 @@ from .esn import ESN, SparseStep
 from .oesgp import OESGP
 from .rarx import RARX
 
-__all__ = ["FAMILIES", "default_pool_config", "build_pool", "ForwardPool", "lwpr_class"]
+__all__ = ["FAMILIES", "default_pool_config", "build_pool", "ForwardPool", "lwpr_class", "input_range"]
 
 _WITHIN_MAX = float(MAX_ABS_INPUT)
 _TINY = float(np.nextafter(0.0, 1.0))
@@ -65,7 +65,16 @@ def default_pool_config() -> dict:
     * OESGP: Soh's OTL defaults (100 units, leak rate 0.1 in this convention, noise 0.01, eps 1e-3)
       with capacity 100 and RBF length scales 0.5-4;
     * RARX: orders ``(na, nb)`` from (1, 1) to (3, 3), no forgetting;
-    * LWPR: ``w_gen`` 0.1-0.5 with the library's other defaults.
+    * LWPR as the library's manual (Klanke, Vijayakumar and Schaal, "LWPR: a scalable method for
+      incremental online learning in high dimensions", the library's documentation, sections "How to use
+      LWPR" and the parameter list) and Vijayakumar et al. (2005, section 3) set it up: inputs divided by
+      their expected range (``norm_in``, given to :func:`build_pool` as ``input_range``: the experiment
+      passes the training inputs' range, so the babbled region spans about one unit per input), the
+      library's ``init_D = 25`` (fields about 0.2 of that range wide) and ``init_alpha = 50`` for inputs
+      of that scale, meta-learning of the metric on (``meta``, ``meta_rate = 250``: the manual's "usually
+      results in a better (at least faster) adaptation"), and the five members differing by ``w_gen``
+      (paper 002: "different weight activation thresholds for new local models"), 0.1 (the library's
+      default) to 0.5: a larger threshold makes fields sooner, so the members hold different fields.
     """
     return {
         "esn_units": [50, 75, 100, 150, 200],
@@ -87,6 +96,9 @@ def default_pool_config() -> dict:
         "rarx_forgetting": 1.0,
         "lwpr_w_gen": [0.1, 0.2, 0.3, 0.4, 0.5],
         "lwpr_init_D": 25.0,
+        "lwpr_init_alpha": 50.0,
+        "lwpr_meta": True,
+        "lwpr_meta_rate": 250.0,
     }
 
 
@@ -107,7 +119,24 @@ def _per_member(config: dict, key: str, n: int) -> list:
     return values
 
 
-def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[str, list[Callable[[], OnlineRegressor]]]:
+def input_range(sequences: Sequence[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """Each input's range (max - min) over the ``(U, X_next)`` sequences: LWPR's ``norm_in`` (the
+    library's manual: "set the input normalization to the expected range of the input data"); an input
+    that never varies gets 1 (any scale leaves it constant)."""
+    U = np.vstack([np.asarray(u, dtype=float) for u, _ in sequences])
+    span = np.ptp(U, axis=0)
+    return np.where(span > 0.0, span, 1.0)
+
+
+def _lwpr(n_in: int, n_out: int, norm_in: np.ndarray | None, **kw) -> OnlineRegressor:
+    model = lwpr_class()(n_in, n_out, **kw)
+    if norm_in is not None and hasattr(model, "set_normalization"):
+        model.set_normalization(norm_in=norm_in)
+    return model
+
+
+def _factories(n_state: int, n_command: int, config: dict, seed: int,
+               norm_in: np.ndarray | None = None) -> dict[str, list[Callable[[], OnlineRegressor]]]:
     n_in, n_out = n_state + n_command, n_state
     out: dict[str, list[Callable[[], OnlineRegressor]]] = {}
     n = len(config["esn_units"])
@@ -133,9 +162,11 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[st
         (lambda i=i: RARX(n_state, n_command, na=config["rarx_na"][i], nb=nb[i], forgetting=lam[i]))
         for i in range(n)]
     n = len(config["lwpr_w_gen"])
-    init_d = _per_member(config, "lwpr_init_D", n)
+    init_d, init_a, meta, rate = (_per_member(config, k, n) for k in
+                                  ("lwpr_init_D", "lwpr_init_alpha", "lwpr_meta", "lwpr_meta_rate"))
     out["lwpr"] = [
-        (lambda i=i: lwpr_class()(n_in, n_out, init_D=init_d[i], w_gen=config["lwpr_w_gen"][i], seed=seed + 401 + i))
+        (lambda i=i: _lwpr(n_in, n_out, norm_in, init_D=init_d[i], init_alpha=init_a[i], w_gen=config["lwpr_w_gen"][i],
+                           meta=bool(meta[i]), meta_rate=rate[i], seed=seed + 401 + i))
         for i in range(n)]
     return out
 
@@ -838,10 +869,12 @@ class ForwardPool:
 
 
 def build_pool(n_state: int, n_command: int, config: dict | None = None, *, families: Sequence[str] = FAMILIES,
-               seed: int = 0) -> ForwardPool:
+               seed: int = 0, input_range: Any = None) -> ForwardPool:
     """The pool of ``families`` (default all four, five members each) for ``u = [x (n_state), m (n_command)]``.
 
-    ``config`` overrides :func:`default_pool_config` key by key. Members are named ``<family>-<i>``.
+    ``config`` overrides :func:`default_pool_config` key by key. ``input_range``: each input's expected
+    range (:func:`input_range` of the training data), the LWPRs' ``norm_in``; None leaves their inputs
+    undivided (the library's default). Members are named ``<family>-<i>``.
     LWPR is left out with a ``UserWarning`` when ``learners.lwpr`` does not import.
     """
     unknown = [f for f in families if f not in FAMILIES]
@@ -854,7 +887,13 @@ def build_pool(n_state: int, n_command: int, config: dict | None = None, *, fami
         if bad:
             raise ValueError(f"build_pool: unknown setting(s) {bad}; valid: {', '.join(cfg)}")
         cfg.update(config)
-    factories = _factories(int(n_state), int(n_command), cfg, int(seed))
+    norm_in = None
+    if input_range is not None:
+        norm_in = check_array(input_range, "input_range", ndim=1, shape=(int(n_state) + int(n_command),),
+                              owner="build_pool")
+        if np.any(norm_in <= 0.0):
+            raise ValueError(f"build_pool: input_range must be positive, got {norm_in.tolist()}")
+    factories = _factories(int(n_state), int(n_command), cfg, int(seed), norm_in)
     members, names, fams = [], [], []
     for family in families:
         if family == "lwpr" and lwpr_class() is None:

@@ -18,7 +18,7 @@ class _FakeLWPR(RARX):
     """Stands in for learners.lwpr.LWPR with its constructor signature (a linear model is enough here)."""
 
     def __init__(self, n_in, n_out, *, init_D=25.0, init_alpha=50.0, w_gen=0.1, w_prune=1.0, penalty=1e-6,
-                 init_lambda=0.999, final_lambda=0.99999, tau_lambda=0.9999, seed=0):
+                 init_lambda=0.999, final_lambda=0.99999, tau_lambda=0.9999, meta=False, meta_rate=250.0, seed=0):
         super().__init__(n_out, n_in - n_out)
         self.w_gen = w_gen
 
@@ -298,3 +298,30 @@ def test_pool_pads_reservoirs_and_gp_bases_of_different_sizes(pool_follows_membe
     pool_follows_members(pool, twin, U, Y)
     assert [len(m.gp.basis) for m in pool.members[:5]] == [5, 8, 10, 12, 15]  # every basis full, removals ran
     _assert_same_members(pool, twin)
+
+
+def test_eq3_is_run_both_ways_on_the_same_members(data, result):
+    """The ``-printed`` rows are the ensembles of eq. 3 with beta as printed: the same numbers as a run whose
+    main ensembles use that form (the members, and so their predictions, are the same in both runs)."""
+    train, test = data
+    printed = run_forward_experiment(train, test, {"families": ["esn", "oesgp", "rarx"], "pool": SMALL,
+                                                   "n_curve_points": 8, "normalise_beta": False})
+    assert result["rows_other_eq3"] == ["ens-esn-printed", "ens-oesgp-printed", "ens-rarx-printed", "ens-all-printed"]
+    assert printed["rows_other_eq3"][-1] == "ens-all-normalised"
+    for g in ("ens-esn", "ens-rarx", "ens-all"):
+        for key in ("rmse_train", "rmse_test"):
+            # the same arithmetic on the same predictions: equal to round-off
+            assert result[key][g + "-printed"] == pytest.approx(printed[key][g], rel=1e-12)
+            assert printed[key][g + "-normalised"] == pytest.approx(result[key][g], rel=1e-12)
+    assert result["rmse_train"]["ens-all-printed"] != result["rmse_train"]["ens-all"]
+
+
+def test_several_test_sets_are_reported_apart(data):
+    train, test = data
+    Ut, Yt = synthetic_arm_sequences(2, 20, seed=7)
+    out = run_forward_experiment(train, {"a": test, "b": [(Ut, Yt)]}, {"families": ["rarx"], "n_curve_points": 4})
+    assert out["test_sets"] == ["a", "b"] and out["n_tests"] == {"a": 60, "b": 40}
+    assert out["rmse_test"] == out["rmse_tests"]["a"]
+    pred = np.vstack(out["test_predictions_by_set"]["b"]["ens-all"])
+    rmse = np.mean(np.sqrt(np.mean((pred - Yt) ** 2, axis=0)))
+    assert rmse == pytest.approx(out["rmse_tests"]["b"]["ens-all"], rel=1e-12)

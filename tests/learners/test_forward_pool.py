@@ -98,3 +98,24 @@ def test_predict_rejects_a_bad_input_by_name(bad, message):
     first = pool.predict(u)
     assert np.abs(first).max() > 0.0
     np.testing.assert_array_equal(pool.predict(u.tolist()), first)  # any array-like, checked the long way
+
+
+def test_the_five_lwpr_members_hold_different_fields_and_predict_differently():
+    """Paper 002 varies LWPR's activation threshold for new fields (w_gen) over its five instances: with the
+    inputs divided by their range (as the experiment sets them up) the instances must differ, in their fields
+    and in what they predict, or the family is one model counted five times."""
+    U, Y = synthetic_arm_sequences(40, 20, seed=0)
+    Ut, _ = synthetic_arm_sequences(5, 20, seed=1)
+    span = np.ptp(U, axis=0)
+    pool = build_pool(4, 2, families=("lwpr",), seed=0, input_range=np.where(span > 0, span, 1.0))
+    for u, y in zip(U, Y):
+        pool.predict(u)
+        pool.learn(u, y)
+    fields = [tuple(m.n_fields) for m in pool.members]
+    assert len(set(fields)) == 5, fields
+    assert all(min(f) > 1 for f in fields), fields  # the fields cover the babbled region, not one per output
+    P = np.stack([np.stack([m.predict_one(u) for u in Ut]) for m in pool.members])
+    # predictions are O(0.1-1); two members with different fields differ far above round-off (1e-15)
+    for i in range(5):
+        for j in range(i):
+            assert np.max(np.abs(P[i] - P[j])) > 1e-9, (pool.names[i], pool.names[j])
