@@ -36,9 +36,11 @@ def test_json_holds_every_row_with_finite_rmse(quick):
     expected = members + [f"ens-{f}" for f in families] + ["ens-all"]
     assert quick["rows"] == expected
     assert [r[0] for r in quick["table"]["rows"]] == expected
+    printed = [f"ens-{f}-printed" for f in families] + ["ens-all-printed"]
+    assert quick["rows_other_eq3"] == printed
     for key in ("rmse_train", "rmse_train_second_half", "rmse_test"):
-        assert set(quick[key]) == set(expected)
-        assert all(np.isfinite(quick[key][r]) and quick[key][r] > 0 for r in expected), key
+        assert set(quick[key]) == set(expected + printed)
+        assert all(np.isfinite(quick[key][r]) and quick[key][r] > 0 for r in expected + printed), key
     assert sorted(quick["rank_test"].values()) == list(range(1, len(expected) + 1))
     assert quick["heterogeneous_lowest"]["test"] == (quick["rank_test"]["ens-all"] == 1)
 
@@ -64,7 +66,7 @@ def test_same_seed_gives_the_same_json(quick, tmp_path):
 
 
 def test_test_runs_play_their_notes_and_carry_velocity_commands(quick):
-    (run,) = quick["test"]["runs"]
+    (run,) = quick["tests"]["demonstrator"]["runs"]
     assert run["notes_played"] == run["notes"] == [64, 67]
     m = np.asarray(run["m_rad_s"])
     # the demonstrator moves the arm (set-points change) and holds it still at the end
@@ -119,11 +121,18 @@ def test_recording_holds_the_curves_the_weights_and_the_test_trajectories(quick_
     weights = rec["learners/ensemble/family_weight"].series("samples")[1]
     assert weights.shape == (res["train"]["n"], 4) and np.allclose(weights.sum(axis=1), 1.0)
     assert weights == pytest.approx(np.asarray(res["weights"]["per_family"]))
-    # Fig. 10: executed and predicted test trajectories, as in the JSON
-    executed = rec["metrics/test/executed"].series("samples")[1]
-    predicted = rec["metrics/test/predicted"].series("samples")[1]
-    assert executed == pytest.approx(np.vstack([r["x_next"] for r in res["test"]["runs"]]))
-    assert predicted == pytest.approx(np.vstack(res["test"]["predictions_by_row"]["ens-all"]))
+    # Fig. 10: executed and predicted trajectories of the imitation trials per modality, as in the JSON
+    assert res["test_sets"][0] == "imitation" == res["test"]["set"]
+    names = res["x_names"]
+    for mod, cols in (("proprio", [0, 1, 2, 3]), ("vision", [4, 5]), ("touch", [6])):
+        assert [names[c] for c in cols] == {"proprio": names[:4], "vision": ["u", "v"], "touch": ["p"]}[mod]
+        executed = rec[f"metrics/test/imitation/{mod}/executed"].series("samples")[1]
+        predicted = rec[f"metrics/test/imitation/{mod}/predicted"].series("samples")[1]
+        assert executed == pytest.approx(np.vstack([r["x_next"] for r in res["test"]["runs"]])[:, cols])
+        assert predicted == pytest.approx(np.vstack(res["test"]["predictions_by_row"]["ens-all"])[:, cols])
+    for name in ("heldout", "demonstrator"):
+        executed = rec[f"metrics/test/{name}/vision/executed"].series("samples")[1]
+        assert executed == pytest.approx(np.vstack([r["x_next"] for r in res["tests"][name]["runs"]])[:, [4, 5]])
 
 
 def test_default_and_quick_configs_pass_their_limits():
@@ -151,11 +160,50 @@ def test_the_pool_predicts_its_lwpr_members_together_as_one_by_one(pool_follows_
     assert np.abs(pool.predict(U[-1])[:3]).min() > 0
 
 
+def test_the_test_sets_are_the_imitation_trials_held_out_babbling_and_the_demonstrator(quick):
+    """Fig. 9b's set first: the robot's own executed steps during imitation (binary touch, its own commands);
+    each set's RMSE recomputed from its stored predictions."""
+    assert quick["test_sets"] == ["imitation", "heldout", "demonstrator"]
+    assert quick["tests"]["demonstrator"]["label"] == "demonstrator (off-distribution)"
+    imit = quick["tests"]["imitation"]
+    assert imit["n"] > 100  # one trial of 135 reference points, less the steps that Algorithm 1's explorations cut
+    p = np.vstack([r["x_next"] for r in imit["runs"]])[:, quick["x_names"].index("p")]
+    assert set(np.unique(p)) <= {0.0, 1.0}  # touch as the imitator senses it
+    for name, t in quick["tests"].items():
+        y = np.vstack([r["x_next"] for r in t["runs"]])
+        for row in ("ens-all", "rarx-0"):
+            pred = np.vstack(t["predictions_by_row"][row])
+            assert np.mean(np.sqrt(np.mean((pred - y) ** 2, axis=0))) == pytest.approx(t["rmse"][row], rel=1e-9), name
+    # eq. 3 both ways, both ranks
+    assert quick["rows_other_eq3"][-1] == "ens-all-printed"
+    assert set(quick["rank_eq3"]) == {"normalised", "printed"}
+    assert quick["rank_eq3"]["normalised"]["train"]["ens-all"] == quick["rank_train"]["ens-all"]
+    # LWPR's fields printed per model; the instances differ
+    fields = quick["lwpr_fields"]
+    assert list(fields) == ["lwpr-0", "lwpr-1"] and fields["lwpr-0"] != fields["lwpr-1"]
+    assert quick["rmse_train"]["lwpr-0"] != quick["rmse_train"]["lwpr-1"]
+
+
+def test_executed_transitions_pair_the_state_at_the_command_with_the_state_one_tick_later():
+    from agents.executed import executed_transitions
+
+    # x_reached of step k is measured one tick after step k's command; step 3 follows a gap (an exploration)
+    steps = [{"t_s": t, "v": [t], "x": [-1.0], "x_reached": [10 * t]} for t in (0.2, 0.4, 0.6, 1.4, 1.6)]
+    steps.append({"t_s": 1.8, "v": [1.8], "x": [-1.0], "x_reached": None})
+    pieces = executed_transitions(steps, 5.0)
+    assert [len(X) for X, _, _ in pieces] == [2, 1]
+    X, M, Xn = pieces[0]
+    assert X[:, 0] == pytest.approx([2.0, 4.0]) and M[:, 0] == pytest.approx([0.4, 0.6])
+    assert Xn[:, 0] == pytest.approx([4.0, 6.0])
+    X, M, Xn = pieces[1]
+    assert (X[0, 0], M[0, 0], Xn[0, 0]) == pytest.approx((14.0, 1.6, 16.0))
+
+
 @pytest.mark.slow
 def test_steps_with_a_missing_stream_value_are_dropped_and_the_rest_stays_paired(tmp_path):
     path = tmp_path / "gaps.json"
     rc = main(["forward", "--quick", "--no-record", "--no-progress", "--json", str(path),
-               "--stream", "vision.dropout_prob=0.2"])
+               "--stream", "vision.dropout_prob=0.2", "--set", "test_sets=[demonstrator]"])
     assert rc == 0
     res = json.loads(path.read_text())
     assert res["train"]["dropped"] > 0 and res["test"]["dropped"] > 0
