@@ -8,11 +8,16 @@ weights are learned, online. Here the reservoir follows the leaky-integrator upd
 
 with ``W`` a sparse random matrix rescaled to a given spectral radius (largest eigenvalue modulus),
 ``W_in`` and ``b`` uniform in ``[-input_scaling, input_scaling]`` and ``[-bias_scaling, bias_scaling]``,
-and the prediction is the linear readout ``y = W_out [s(t+1); 1]``. ``W_out`` is fitted by recursive
-least squares (``learners.linear_id.rls_update``), so after ``n`` samples it equals ridge regression of
-the targets on the stored ``[s; 1]`` with regulariser ``forgetting^n / initial_cov``. The paper writes the
-prediction as ``tanh(w_out x(t))``; a linear readout is kept here because the targets (next sensory
-state) are not confined to (-1, 1) and because it makes the readout exactly a ridge solution.
+and the prediction is the readout of paper 002 (section 3.1, "the prediction is then obtained by
+``tanh(w_out x(t))``") and of its reference (Jaeger 2001, section 2: output units
+``y = f_out(W_out x)`` with ``f_out = tanh``, trained by linear regression of ``f_out^-1`` of the
+teacher on the states): ``y = tanh(W_out [s(t+1); 1])`` with ``W_out`` fitted by recursive least
+squares (``learners.linear_id.rls_update``) to ``arctanh(y)``, the targets clipped to
+``+-TANH_TARGET_BOUND`` first (a binary touch of 1 would otherwise be an infinite target), so after
+``n`` samples ``W_out`` equals ridge regression of ``arctanh(y)`` on the stored ``[s; 1]`` with
+regulariser ``forgetting^n / initial_cov`` (``readout="tanh"``, the default). ``readout="linear"``
+predicts ``W_out [s(t+1); 1]`` fitted to ``y`` itself (the former readout: exactly a ridge solution
+on the targets, not confined to (-1, 1)).
 
 The network is stateful. ``predict_one(u)`` computes the next reservoir state from the committed one and
 keeps it; ``learn_one(u, y)`` commits that state (recomputing it when ``u`` was not the last predicted
@@ -293,6 +298,12 @@ class ReservoirModel(StatefulRegressor):
         return self.reservoir.next_state(self.state, u)
 
 
+#: ``readout`` choices of :class:`ESN`
+READOUTS = ("tanh", "linear")
+#: with the tanh readout, targets are clipped to this magnitude before ``arctanh`` (arctanh(0.999) = 3.8)
+TANH_TARGET_BOUND = 0.999
+
+
 class ESN(ReservoirModel):
     """Leaky echo state network with a recursive least-squares readout on ``[s; 1]`` (module docstring).
 
@@ -300,13 +311,15 @@ class ESN(ReservoirModel):
     varies it over its five ESNs without giving the sizes), ``leak_rate`` in (0, 1], ``forgetting`` in (0, 1]
     for the readout,
     ``initial_cov``: the readout's initial covariance ``P0 = initial_cov I`` (ridge regulariser
-    ``1 / initial_cov``).
+    ``1 / initial_cov``), ``readout``: ``"tanh"`` (Jaeger's output unit, default) or ``"linear"``.
     """
 
     def __init__(self, n_in: int, n_out: int, n_units: int = 100, *, spectral_radius: float = 0.9,
                  connectivity: float = 0.1, input_scaling: float = 1.0, bias_scaling: float = 0.2,
-                 leak_rate: float = 1.0, forgetting: float = 1.0, initial_cov: float = 1e3,
+                 leak_rate: float = 1.0, forgetting: float = 1.0, initial_cov: float = 1e3, readout: str = "tanh",
                  seed: int | np.random.Generator = 0, reservoir: Reservoir | None = None):
+        if readout not in READOUTS:
+            raise ValueError(f"ESN: readout must be one of {', '.join(READOUTS)}, got {readout!r}")
         if int(n_out) < 1:
             raise ValueError(f"ESN: n_out must be >= 1, got {n_out!r}")
         if not 0.0 < float(forgetting) <= 1.0:
@@ -322,13 +335,22 @@ class ESN(ReservoirModel):
         self._init_reservoir(reservoir, n_in, n_out)
         self.forgetting = float(forgetting)
         self.initial_cov = float(initial_cov)
+        self.readout = str(readout)
         n = reservoir.n_units
         self.W_out = np.zeros((n + 1, self.n_outputs))  # [s; 1] -> y, as columns per output
         self.cov = np.eye(n + 1) * self.initial_cov
 
     def _readout(self, s: np.ndarray) -> np.ndarray:
-        return s @ self.W_out[:-1] + self.W_out[-1]
+        z = s @ self.W_out[:-1] + self.W_out[-1]
+        return np.tanh(z) if self.readout == "tanh" else z
+
+    def target(self, y: np.ndarray) -> np.ndarray:
+        """What the readout's least squares fits for the target ``y``: ``arctanh`` of the clipped ``y``
+        (tanh readout) or ``y``."""
+        if self.readout == "tanh":
+            return np.arctanh(np.clip(y, -TANH_TARGET_BOUND, TANH_TARGET_BOUND))
+        return y
 
     def _fit(self, s: np.ndarray, y: np.ndarray) -> None:
         phi = np.append(s, 1.0)[None, :]
-        self.W_out, self.cov = rls_update(self.W_out, self.cov, phi, y[None, :], self.forgetting)
+        self.W_out, self.cov = rls_update(self.W_out, self.cov, phi, self.target(y)[None, :], self.forgetting)

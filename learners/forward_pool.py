@@ -83,6 +83,7 @@ def default_pool_config() -> dict:
         "esn_spectral_radius": 0.9,
         "esn_connectivity": 0.1,
         "esn_initial_cov": 1e3,
+        "esn_readout": "tanh",
         "oesgp_units": [100, 100, 100, 100, 100],
         "oesgp_length_scale": [0.5, 1.0, 1.5, 2.0, 4.0],
         "oesgp_leak_rate": [0.1, 0.3, 0.5, 0.7, 1.0],
@@ -142,10 +143,11 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int,
     n = len(config["esn_units"])
     lr, sc, sr, cn = (_per_member(config, k, n) for k in
                       ("esn_leak_rate", "esn_input_scaling", "esn_spectral_radius", "esn_connectivity"))
-    cov = _per_member(config, "esn_initial_cov", n)
+    cov, ro = _per_member(config, "esn_initial_cov", n), _per_member(config, "esn_readout", n)
     out["esn"] = [
         (lambda i=i: ESN(n_in, n_out, int(config["esn_units"][i]), leak_rate=lr[i], input_scaling=sc[i],
-                         spectral_radius=sr[i], connectivity=cn[i], initial_cov=cov[i], seed=seed + 101 + i))
+                         spectral_radius=sr[i], connectivity=cn[i], initial_cov=cov[i], readout=ro[i],
+                         seed=seed + 101 + i))
         for i in range(n)]
     n = len(config["oesgp_length_scale"])
     units, lr, cap, nv, ep, sc, rule = (_per_member(config, k, n) for k in
@@ -458,6 +460,8 @@ class ForwardPool:
         self._u_shape = (self.n_features,)
         kinds = [type(m) for m in self.members]
         self._esn_rows = [i for i, k in enumerate(kinds) if k is ESN]
+        tanh_rows = [i for i in self._esn_rows if self.members[i].readout == "tanh"]
+        self._esn_tanh = _rows(tanh_rows) if tanh_rows else None
         self._gp_rows = [i for i, k in enumerate(kinds) if k is OESGP]
         self._res_rows = [i for i, k in enumerate(kinds) if k is ESN or k is OESGP]
         self._arx_rows = [i for i, k in enumerate(kinds) if k is RARX and self.members[i].n_features == self.n_features]
@@ -740,6 +744,8 @@ class ForwardPool:
                     np.matmul(phi[:, None, :], self._esn_W, out=view)
                 else:
                     out[self._out_rows["esn"]] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
+                if self._esn_tanh is not None:  # the tanh readouts (ESN._readout)
+                    out[self._esn_tanh] = np.tanh(out[self._esn_tanh])
             if self._gp_rows:
                 if self._gp_s_slice is None:
                     self._gp_S[:] = ext[self._gp_s_idx]
@@ -820,7 +826,8 @@ class ForwardPool:
         y_row = y[None, :]
         for k, i in enumerate(self._esn_rows):
             m = self.members[i]
-            _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], y_row, m.forgetting,
+            target = y_row if m.readout == "linear" else m.target(y)[None, :]
+            _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], target, m.forgetting,
                           self._esn_work[k])
         for k, i in enumerate(self._arx_rows):
             m = self.members[i]

@@ -31,11 +31,16 @@ def test_reservoir_is_scaled_to_the_spectral_radius_and_connectivity():
     assert np.count_nonzero(res.W) / res.W.size == pytest.approx(0.2, abs=0.03)
 
 
+@pytest.mark.parametrize("readout", ["tanh", "linear"])
 @pytest.mark.parametrize("forgetting", [1.0, 0.97])
-def test_readout_equals_ridge_on_stored_states(forgetting):
+def test_readout_equals_ridge_on_stored_states(forgetting, readout):
+    """Jaeger's tanh output unit: ridge regression of arctanh(clipped y) on [s; 1], predicting tanh of it."""
+    from learners.esn import TANH_TARGET_BOUND
+
     U, Y = _stream(80)
     delta_inv = 50.0
-    esn = ESN(3, 2, n_units=20, leak_rate=0.6, forgetting=forgetting, initial_cov=delta_inv, seed=4)
+    esn = ESN(3, 2, n_units=20, leak_rate=0.6, forgetting=forgetting, initial_cov=delta_inv, readout=readout,
+              seed=4)
     states = []
     for u, y in zip(U, Y):
         esn.predict_one(u)
@@ -45,11 +50,14 @@ def test_readout_equals_ridge_on_stored_states(forgetting):
     n = len(S)
     w = forgetting ** (n - 1 - np.arange(n))
     A = S.T @ (w[:, None] * S) + forgetting**n / delta_inv * np.eye(S.shape[1])
-    W_ridge = np.linalg.solve(A, S.T @ (w[:, None] * Y))
+    T = np.arctanh(np.clip(Y, -TANH_TARGET_BOUND, TANH_TARGET_BOUND)) if readout == "tanh" else Y
+    assert readout == "linear" or np.abs(Y).max() > TANH_TARGET_BOUND  # the clip is exercised
+    W_ridge = np.linalg.solve(A, S.T @ (w[:, None] * T))
     np.testing.assert_allclose(esn.W_out, W_ridge, rtol=0, atol=1e-9 * np.abs(W_ridge).max())
     # and the prediction is that readout applied to the next state
     s_next = esn.reservoir.next_state(esn.state, U[0])
-    np.testing.assert_allclose(esn.predict_one(U[0]), np.append(s_next, 1.0) @ W_ridge, atol=1e-9)
+    z = np.append(s_next, 1.0) @ W_ridge
+    np.testing.assert_allclose(esn.predict_one(U[0]), np.tanh(z) if readout == "tanh" else z, atol=1e-9)
 
 
 def test_predict_then_learn_advances_the_reservoir_once():
