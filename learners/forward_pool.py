@@ -745,7 +745,10 @@ class ForwardPool:
                 else:
                     out[self._out_rows["esn"]] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
                 if self._esn_tanh is not None:  # the tanh readouts (ESN._readout)
-                    out[self._esn_tanh] = np.tanh(out[self._esn_tanh])
+                    if isinstance(self._esn_tanh, slice):
+                        np.tanh(out[self._esn_tanh], out=out[self._esn_tanh])
+                    else:
+                        out[self._esn_tanh] = np.tanh(out[self._esn_tanh])
             if self._gp_rows:
                 if self._gp_s_slice is None:
                     self._gp_S[:] = ext[self._gp_s_idx]
@@ -824,9 +827,15 @@ class ForwardPool:
         # RLS's ill-conditioned covariance (P0 = 1e3 to 1e4 I) turns into differences of some 1e-12
         # relative), and for the ESNs' covariances (51 to 201 rows) padding would cost 2.5 times the work
         y_row = y[None, :]
+        y_tanh = None  # arctanh of the clipped target, the tanh readouts' least-squares target (ESN.target)
         for k, i in enumerate(self._esn_rows):
             m = self.members[i]
-            target = y_row if m.readout == "linear" else m.target(y)[None, :]
+            if m.readout == "linear":
+                target = y_row
+            else:
+                if y_tanh is None:
+                    y_tanh = m.target(y)[None, :]
+                target = y_tanh
             _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], target, m.forgetting,
                           self._esn_work[k])
         for k, i in enumerate(self._arx_rows):

@@ -169,6 +169,8 @@ class SparseOnlineGP(OnlineRegressor):
             gamma = 0.0
         # OTL adds when gamma >= eps k(x, x); a novelty within GAMMA_FLOOR of 0 would divide by ~0 (eps = 0)
         if gamma >= self.eps * kxx and gamma > GAMMA_FLOOR * kxx:
+            if len(k) + 1 > self.capacity and self._drop_new_otl(k, Ck, e, q, r, gamma):
+                return
             self._add_basis(x, k, Ck, e, q, r, gamma)
             if len(self.basis) > self.capacity:
                 self._remove_otl(int(np.argmin(self.scores())))
@@ -176,6 +178,30 @@ class SparseOnlineGP(OnlineRegressor):
             s = Ck + e
             self.alpha = self.alpha + np.outer(s, q * eta)
             self.C = self.C + (r * eta) * np.outer(s, s)
+
+    def _drop_new_otl(self, k, Ck, e, q, r, gamma) -> bool:
+        """When the vector a full update would add is the one OTL then removes, the two steps in closed form.
+
+        The extended basis's scores come from its diagonals alone (O(n)); the new vector (last) has the
+        least score when its score is below every other one (``argmin`` takes the first minimum). Then,
+        with ``v = r C k - e / gamma`` (the removed column of ``Q + C``) and ``d = 1 / gamma + r``
+        (``q* + c*``), adding and removing it give ``alpha <- alpha + (C k - v / d) q^T``,
+        ``C <- C + r C k (C k)^T + e e^T / gamma - v v^T / d`` and ``Q`` unchanged
+        (``Q + e e^T / gamma - e e^T / gamma``), equal to the two steps up to round-off. Returns whether it
+        applied.
+        """
+        alpha_ext = self.alpha + np.outer(Ck, q)
+        diag = np.diag(self.Q) + e * e / gamma + np.diag(self.C) + r * Ck * Ck
+        d = 1.0 / gamma + r
+        score_new = float(q @ q) / d
+        if not len(k) or not score_new < float(np.min(np.sum(alpha_ext**2, axis=1) / diag)):
+            return False
+        v = r * Ck - e / gamma
+        self.alpha = alpha_ext - np.outer(v / d, q)
+        self.C = self.C + r * np.outer(Ck, Ck) + np.outer(e, e) / gamma - np.outer(v, v) / d
+        self.n_full_updates += 1
+        self.n_removed += 1
+        return True
 
     def _add_basis(self, x, k, Ck, e, q, r, gamma) -> None:
         """The full update: ``x`` joins the basis (module docstring)."""
@@ -196,22 +222,37 @@ class SparseOnlineGP(OnlineRegressor):
         self.n_full_updates += 1
 
     def _remove_otl(self, i: int) -> None:
-        """OTL's ``reduceBasisVectorSet(i)``: the last vector takes row ``i``, then eqs 29-30 as OTL codes them."""
+        """OTL's ``reduceBasisVectorSet(i)``: the last vector takes row ``i``, then eqs 29-30 as OTL codes them.
+
+        In place on the arrays that the full update has just made (nothing else holds them); the rest is
+        views of their first ``n - 1`` rows (and columns).
+        """
         n = len(self.basis)
-        order = np.arange(n - 1)
-        if i < n - 1:
-            order[i] = n - 1
-        a_star = self.alpha[i]
-        c_star = self.C[i, i]
-        q_star = self.Q[i, i]
-        C_col = self.C[order, i]
-        Q_col = self.Q[order, i]
+        last = n - 1
+        A, C, Q, B, bsq = self.alpha, self.C, self.Q, self.basis, self.basis_sq_norm
+        a_star = A[i].copy()
+        c_star = C[i, i]
+        q_star = Q[i, i]
+        C_col = C[:, i].copy()
+        Q_col = Q[:, i].copy()
+        if i < last:
+            C_col[i], Q_col[i] = C_col[last], Q_col[last]
+            A[i] = A[last]
+            for M in (C, Q):
+                M[i, :] = M[last, :]
+                M[:, i] = M[:, last]  # M[i, i] = M[last, last], as the row copy left it
+            B[i] = B[last]
+            bsq[i] = bsq[last]
+        C_col, Q_col = C_col[:last], Q_col[:last]
         qc = Q_col + C_col
-        self.alpha = self.alpha[order] - np.outer(qc / (q_star + c_star), a_star)
-        self.C = self.C[np.ix_(order, order)] + np.outer(Q_col, Q_col) / q_star - np.outer(qc, qc) / (q_star + c_star)
-        self.Q = self.Q[np.ix_(order, order)] - np.outer(Q_col, Q_col) / q_star
-        self.basis = self.basis[order]
-        self.basis_sq_norm = self.basis_sq_norm[order]
+        A = A[:last]
+        A -= np.outer(qc / (q_star + c_star), a_star)
+        C = C[:last, :last]
+        C += np.outer(Q_col, Q_col) / q_star
+        C -= np.outer(qc, qc) / (q_star + c_star)
+        Q = Q[:last, :last]
+        Q -= np.outer(Q_col, Q_col) / q_star
+        self.alpha, self.C, self.Q, self.basis, self.basis_sq_norm = A, C, Q, B[:last], bsq[:last]
         self.n_removed += 1
 
     def _update_csato_opper(self, x: np.ndarray, y: np.ndarray) -> None:

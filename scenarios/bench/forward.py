@@ -40,7 +40,7 @@ import numpy as np
 
 from learners.ensemble import EnsembleWeights
 from learners.forward_eval import synthetic_arm_sequences
-from learners.forward_pool import FAMILIES, build_pool
+from learners.forward_pool import FAMILIES, build_pool, input_range
 
 from .recognize import single_threaded_blas
 
@@ -73,7 +73,8 @@ def _load_average() -> list[float] | None:
 def _family_batched_us(fam: str, n_state: int, n_command: int, U: np.ndarray, Y: np.ndarray, n_warm: int,
                        seed: int) -> dict:
     """Median wall and CPU microseconds of ``predict`` and ``learn`` of a pool of one family alone."""
-    pool = build_pool(n_state, n_command, families=(fam,), seed=seed)
+    span = input_range([(U[:n_warm], Y[:n_warm])])  # the LWPRs' norm_in, as the experiment sets it
+    pool = build_pool(n_state, n_command, families=(fam,), seed=seed, input_range=span)
     for u, y in zip(U[:n_warm], Y[:n_warm]):
         pool.predict(u)
         pool.learn(u, y)
@@ -203,8 +204,10 @@ def run_bench(seed: int = 0, quick: bool = False, n_warmup: int | None = None, n
     load_before = _load_average()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pool = build_pool(n_state, n_in - n_state, seed=seed)
-        twin = build_pool(n_state, n_in - n_state, seed=seed)
+        # the LWPRs' inputs divided by the range of the samples learned before timing, as the experiment does
+        span = input_range([(U[:n_warm], Y[:n_warm])])
+        pool = build_pool(n_state, n_in - n_state, seed=seed, input_range=span)
+        twin = build_pool(n_state, n_in - n_state, seed=seed, input_range=span)
     notes.extend(dict.fromkeys(str(w.message) for w in caught))
     t = _time_pool(pool, twin, U, Y, n_warm, n_time, n_state, n_in, seed)
     predict_us, learn_us, baseline, batched, rpy = t["predict_us"], t["learn_us"], t["baseline"], t["batched"], t["rpy"]

@@ -224,3 +224,26 @@ def test_otl_rule_keeps_q_the_inverse_gram_under_removals():
 def test_unknown_update_rule_is_named():
     with pytest.raises(ValueError, match="update_rule"):
         SparseOnlineGP(1, 1, update_rule="fast")
+
+
+def test_otl_dropping_the_new_vector_equals_adding_then_removing_it():
+    """The closed form taken when the vector just added would be the one removed: OTL's two steps again."""
+    X, Y = _data(120, seed=6)
+    gp = SparseOnlineGP(3, 2, length_scale=0.9, eps=1e-3, capacity=8)
+    taken = 0
+    for x, y in zip(X, Y):
+        ref = SparseOnlineGP.from_state(gp.state_dict())
+        gp.learn_one(x, y)
+        if ref.n_full_updates + 1 == gp.n_full_updates and len(ref.basis) == ref.capacity:
+            # OTL's own steps on the copy: add, then remove the least-score vector
+            k = ref._k(x)
+            Ck, e = ref.C @ k, ref.Q @ k
+            r = -1.0 / (max(1.0 + k @ Ck, 1e-12) + ref.noise_var)
+            ref._add_basis(x, k, Ck, e, (y - k @ ref.alpha) * (-r), r, 1.0 - k @ e)
+            drop = int(np.argmin(ref.scores()))
+            ref._remove_otl(drop)
+            taken += drop == ref.capacity  # the new vector was the one removed
+            for name in ("alpha", "C", "Q", "basis"):
+                scale = max(1.0, np.abs(getattr(ref, name)).max())
+                np.testing.assert_allclose(getattr(gp, name), getattr(ref, name), rtol=0, atol=1e-9 * scale)
+    assert taken > 5  # the closed form was exercised
