@@ -59,11 +59,15 @@ FAMILIES = ("esn", "oesgp", "rarx", "lwpr")
 def default_pool_config() -> dict:
     """Per-member settings of the pool: one list of five values per varied setting, and shared settings.
 
-    * ESN: reservoir sizes 50-200 units (the paper does not give its sizes; a 300-unit member would
-      cost more than the other four together), leak rates and input scalings varied, spectral radius
-      0.9, connectivity 0.1;
-    * OESGP: Soh's OTL defaults (100 units, leak rate 0.1 in this convention, noise 0.01, eps 1e-3)
-      with capacity 100 and RBF length scales 0.5-4;
+    * ESN: reservoir sizes 50-200 units (paper 002 varies the number of units without giving it; a 300-unit
+      member would cost more than the other four together); the rest reservoirpy's documented defaults
+      (``Reservoir``: leak rate 1.0, spectral radius 1.0, input scaling 1.0, recurrent connectivity 0.1,
+      bias 0; ``RLS``: ``alpha = 1e-6``, i.e. an initial covariance of 1e6 I, no forgetting); the readout
+      ``tanh`` of the linear one (paper 002, Jaeger 2001: :mod:`learners.esn`);
+    * OESGP: the settings of the OESGP authors' examples (OTL ``test_oesgp.py``: 100 units, connectivity
+      0.1, spectral radius 0.9, input weight 1, no leak (OTL ``leak_rate = 0``, 1.0 in this testbed's
+      convention), noise 0.01, novelty threshold 1e-3, capacity 100, kernel amplitude 1), OTL's sparse GP
+      update, and RBF length scales 0.5-4 (paper 002 varies the length scale; OTL's examples use 1);
     * RARX: orders ``(na, nb)`` from (1, 1) to (3, 3), no forgetting;
     * LWPR as the library's manual (Klanke, Vijayakumar and Schaal, "LWPR: a scalable method for
       incremental online learning in high dimensions", the library's documentation, sections "How to use
@@ -78,15 +82,16 @@ def default_pool_config() -> dict:
     """
     return {
         "esn_units": [50, 75, 100, 150, 200],
-        "esn_leak_rate": [1.0, 0.8, 1.0, 0.6, 1.0],
-        "esn_input_scaling": [1.0, 0.5, 0.3, 1.0, 0.5],
-        "esn_spectral_radius": 0.9,
+        "esn_leak_rate": 1.0,
+        "esn_input_scaling": 1.0,
+        "esn_spectral_radius": 1.0,
         "esn_connectivity": 0.1,
-        "esn_initial_cov": 1e3,
+        "esn_bias_scaling": 0.0,
+        "esn_initial_cov": 1e6,
         "esn_readout": "tanh",
         "oesgp_units": [100, 100, 100, 100, 100],
         "oesgp_length_scale": [0.5, 1.0, 1.5, 2.0, 4.0],
-        "oesgp_leak_rate": [0.1, 0.3, 0.5, 0.7, 1.0],
+        "oesgp_leak_rate": 1.0,
         "oesgp_capacity": 100,
         "oesgp_noise_var": 0.01,
         "oesgp_eps": 1e-3,
@@ -141,13 +146,14 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int,
     n_in, n_out = n_state + n_command, n_state
     out: dict[str, list[Callable[[], OnlineRegressor]]] = {}
     n = len(config["esn_units"])
-    lr, sc, sr, cn = (_per_member(config, k, n) for k in
-                      ("esn_leak_rate", "esn_input_scaling", "esn_spectral_radius", "esn_connectivity"))
+    lr, sc, sr, cn, bs = (_per_member(config, k, n) for k in
+                          ("esn_leak_rate", "esn_input_scaling", "esn_spectral_radius", "esn_connectivity",
+                           "esn_bias_scaling"))
     cov, ro = _per_member(config, "esn_initial_cov", n), _per_member(config, "esn_readout", n)
     out["esn"] = [
         (lambda i=i: ESN(n_in, n_out, int(config["esn_units"][i]), leak_rate=lr[i], input_scaling=sc[i],
-                         spectral_radius=sr[i], connectivity=cn[i], initial_cov=cov[i], readout=ro[i],
-                         seed=seed + 101 + i))
+                         spectral_radius=sr[i], connectivity=cn[i], bias_scaling=bs[i], initial_cov=cov[i],
+                         readout=ro[i], seed=seed + 101 + i))
         for i in range(n)]
     n = len(config["oesgp_length_scale"])
     units, lr, cap, nv, ep, sc, rule = (_per_member(config, k, n) for k in

@@ -129,8 +129,7 @@ def quick_config() -> dict:
         "heldout_primitives": 4,
         "test_notes": [[64, 67]],
         "n_curve_points": 10,
-        "pool": {"esn_units": [20, 40], "esn_leak_rate": [1.0, 0.8], "esn_input_scaling": [1.0, 0.5],
-                 "oesgp_units": [20, 20], "oesgp_length_scale": [1.0, 2.0], "oesgp_leak_rate": [0.1, 0.5],
+        "pool": {"esn_units": [20, 40], "oesgp_units": [20, 20], "oesgp_length_scale": [1.0, 2.0],
                  "oesgp_capacity": 20, "rarx_na": [1, 2], "rarx_nb": [1, 2], "lwpr_w_gen": [0.1, 0.3]},
     }
 

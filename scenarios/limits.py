@@ -369,6 +369,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "reset_between_sequences": _FLAG,
         "pool.esn_input_scaling": Limit(gt=0, min_length=1),
         "pool.esn_initial_cov": _POSITIVE,
+        "pool.esn_bias_scaling": Limit(ge=0),
         "pool.esn_readout": Limit(choices="learners.esn:READOUTS"),
         "pool.oesgp_eps": _PROBABILITY_OPEN,
         "pool.oesgp_input_scaling": _POSITIVE,

@@ -97,7 +97,7 @@ def test_forward_sequences_cut_at_missing_values_and_pair_u_with_x_next():
 
 @pytest.mark.parametrize("setting, message", [
     ("test_notes=[[64, 90]]", "test_notes"),
-    ("pool.esn_units=[10]", "esn_leak_rate has 2 values, expected 1"),
+    ("pool.rarx_na=[1]", "rarx_nb has 2 values, expected 1"),
     ("alpha=0.4", "alpha"),
 ])
 def test_bad_settings_are_one_line_errors(setting, message, capsys):
