@@ -37,9 +37,8 @@ the dimensions paper 002 averages its RMSE over (section 5.1: "the visual coordi
 and the touch data") and plots in Fig. 10. The note (eq. 14) is left out by default: it jumps from 0
 to note / 127 within one sample, and as one of eight dimensions it made up most of every row's RMSE
 and of the errors that weight the ensemble. Commands enter as ``m * command_scale``, by default
-unscaled (rad/s). (Scaling babbling's +-0.1 rad/s to [-1, 1] made the LWPR fields, of width 1 /
-sqrt(25) per input, too narrow to see the 2 N samples they need before predicting, and the OESGPs
-worse: every family but RARX lost accuracy.)
+unscaled (rad/s); the LWPRs divide every input by its range over the training babbling (their
+``norm_in``), whatever the scale.
 
 The pool of :mod:`learners.forward_pool` (five ESNs, OESGPs, RARX and LWPR models; ``pool.*``, each
 per-member list one value per member; the LWPRs' inputs divided by the training inputs' range) learns
@@ -231,9 +230,11 @@ def _record(rec, out: dict, test_runs: dict[str, list[dict]], x_names: list[str]
                                names=[f"{x_names[i]} predicted" for i in cols], timeline="samples")
             start += len(pred) + 5
         label = TEST_LABELS.get(name, name)
-        fig = "Fig. 10 " if name == "imitation" else ""
-        plots += [{"name": f"{fig}{g}: executed and predicted, {label}", "paths": [f"metrics/test/{name}/{g}"]}
-                  for g in mods]
+        if name == "imitation":  # Fig. 10: one view per modality
+            plots += [{"name": f"Fig. 10 {g}: executed and predicted during imitation",
+                       "paths": [f"metrics/test/{name}/{g}"]} for g in mods]
+        else:
+            plots.append({"name": f"executed and predicted, {label}", "paths": [f"metrics/test/{name}"]})
     rec.send_blueprint(blueprint_for(plots=plots, images=[], world=None, timeline="samples"))
 
 
