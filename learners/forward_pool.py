@@ -46,7 +46,7 @@ from .esn import ESN, SparseStep
 from .oesgp import OESGP
 from .rarx import RARX
 
-__all__ = ["FAMILIES", "default_pool_config", "build_pool", "ForwardPool", "lwpr_class"]
+__all__ = ["FAMILIES", "default_pool_config", "build_pool", "ForwardPool", "lwpr_class", "input_range"]
 
 _WITHIN_MAX = float(MAX_ABS_INPUT)
 _TINY = float(np.nextafter(0.0, 1.0))
@@ -59,33 +59,52 @@ FAMILIES = ("esn", "oesgp", "rarx", "lwpr")
 def default_pool_config() -> dict:
     """Per-member settings of the pool: one list of five values per varied setting, and shared settings.
 
-    * ESN: reservoir sizes 50-200 units (the paper does not give its sizes; a 300-unit member would
-      cost more than the other four together), leak rates and input scalings varied, spectral radius
-      0.9, connectivity 0.1;
-    * OESGP: Soh's OTL defaults (100 units, leak rate 0.1 in this convention, noise 0.01, eps 1e-3)
-      with capacity 100 and RBF length scales 0.5-4;
+    * ESN: reservoir sizes 50-200 units (paper 002 varies the number of units without giving it; a 300-unit
+      member would cost more than the other four together); the rest reservoirpy's documented defaults
+      (``Reservoir``: leak rate 1.0, spectral radius 1.0, input scaling 1.0, recurrent connectivity 0.1,
+      bias 0; ``RLS``: ``alpha = 1e-6``, i.e. an initial covariance of 1e6 I, no forgetting); the readout
+      ``tanh`` of the linear one (paper 002, Jaeger 2001: :mod:`learners.esn`);
+    * OESGP: the settings of the OESGP authors' examples (OTL ``test_oesgp.py``: 100 units, connectivity
+      0.1, spectral radius 0.9, input weight 1, no leak (OTL ``leak_rate = 0``, 1.0 in this testbed's
+      convention), noise 0.01, novelty threshold 1e-3, capacity 100, kernel amplitude 1), OTL's sparse GP
+      update, and RBF length scales 0.5-4 (paper 002 varies the length scale; OTL's examples use 1);
     * RARX: orders ``(na, nb)`` from (1, 1) to (3, 3), no forgetting;
-    * LWPR: ``w_gen`` 0.1-0.5 with the library's other defaults.
+    * LWPR as the library's manual (Klanke, Vijayakumar and Schaal, "LWPR: a scalable method for
+      incremental online learning in high dimensions", the library's documentation, sections "How to use
+      LWPR" and the parameter list) and Vijayakumar et al. (2005, section 3) set it up: inputs divided by
+      their expected range (``norm_in``, given to :func:`build_pool` as ``input_range``: the experiment
+      passes the training inputs' range, so the babbled region spans about one unit per input), the
+      library's ``init_D = 25`` (fields about 0.2 of that range wide) and ``init_alpha = 50`` for inputs
+      of that scale, meta-learning of the metric on (``meta``, ``meta_rate = 250``: the manual's "usually
+      results in a better (at least faster) adaptation"), and the five members differing by ``w_gen``
+      (paper 002: "different weight activation thresholds for new local models"), 0.1 (the library's
+      default) to 0.5: a larger threshold makes fields sooner, so the members hold different fields.
     """
     return {
         "esn_units": [50, 75, 100, 150, 200],
-        "esn_leak_rate": [1.0, 0.8, 1.0, 0.6, 1.0],
-        "esn_input_scaling": [1.0, 0.5, 0.3, 1.0, 0.5],
-        "esn_spectral_radius": 0.9,
+        "esn_leak_rate": 1.0,
+        "esn_input_scaling": 1.0,
+        "esn_spectral_radius": 1.0,
         "esn_connectivity": 0.1,
-        "esn_initial_cov": 1e3,
+        "esn_bias_scaling": 0.0,
+        "esn_initial_cov": 1e6,
+        "esn_readout": "tanh",
         "oesgp_units": [100, 100, 100, 100, 100],
         "oesgp_length_scale": [0.5, 1.0, 1.5, 2.0, 4.0],
-        "oesgp_leak_rate": [0.1, 0.3, 0.5, 0.7, 1.0],
+        "oesgp_leak_rate": 1.0,
         "oesgp_capacity": 100,
         "oesgp_noise_var": 0.01,
         "oesgp_eps": 1e-3,
         "oesgp_input_scaling": 1.0,
+        "oesgp_update_rule": "otl",
         "rarx_na": [1, 1, 2, 2, 3],
         "rarx_nb": [1, 2, 1, 2, 3],
         "rarx_forgetting": 1.0,
         "lwpr_w_gen": [0.1, 0.2, 0.3, 0.4, 0.5],
         "lwpr_init_D": 25.0,
+        "lwpr_init_alpha": 50.0,
+        "lwpr_meta": True,
+        "lwpr_meta_rate": 250.0,
     }
 
 
@@ -106,25 +125,44 @@ def _per_member(config: dict, key: str, n: int) -> list:
     return values
 
 
-def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[str, list[Callable[[], OnlineRegressor]]]:
+def input_range(sequences: Sequence[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """Each input's range (max - min) over the ``(U, X_next)`` sequences: LWPR's ``norm_in`` (the
+    library's manual: "set the input normalization to the expected range of the input data"); an input
+    that never varies gets 1 (any scale leaves it constant)."""
+    U = np.vstack([np.asarray(u, dtype=float) for u, _ in sequences])
+    span = np.ptp(U, axis=0)
+    return np.where(span > 0.0, span, 1.0)
+
+
+def _lwpr(n_in: int, n_out: int, norm_in: np.ndarray | None, **kw) -> OnlineRegressor:
+    model = lwpr_class()(n_in, n_out, **kw)
+    if norm_in is not None and hasattr(model, "set_normalization"):
+        model.set_normalization(norm_in=norm_in)
+    return model
+
+
+def _factories(n_state: int, n_command: int, config: dict, seed: int,
+               norm_in: np.ndarray | None = None) -> dict[str, list[Callable[[], OnlineRegressor]]]:
     n_in, n_out = n_state + n_command, n_state
     out: dict[str, list[Callable[[], OnlineRegressor]]] = {}
     n = len(config["esn_units"])
-    lr, sc, sr, cn = (_per_member(config, k, n) for k in
-                      ("esn_leak_rate", "esn_input_scaling", "esn_spectral_radius", "esn_connectivity"))
-    cov = _per_member(config, "esn_initial_cov", n)
+    lr, sc, sr, cn, bs = (_per_member(config, k, n) for k in
+                          ("esn_leak_rate", "esn_input_scaling", "esn_spectral_radius", "esn_connectivity",
+                           "esn_bias_scaling"))
+    cov, ro = _per_member(config, "esn_initial_cov", n), _per_member(config, "esn_readout", n)
     out["esn"] = [
         (lambda i=i: ESN(n_in, n_out, int(config["esn_units"][i]), leak_rate=lr[i], input_scaling=sc[i],
-                         spectral_radius=sr[i], connectivity=cn[i], initial_cov=cov[i], seed=seed + 101 + i))
+                         spectral_radius=sr[i], connectivity=cn[i], bias_scaling=bs[i], initial_cov=cov[i],
+                         readout=ro[i], seed=seed + 101 + i))
         for i in range(n)]
     n = len(config["oesgp_length_scale"])
-    units, lr, cap, nv, ep, sc = (_per_member(config, k, n) for k in
-                                  ("oesgp_units", "oesgp_leak_rate", "oesgp_capacity", "oesgp_noise_var",
-                                   "oesgp_eps", "oesgp_input_scaling"))
+    units, lr, cap, nv, ep, sc, rule = (_per_member(config, k, n) for k in
+                                        ("oesgp_units", "oesgp_leak_rate", "oesgp_capacity", "oesgp_noise_var",
+                                         "oesgp_eps", "oesgp_input_scaling", "oesgp_update_rule"))
     out["oesgp"] = [
         (lambda i=i: OESGP(n_in, n_out, int(units[i]), length_scale=config["oesgp_length_scale"][i],
                            leak_rate=lr[i], capacity=cap[i], noise_var=nv[i], eps=ep[i], input_scaling=sc[i],
-                           seed=seed + 201 + i))
+                           update_rule=rule[i], seed=seed + 201 + i))
         for i in range(n)]
     n = len(config["rarx_na"])
     nb, lam = _per_member(config, "rarx_nb", n), _per_member(config, "rarx_forgetting", n)
@@ -132,9 +170,11 @@ def _factories(n_state: int, n_command: int, config: dict, seed: int) -> dict[st
         (lambda i=i: RARX(n_state, n_command, na=config["rarx_na"][i], nb=nb[i], forgetting=lam[i]))
         for i in range(n)]
     n = len(config["lwpr_w_gen"])
-    init_d = _per_member(config, "lwpr_init_D", n)
+    init_d, init_a, meta, rate = (_per_member(config, k, n) for k in
+                                  ("lwpr_init_D", "lwpr_init_alpha", "lwpr_meta", "lwpr_meta_rate"))
     out["lwpr"] = [
-        (lambda i=i: lwpr_class()(n_in, n_out, init_D=init_d[i], w_gen=config["lwpr_w_gen"][i], seed=seed + 401 + i))
+        (lambda i=i: _lwpr(n_in, n_out, norm_in, init_D=init_d[i], init_alpha=init_a[i], w_gen=config["lwpr_w_gen"][i],
+                           meta=bool(meta[i]), meta_rate=rate[i], seed=seed + 401 + i))
         for i in range(n)]
     return out
 
@@ -283,7 +323,8 @@ class _LWPRUnion:
     @staticmethod
     def compatible(members: Sequence[Any]) -> bool:
         """Members that one union can serve: same sizes, update settings, input scales and cutoff."""
-        keys = ("n_in", "n_out", "_R", "penalty", "init_lambda", "final_lambda", "tau_lambda", "cutoff")
+        keys = ("n_in", "n_out", "_R", "penalty", "init_lambda", "final_lambda", "tau_lambda", "cutoff", "meta",
+                "meta_rate")
         m0 = members[0]
         if not all(hasattr(m, k) for m in members for k in keys + ("_store", "_n_rf", "norm_in", "norm_out")):
             return False
@@ -425,6 +466,8 @@ class ForwardPool:
         self._u_shape = (self.n_features,)
         kinds = [type(m) for m in self.members]
         self._esn_rows = [i for i, k in enumerate(kinds) if k is ESN]
+        tanh_rows = [i for i in self._esn_rows if self.members[i].readout == "tanh"]
+        self._esn_tanh = _rows(tanh_rows) if tanh_rows else None
         self._gp_rows = [i for i, k in enumerate(kinds) if k is OESGP]
         self._res_rows = [i for i, k in enumerate(kinds) if k is ESN or k is OESGP]
         self._arx_rows = [i for i, k in enumerate(kinds) if k is RARX and self.members[i].n_features == self.n_features]
@@ -707,6 +750,11 @@ class ForwardPool:
                     np.matmul(phi[:, None, :], self._esn_W, out=view)
                 else:
                     out[self._out_rows["esn"]] = np.matmul(phi[:, None, :], self._esn_W)[:, 0, :]
+                if self._esn_tanh is not None:  # the tanh readouts (ESN._readout)
+                    if isinstance(self._esn_tanh, slice):
+                        np.tanh(out[self._esn_tanh], out=out[self._esn_tanh])
+                    else:
+                        out[self._esn_tanh] = np.tanh(out[self._esn_tanh])
             if self._gp_rows:
                 if self._gp_s_slice is None:
                     self._gp_S[:] = ext[self._gp_s_idx]
@@ -785,9 +833,16 @@ class ForwardPool:
         # RLS's ill-conditioned covariance (P0 = 1e3 to 1e4 I) turns into differences of some 1e-12
         # relative), and for the ESNs' covariances (51 to 201 rows) padding would cost 2.5 times the work
         y_row = y[None, :]
+        y_tanh = None  # arctanh of the clipped target, the tanh readouts' least-squares target (ESN.target)
         for k, i in enumerate(self._esn_rows):
             m = self.members[i]
-            _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], y_row, m.forgetting,
+            if m.readout == "linear":
+                target = y_row
+            else:
+                if y_tanh is None:
+                    y_tanh = m.target(y)[None, :]
+                target = y_tanh
+            _rls_in_place(m.W_out, m.cov, self._esn_phi[k:k + 1, :m.W_out.shape[0]], target, m.forgetting,
                           self._esn_work[k])
         for k, i in enumerate(self._arx_rows):
             m = self.members[i]
@@ -836,10 +891,12 @@ class ForwardPool:
 
 
 def build_pool(n_state: int, n_command: int, config: dict | None = None, *, families: Sequence[str] = FAMILIES,
-               seed: int = 0) -> ForwardPool:
+               seed: int = 0, input_range: Any = None) -> ForwardPool:
     """The pool of ``families`` (default all four, five members each) for ``u = [x (n_state), m (n_command)]``.
 
-    ``config`` overrides :func:`default_pool_config` key by key. Members are named ``<family>-<i>``.
+    ``config`` overrides :func:`default_pool_config` key by key. ``input_range``: each input's expected
+    range (:func:`input_range` of the training data), the LWPRs' ``norm_in``; None leaves their inputs
+    undivided (the library's default). Members are named ``<family>-<i>``.
     LWPR is left out with a ``UserWarning`` when ``learners.lwpr`` does not import.
     """
     unknown = [f for f in families if f not in FAMILIES]
@@ -852,7 +909,13 @@ def build_pool(n_state: int, n_command: int, config: dict | None = None, *, fami
         if bad:
             raise ValueError(f"build_pool: unknown setting(s) {bad}; valid: {', '.join(cfg)}")
         cfg.update(config)
-    factories = _factories(int(n_state), int(n_command), cfg, int(seed))
+    norm_in = None
+    if input_range is not None:
+        norm_in = check_array(input_range, "input_range", ndim=1, shape=(int(n_state) + int(n_command),),
+                              owner="build_pool")
+        if np.any(norm_in <= 0.0):
+            raise ValueError(f"build_pool: input_range must be positive, got {norm_in.tolist()}")
+    factories = _factories(int(n_state), int(n_command), cfg, int(seed), norm_in)
     members, names, fams = [], [], []
     for family in families:
         if family == "lwpr" and lwpr_class() is None:
