@@ -578,8 +578,8 @@ def _draw_000(plt, r: dict):
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for name, res in r["learners"].items():
         aer = res.get("aer_curve")
-        if aer:
-            axes[0].plot(aer, label=name)
+        if isinstance(aer, dict) and aer.get("aer"):
+            axes[0].plot(aer["n_samples"], aer["aer"], label=name)
         acc = res.get("test_accuracy")
         if acc:
             axes[1].plot(range(1, len(acc) + 1), acc, marker=".", label=name)
