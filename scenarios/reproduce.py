@@ -539,15 +539,15 @@ def _figures(card: dict, out_dir: Path) -> dict[str, Path]:
         return json.loads(found[-1].read_text()) if found else None
 
     out: dict[str, Path] = {}
-    drawers = {"003": ("identify", _draw_003), "000": ("recognize_objects10", _draw_000),
-               "001": ("match_book", _draw_001), "002": ("forward", _draw_002)}
-    for paper, (name, draw) in drawers.items():
+    drawers = {"003": (("identify",), _draw_003), "000": (("recognize_objects10",), _draw_000),
+               "001": (("match_book",), _draw_001), "002": (("forward", "imitate"), _draw_002)}
+    for paper, (names, draw) in drawers.items():
         if paper not in card["papers"]:
             continue
-        results = load(name)
-        if results is None:
+        results = [load(name) for name in names]
+        if any(r is None for r in results):
             continue
-        fig = draw(plt, results)
+        fig = draw(plt, *results)
         path = out_dir / f"paper{paper}.png"
         fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
@@ -598,8 +598,13 @@ def _draw_001(plt, r: dict):
     return fig
 
 
-def _draw_002(plt, r: dict):
-    fig, ax = plt.subplots(figsize=(10, 3.8))
+def _draw_002(plt, r: dict, imitation: dict):
+    fig, (ax, ax11) = plt.subplots(1, 2, figsize=(13, 3.8), gridspec_kw={"width_ratios": [3, 2]})
+    for mod, err in imitation.get("error_over_time", {}).items():
+        if err:
+            ax11.plot(err["mean"], label=mod)
+    ax11.set(title="imitation: tracking error per modality (Fig. 11)", xlabel="reference point", ylabel="error")
+    ax11.legend(fontsize=7)
     rows = list(r["rmse_train"])
     x = np.arange(len(rows))
     ax.bar(x - 0.2, [r["rmse_train"][k] for k in rows], 0.4, label="training")
