@@ -9,7 +9,10 @@ Three datasets mirror the data of the papers the testbed reproduces:
     round its instances (instance ``g mod n`` for the class's grasp ``g``).
 ``bottles5``
     Like BDH-5 (paper 000, section 4.1): five bottles, each empty and full, 10 grasps each (100
-    sequences), tactile only, 25 Hz, same window. The label is empty/full.
+    sequences), tactile only, 25 Hz, from the start of the closing to the end of an 8.2-18 s hold (the
+    sparse sequences of its Fig. 6). The label is empty/full. Each grasp draws the fill level (varying
+    within each class), the wall's stiffness (ranges overlapping between empty and full) and the grasp
+    height (``sim.scenes.grasp``: ``FULL_FILL_RANGE`` and the rest).
 ``dictionary15``
     Like the glove dictionary of paper 001 (section III-A): 15 objects grasped by several "individuals"
     (grip styles: harder or softer), a stable hold of 4 s sampled at 250 Hz = 1000 samples per grasp,
@@ -131,6 +134,7 @@ DATASETS: dict[str, dict[str, Any]] = {
         "camera": True,
         "camera_frames": None,         # keep every frame the episode renders
         "drop_failed": True,           # paper 000 records valid grasps only
+        "hand": {"grip_load_coupling": False, "grasp_height_rel": [0.45, 0.45]},   # agents.grasp.GraspSettings
         "quick": {"grasps_per_class": 2},
     },
     "bottles5": {
@@ -140,11 +144,14 @@ DATASETS: dict[str, dict[str, Any]] = {
         "grasps_per_object": 10,       # paper 000: "each bottle is grasped for 10 times"
         "individuals": 1,
         "tactile_rate_hz": 25.0,       # paper 000: "The sampling frequency is 25Hz"
-        "window": "contact_to_release",
+        "window": "close_to_release",  # paper 000 Fig. 6: sparse sequences, frames before contact kept
         "hold_s": [8.2, 18.0],         # paper 000: BDH-5 sequences last 8.2-18 s; drawn per grasp
         "camera": False,               # BDH-5 is tactile only
         "camera_frames": None,
         "drop_failed": True,
+        # a BH8 at its torque stop (no grip-load coupling); the grasp height drawn per grasp between a
+        # quarter and a half of the bottle's height (paper 000 Fig. 4(c): one standing grasp pose, placed by hand)
+        "hand": {"grip_load_coupling": False, "grasp_height_rel": [0.25, 0.47]},
         "quick": {"grasps_per_object": 2, "hold_s": [1.0, 2.0]},   # short holds keep CI quick
     },
     "dictionary15": {
@@ -159,6 +166,9 @@ DATASETS: dict[str, dict[str, Any]] = {
         "camera": True,
         "camera_frames": 1,            # one frame per grasp feeds the prior of the other modality
         "drop_failed": False,
+        # paper 001's individuals are people wearing a tactile glove: a human grip follows the load
+        # (grip-load coupling, Johansson and Westling 1984), which a BH8 at its torque stop does not
+        "hand": {"grip_load_coupling": True, "grasp_height_rel": [0.45, 0.45]},
         "quick": {"individuals": 2},
     },
 }
@@ -679,7 +689,7 @@ def _episode_file(job: tuple) -> tuple[bytes, dict]:
         entry["object"], seed=ep_seed, individual=entry["individual"],
         tactile_rate_hz=float(config["tactile_rate_hz"]), window=config["window"],
         hold_s=_episode_hold_s(config, ep_seed), camera=bool(config["camera"]), recorder=recorder,
-        stream_overrides=list(config["stream_overrides"]))
+        stream_overrides=list(config["stream_overrides"]), settings=grasp_agent.GraspSettings(**config["hand"]))
     if str(episode.object_name) != entry["object"]:
         raise DatasetError(f"episode {entry['index']}: asked to grasp {entry['object']!r}, "
                            f"the episode reports {episode.object_name!r}")

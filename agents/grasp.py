@@ -9,8 +9,10 @@ preshaped (it stops at the first palm-pad load), close (each finger's motor turn
 pad reads a load or its distal link stalls; a proximal link blocked on the way stops at the TorqueSwitch
 breakaway while its distal link keeps closing, so the hand wraps the object and loads the fingertip
 pads), squeeze with torque targets, lift 10 cm, hold, release. Finger 3 squeezes with twice the torque
-of fingers 1 and 2, which it opposes together. The squeeze follows the grip-load coupling of human and
-robot grasping (the grip force rises with the load felt at the wrist). Each simulated "individual"
+of fingers 1 and 2, which it opposes together. As a BH8-280 closing to its motors' torque stops, the
+squeeze does not depend on the load: the grip-load coupling of human grasping (the grip force rising
+with the load felt at the wrist) is an option (``GraspSettings.grip_load_coupling``), off by default,
+because it lets the hand feel an object's weight through its own squeeze. Each simulated "individual"
 (paper 001: "person A generally grasping objects more firmly than person B, or person A experiencing
 more hand tremors") has a grip-strength factor, a tremor and a slow drift. ``run_grasp_episode`` runs
 the grasp scene in a ``sim.run.Run`` with the controller in the loop (``GraspPrimitive``, 250 Hz, one
@@ -23,6 +25,9 @@ Windows (what the tactile arrays of an episode cover):
 * ``"contact_to_lift"``: from the first contact until the lift ends (paper 000, section 4.1, 25 Hz);
 * ``"contact_to_release"``: from the first contact until the hold ends (the BDH-5 recordings span the
   grasp and its hold: 8.2-18 s at 25 Hz, 205-450 frames);
+* ``"close_to_release"``: from the moment the fingers start to close until the hold ends: the frames
+  before and during the closing are kept, so a sequence holds the empty frames and the first sparse
+  contacts of paper 000's Fig. 6 (BDH-5);
 * ``"hold"``: a stable hold of ``hold_s`` seconds (paper 001, section III: 4 s at 250 Hz = 1000 samples).
 
 A grasp counts as lifted only if the object rose with the hand (at least 5 cm, still within 20 cm of
@@ -72,7 +77,7 @@ PHASES = ("approach", "close", "lift", "hold", "release")
 
 
 
-WINDOWS = ("contact_to_lift", "contact_to_release", "hold")
+WINDOWS = ("contact_to_lift", "contact_to_release", "close_to_release", "hold")
 
 
 
@@ -117,7 +122,8 @@ SQUEEZE_SETTLE_S = 0.8
 
 
 
-GRASP_Z_MAX_M = 0.09          # grasp at 45 % of the object's height, at most this high
+GRASP_HEIGHT_REL = 0.45       # grasp at 45 % of the object's height by default ...
+GRASP_Z_MAX_M = 0.09          # ... at most this high
 
 
 
@@ -185,7 +191,7 @@ GRIP_SPREAD_REL = 0.10         # log-normal spread of the squeeze from grasp to 
 
 
 
-GRIP_LOAD_RATIO = 0.6          # extra grip force per newton of load, per finger (grip-load coupling)
+GRIP_LOAD_RATIO = 0.6          # extra grip force per newton of load, per finger (the grip-load coupling option)
 
 
 
@@ -332,6 +338,8 @@ class GraspPlan:
     tremor_phase_rad: float
     drift_phase_rad: float
     preshape_rad: float = 0.0
+    #: extra squeeze per newton of load felt at the wrist (0: a BH8 at its torque stop; GRIP_LOAD_RATIO: coupled)
+    grip_load_ratio: float = 0.0
     control_dt_s: float = CONTROL_DT_S   # the controller's tick period (its motor ramps step by it)
     #: (4, 3, 8) N: a cell counts as touched above this (3 noise deviations, and more than one count)
     cell_touch_n: np.ndarray = field(default_factory=lambda: np.full((len(PADS), 3, 8), CELL_TOUCH_N))
@@ -344,7 +352,8 @@ class GraspController:
     ``now_s`` counts from the start of the approach. Reacts only to ``HandObservation``: a guarded
     approach (stops at the first palm-pad load), per-finger contact when its fingertip pad reads a load
     or its distal link stalls against the object (the proximal link may have stopped long before: the
-    TorqueSwitch), a squeeze with torque targets on both joints, grip-load coupling on the wrist force.
+    TorqueSwitch), a squeeze with torque targets on both joints that does not depend on the load unless
+    the plan asks for grip-load coupling (``grip_load_ratio``) on the wrist force.
     ``phase`` (index into ``PHASES``) and the phase times are exposed for logging.
     """
 
@@ -430,13 +439,13 @@ class GraspController:
             elif now_s - self.t_phase >= plan.hold_s:
                 self._enter(4, now_s)
                 self.hold_end_s = now_s
-            # grip-load coupling: the load is the wrist force change since the tare, along gravity
+            # the load is the wrist force change since the tare, along gravity (coupled only if the plan asks)
             load_n = abs(float(obs.wrist_force_n[2] - self.tare_n[2])) if self.tare_n is not None else 0.0
             self.load_log_n.append(load_n)
             prof = plan.profile
             tremor = prof["tremor_rel"] * np.sin(2 * np.pi * prof["tremor_hz"] * now_s + plan.tremor_phase_rad)
             drift = prof["drift_rel"] * np.sin(2 * np.pi * prof["drift_hz"] * now_s + plan.drift_phase_rad)
-            grip_n = plan.base_force_n + GRIP_LOAD_RATIO * load_n * prof["grip_scale"]
+            grip_n = plan.base_force_n + plan.grip_load_ratio * load_n * prof["grip_scale"]
             self.grip_force_n = grip_n * (1 + tremor + drift)
             self._squeeze(obs)
         elif name == "release":
@@ -596,10 +605,15 @@ class GraspSettings:
     TorqueSwitch breakaway: a proximal link blocked at it stops while its distal link keeps closing);
     ``dist_torque_limit_nm`` the distal servo's. The defaults are the model's; lower values model a
     weaker or worn motor. The controller still asks for its own torques: a limit below them caps what the
-    finger pushes with."""
+    finger pushes with. ``grip_load_coupling`` adds ``GRIP_LOAD_RATIO`` N of squeeze per N of load felt
+    at the wrist during the lift and hold (human-like; a BH8-280 at its torque stop has no such coupling,
+    so it is off by default). ``grasp_height_rel`` is the range (low, high) the grasp height is drawn
+    from per grasp, as a share of the object's height (clipped to what the hand reaches)."""
 
     flex_torque_limit_nm: list[float] = field(default_factory=lambda: [FLEX_TORQUE_LIMIT_NM] * len(FINGERS))
     dist_torque_limit_nm: list[float] = field(default_factory=lambda: [DIST_TORQUE_LIMIT_NM] * len(FINGERS))
+    grip_load_coupling: bool = False
+    grasp_height_rel: list[float] = field(default_factory=lambda: [GRASP_HEIGHT_REL, GRASP_HEIGHT_REL])
 
     def __post_init__(self) -> None:
         for name, top in (("flex_torque_limit_nm", FLEX_TORQUE_LIMIT_NM),
@@ -609,6 +623,12 @@ class GraspSettings:
                 raise ValueError(f"{name} must be {len(FINGERS)} torques in (0, {top:g}] N m (one per finger), "
                                  f"got {getattr(self, name)!r}")
             setattr(self, name, values)
+        lo_hi = [float(v) for v in self.grasp_height_rel]
+        if len(lo_hi) != 2 or not (0.0 < lo_hi[0] <= lo_hi[1] < 1.0):
+            raise ValueError(f"grasp_height_rel must be [low, high] with 0 < low <= high < 1 (shares of the "
+                             f"object's height), got {self.grasp_height_rel!r}")
+        self.grasp_height_rel = lo_hi
+        self.grip_load_coupling = bool(self.grip_load_coupling)
 
     def apply(self, model: mujoco.MjModel) -> None:
         """Set the finger servos' force ranges of a grasp-scene ``model`` (in place)."""
@@ -651,10 +671,10 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x67A5]))
     scene_rng, ctrl_rng, noise_rng, tac_rng = (np.random.default_rng(s) for s in rng.bit_generator.seed_seq.spawn(4))
     profile = individual_profile(int(individual))
+    settings = GraspSettings() if settings is None else settings
     scene = build_grasp_scene(scene_rng, object_name)
     model = scene.model
-    if settings is not None:
-        settings.apply(model)
+    settings.apply(model)
     data = scene.make_data(keyframe=None)
     if abs(model.opt.timestep - PHYSICS_DT_S) > 1e-12:
         raise ValueError(f"the grasp episode runs at the physics step {PHYSICS_DT_S} s; the model has "
@@ -667,7 +687,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     cells = TactileCellModel(cell_area_cm2=reader.cell_area_cm2,
                              **{k: float(options[k]) for k in CELL_OPTIONS if k in options})
     ids = _HandIds(model, object_name)
-    pose = _place_hand(model, data, ids, ctrl_rng)
+    pose = _place_hand(model, data, ids, ctrl_rng, settings.grasp_height_rel)
 
     # grasp-to-grasp spread of the squeeze: torque control of a cable/worm drive repeats to about 10 %
     base_force = BASE_GRIP_FORCE_N * profile["grip_scale"] * float(np.exp(ctrl_rng.normal(0.0, GRIP_SPREAD_REL)))
@@ -675,6 +695,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
                      flex_kp_nm_per_rad=model.actuator_gainprm[ids.flex_act, 0].copy(),
                      dist_kp_nm_per_rad=model.actuator_gainprm[ids.dist_act, 0].copy(), profile=profile,
                      preshape_rad=PRESHAPE_RAD, cell_touch_n=_cell_touch_threshold(cells),
+                     grip_load_ratio=GRIP_LOAD_RATIO if settings.grip_load_coupling else 0.0,
                      tremor_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)),
                      drift_phase_rad=float(ctrl_rng.uniform(0, 2 * np.pi)), control_dt_s=1.0 / CONTROL_RATE_HZ)
     controller = GraspController(plan)
@@ -724,6 +745,7 @@ def run_grasp_episode(object_name: str, *, seed: int, individual: int = 0, tacti
     info = dict(scene.info)
     info.update(
         individual_profile=profile, grip_force_base_n=base_force, grasp_height_m=pose["grasp_z"],
+        grip_load_coupling=settings.grip_load_coupling,
         first_contact_s=float(first_contact_t), lift_end_s=float(controller.lift_end_s),
         hold_start_s=float(controller.lift_end_s), hold_end_s=float(controller.hold_end_s), hold_s=float(hold_s),
         contact_flex_rad=[float(v) for v in controller.contact_q], window=window,
@@ -790,7 +812,8 @@ class _HandIds:
         self.weight_n = float(model.body_subtreemass[self.obj]) * GRAVITY_M_S2
 
 
-def _place_hand(model: mujoco.MjModel, data: mujoco.MjData, ids: _HandIds, ctrl_rng: np.random.Generator) -> dict:
+def _place_hand(model: mujoco.MjModel, data: mujoco.MjData, ids: _HandIds, ctrl_rng: np.random.Generator,
+                height_rel: list[float]) -> dict:
     """Settle the object, then place the preshaped hand in front of it at its perceived position.
 
     Power grasp: a guarded move brings the palm onto the object's near face (it stops at the first
@@ -805,7 +828,7 @@ def _place_hand(model: mujoco.MjModel, data: mujoco.MjData, ids: _HandIds, ctrl_
         mujoco.mj_step(model, data)
     lo, hi = object_extent(model, data, ids.obj)
     seen_centre = 0.5 * (lo + hi) + ctrl_rng.normal(0.0, PERCEPTION_STD_M, size=3)
-    grasp_z = float(np.clip(0.45 * hi[2], GRASP_Z_MIN_M, GRASP_Z_MAX_M))
+    grasp_z = float(np.clip(ctrl_rng.uniform(*height_rel) * hi[2], GRASP_Z_MIN_M, GRASP_Z_MAX_M))
     near_face = lo[0] + (seen_centre[0] - 0.5 * (lo[0] + hi[0]))
     x_stop = near_face + PALM_PRESS_M
     start = np.array([x_stop - APPROACH_CLEARANCE_M, seen_centre[1], grasp_z])
@@ -872,8 +895,11 @@ def _recording_window(window: str, scans: StreamData, trace: _EpisodeTrace, cont
     first_contact_t = float(trace.scan_t[touched[0]]) if len(touched) else np.nan
     lifting = np.flatnonzero(trace.tick_phase >= PHASES.index("lift"))
     lift_start_t = float(trace.tick_t[lifting[0]]) if len(lifting) else np.nan
+    closing = np.flatnonzero(trace.tick_phase >= PHASES.index("close"))
     if window == "hold":
         t_a = controller.lift_end_s
+    elif window == "close_to_release":
+        t_a = float(trace.tick_t[closing[0]]) if len(closing) else np.nan
     elif not np.isnan(first_contact_t) and not first_contact_t > lift_start_t:
         t_a = first_contact_t
     else:

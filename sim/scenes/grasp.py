@@ -236,6 +236,64 @@ def _apply_instance(body, name: str) -> dict[str, Any]:
     return {"instance": dict(props), "geometry_scale": float(geo)}
 
 
+#: bottles5, per grasp: the water in a full bottle as a share of the catalogue's 90 % fill (it was poured
+#: by hand, some drunk), and the residue left in an empty one as a share of the same (rinsing water, the
+#: last sip) (estimates)
+FULL_FILL_RANGE = (0.55, 1.0)
+EMPTY_FILL_RANGE = (0.0, 0.12)
+#: bottles5, per grasp: how far the wall under the fingers is stiffened toward the water-backed 4 ms contact,
+#: 0 = the bottle's own empty wall, 1 = fully backed by water. A full bottle with headspace under a loose cap
+#: gives way like an empty one where the fingers press above the water line; an empty bottle with its cap
+#: screwed tight is held stiff by the trapped air. The ranges overlap (estimates), so wall compliance alone
+#: does not give the class.
+FULL_STIFFENING_RANGE = (0.3, 1.0)
+EMPTY_STIFFENING_RANGE = (0.0, 0.6)
+_STIFF_SOLREF_S = 0.004                 # models/objects/bottles5.xml: water-backed wall, 4 ms
+_STIFF_SOLIMP = np.array([0.95, 0.99, 0.001])
+
+
+@functools.lru_cache(maxsize=None)
+def _bottle_reference(shell: str) -> dict[str, Any]:
+    """The water ballast of ``<shell>_full`` and the wall of ``<shell>_empty`` as bottles5.xml gives them."""
+    spec = mujoco.MjSpec.from_file(str(object_file(f"{shell}_full")))
+    water = [g for g in spec.body(f"{shell}_full").geoms if g.contype == 0 and g.mass > 0][0]
+    wall = [g for g in spec.body(f"{shell}_empty").geoms if g.contype != 0][0]
+    return {"type": water.type, "size": np.array(water.size), "pos": np.array(water.pos), "mass": float(water.mass),
+            "rgba": np.array(water.rgba), "solref": float(wall.solref[0]), "solimp": np.array(wall.solimp[:3])}
+
+
+def _fill_bottle(body, name: str, rng: np.random.Generator) -> dict[str, Any]:
+    """Draw a bottles5 grasp's fill level and wall stiffening (see the ranges above) and apply them to the
+    attached bottle ``body``: the water ballast's mass and height, and each wall geom's solref/solimp
+    interpolated (solref log-linearly) between the bottle's own empty wall and the water-backed wall."""
+    full = name.endswith("_full")
+    shell, _ = name.rsplit("_", 1)
+    ref = _bottle_reference(shell)
+    fill = float(rng.uniform(*(FULL_FILL_RANGE if full else EMPTY_FILL_RANGE)))
+    stiffening = float(rng.uniform(*(FULL_STIFFENING_RANGE if full else EMPTY_STIFFENING_RANGE)))
+    ballast = [g for g in body.geoms if g.contype == 0 and g.mass > 0]
+    geo = instance_properties(name)["size_scale"]
+    if not ballast:
+        ballast = [body.add_geom(type=ref["type"], size=ref["size"] * geo, pos=ref["pos"] * geo, mass=ref["mass"],
+                                 contype=0, conaffinity=0, group=3, rgba=ref["rgba"])]
+    g = ballast[0]
+    radius, half_h = ref["size"][:2] * geo
+    g.mass = max(fill, 1e-4) * ref["mass"] * geo ** 3
+    g.size = [radius, max(fill, 0.01) * half_h, 0.0]
+    g.pos = [0.0, 0.0, (float(ref["pos"][2]) * geo - half_h) + max(fill, 0.01) * half_h]
+    scale = instance_properties(name)["compliance_scale"]
+    soft_ref = ref["solref"] * scale
+    soft_imp = ref["solimp"]
+    solref = float(np.exp((1 - stiffening) * np.log(soft_ref) + stiffening * np.log(_STIFF_SOLREF_S)))
+    solimp = (1 - stiffening) * soft_imp + stiffening * _STIFF_SOLIMP
+    for wall in body.geoms:
+        if wall.contype != 0:
+            wall.solref = [solref, wall.solref[1]]
+            wall.solimp = [*solimp, *np.asarray(wall.solimp)[3:]]
+    return {"fill_share": fill, "water_kg": float(g.mass), "wall_stiffening": stiffening,
+            "wall_solref_s": solref, "wall_solimp": solimp.tolist()}
+
+
 def _add_hand_object_pairs(spec: mujoco.MjSpec, object_geoms: list) -> int:
     """Explicit contact pairs between every colliding hand geom and every colliding object geom.
 
@@ -339,6 +397,8 @@ def build_grasp_scene(rng: np.random.Generator, object_name: str = "can_1", *, j
                 geom.name = f"{OBJECT_PREFIX}geom{k}"
             solid.append(geom)
     info.update(position_jitter_m=pos_jit.tolist(), yaw_rad=yaw, mass_scale=mass_scale, friction_scale=fric_scale)
+    if _DATASET_OF.get(object_name) == "bottles5" and jitter:
+        info.update(_fill_bottle(body, object_name, rng))
     info["n_contact_pairs"] = _add_hand_object_pairs(spec, solid)
 
     # Kinect-like camera 0.6 m from the object, in front and above it, looking at its middle

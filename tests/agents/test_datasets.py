@@ -78,7 +78,8 @@ class FakeGrasp:
         return select_streams(specs, overrides)
 
     def run_grasp_episode(self, object_name, *, seed, individual=0, tactile_rate_hz=25.0,
-                          window="contact_to_lift", hold_s=4.0, camera=True, recorder=None, stream_overrides=()):
+                          window="contact_to_lift", hold_s=4.0, camera=True, recorder=None, stream_overrides=(),
+                          settings=None):
         if self.fail_after is not None and len(self.calls) >= self.fail_after:
             raise RuntimeError("simulated crash inside the episode generator")
         self.calls.append((object_name, individual, seed))
@@ -346,14 +347,15 @@ def test_crash_between_episode_file_and_manifest_leaves_a_resumable_directory(fa
 @pytest.mark.slow
 def test_real_grasp_episodes_are_stored_exactly(tmp_path):
     """With the physics: a quick bottles5 collection loads back as the episodes that produced it."""
-    grasp = pytest.importorskip("sim.scenes.grasp")
+    hand = pytest.importorskip("agents.grasp")
     manifest = datasets.collect("bottles5", tmp_path, quick=True, seed=0)
     ds = datasets.load("bottles5", tmp_path, include_failed=True)
     assert ds.n_episodes == manifest.n_episodes == 20
     entry = manifest.episodes[3]
-    again = grasp.run_grasp_episode(entry["object"], seed=entry["seed"], individual=entry["individual"],
-                                    tactile_rate_hz=25.0, window="contact_to_release", camera=False,
-                                    hold_s=datasets._episode_hold_s(manifest.config, entry["seed"]))
+    again = hand.run_grasp_episode(entry["object"], seed=entry["seed"], individual=entry["individual"],
+                                   tactile_rate_hz=25.0, window=manifest.config["window"], camera=False,
+                                   hold_s=datasets._episode_hold_s(manifest.config, entry["seed"]),
+                                   settings=hand.GraspSettings(**manifest.config["hand"]))
     assert np.array_equal(ds.episode_tactile(3), again.tactile_reading)
     assert np.array_equal(ds.episode_tactile(3, truth=True), again.tactile_n)
     assert ds.class_names == ["empty", "full"] and ds.labels[3] == 1        # bottle1_full, second grasp

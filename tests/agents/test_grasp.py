@@ -112,8 +112,13 @@ def test_controller_reacts_only_to_observations():
 
 
 def test_same_seed_same_episode_and_hold_window():
-    a = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False)
-    b = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False)
+    # the grip-load-coupled squeeze: the loads the reading-chain bound below was measured on (without the
+    # coupling this grip is lighter, more cells sit near the count quantum, and the median error is 0.103)
+    coupled = episode.GraspSettings(grip_load_coupling=True)
+    a = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False,
+                          settings=coupled)
+    b = run_grasp_episode("tube_1", seed=11, individual=2, tactile_rate_hz=250.0, window="hold", camera=False,
+                          settings=coupled)
     np.testing.assert_array_equal(a.tactile_n, b.tactile_n)
     np.testing.assert_array_equal(a.tactile_reading, b.tactile_reading)
     assert a.tactile_n.shape[0] == 1000                      # paper 001: 4 s at 250 Hz
@@ -128,15 +133,18 @@ def test_same_seed_same_episode_and_hold_window():
     assert np.median(np.abs(a.tactile_reading[loaded] / a.tactile_n[loaded] - 1)) < 0.1
 
 
-def test_empty_and_full_bottles_give_different_tactile_sums_in_the_hold():
+def test_bottle_hold_sums_follow_the_water_only_with_grip_load_coupling():
     sums = {}
-    for state in ("empty", "full"):
-        ep = run_grasp_episode(f"bottle3_{state}", seed=5, tactile_rate_hz=50.0, window="hold", hold_s=1.0,
-                               camera=False)
-        assert ep.lifted
-        sums[state] = ep.tactile_n.sum(axis=(1, 2, 3)).mean()
-    # the grip rises with the load felt at the wrist: about 0.45 kg of water adds several newtons
-    assert sums["full"] > sums["empty"] + 3.0, sums
+    for coupled in (False, True):
+        for state in ("empty", "full"):
+            ep = run_grasp_episode(f"bottle3_{state}", seed=5, tactile_rate_hz=50.0, window="hold", hold_s=1.0,
+                                   camera=False, settings=episode.GraspSettings(grip_load_coupling=coupled))
+            assert ep.lifted
+            sums[coupled, state] = ep.tactile_n.sum(axis=(1, 2, 3)).mean()
+    # a BH8 at its torque stop squeezes a full bottle as hard as an empty one (measured: 42 vs 36 N) ...
+    assert abs(sums[False, "full"] - sums[False, "empty"]) < 0.25 * sums[False, "empty"], sums
+    # ... while a grip coupled to the load adds several newtons for the water (measured: 45 vs 62 N)
+    assert sums[True, "full"] > sums[True, "empty"] + 3.0, sums
 
 
 @pytest.mark.slow
@@ -156,9 +164,11 @@ def test_individuals_grip_harder_or_softer():
     profiles = {i: individual_profile(i)["grip_scale"] for i in range(1, 9)}
     soft, hard = min(profiles, key=profiles.get), max(profiles, key=profiles.get)
     sums = {}
+    # as in dictionary15, whose individuals are people: their grip follows the load
+    human = episode.GraspSettings(grip_load_coupling=True)
     for ind in (soft, hard):
         ep = run_grasp_episode("remote", seed=9, individual=ind, tactile_rate_hz=50.0, window="hold",
-                               hold_s=1.0, camera=False)
+                               hold_s=1.0, camera=False, settings=human)
         assert ep.lifted
         sums[ind] = ep.tactile_n[:, :3].sum(axis=(1, 2, 3)).mean()
     # the squeeze is proportional to the grip scale: the ratio of the fingertip pads' hold sums follows
@@ -280,3 +290,42 @@ def test_replay_steps_the_episodes_own_contacts_from_its_scan_states():
     # the hand is on the object for most of the episode: the replay meets contacts, unlike random commands
     assert contact_steps >= 0.5 * len(scans), contact_steps
     assert episode.replay_physics(rp) == round((rp["episode_s"] - t[0]) / model.opt.timestep)
+
+
+def test_squeeze_does_not_follow_the_load_unless_coupling_is_asked_for():
+    """A BH8 at its torque stop squeezes the same whatever the wrist feels; the coupled option does not."""
+    def hold_targets(ratio: float, wrist_z_n: float) -> np.ndarray:
+        plan = GraspPlan(start_m=np.zeros(3), stop_m=np.array([0.1, 0, 0]), base_force_n=2.0, hold_s=1.0,
+                         flex_kp_nm_per_rad=np.full(3, 8.0), dist_kp_nm_per_rad=np.full(3, 4.0),
+                         profile=episode.individual_profile(0), tremor_phase_rad=0.0, drift_phase_rad=0.0,
+                         grip_load_ratio=ratio)
+        ctrl = GraspController(plan)
+        ctrl.phase, ctrl.t_phase = PHASES.index("hold"), 0.0
+        ctrl.contact_q[:] = 0.5
+        ctrl.tare_n = np.zeros(3)
+        z = np.zeros(3)
+        o = HandObservation(t_s=0.1, tactile_n=np.zeros((4, 3, 8)), flex_pos_rad=z + 0.5, flex_vel_rad_s=z,
+                            flex_effort_nm=z, dist_pos_rad=z + 0.2, dist_vel_rad_s=z, dist_effort_nm=z,
+                            wrist_force_n=np.array([0.0, 0.0, wrist_z_n]), mount_pos_m=z)
+        return ctrl.act(0.1, o).flex_target_rad
+
+    assert np.array_equal(hold_targets(0.0, -1.0), hold_targets(0.0, -5.0))
+    ratio = episode.GRIP_LOAD_RATIO
+    assert np.all(hold_targets(ratio, -5.0) > hold_targets(ratio, -1.0))
+    assert episode.GraspSettings().grip_load_coupling is False
+
+
+def test_bottle_fill_and_wall_vary_within_class_and_overlap_between_classes():
+    """bottles5: each grasp draws its fill and wall; the walls of empty and full bottles overlap in stiffness."""
+    walls = {"empty": [], "full": []}
+    water = {"empty": [], "full": []}
+    for seed in range(12):
+        for fill in ("empty", "full"):
+            info = build_grasp_scene(np.random.default_rng(seed), f"bottle2_{fill}").info
+            walls[fill].append(info["wall_solref_s"])
+            water[fill].append(info["water_kg"])
+    for fill in ("empty", "full"):
+        assert np.ptp(water[fill]) > 0 and np.ptp(walls[fill]) > 0        # vary within the class
+    assert max(water["empty"]) < min(water["full"])                        # the class is the water
+    # solref is a time constant (larger: softer): the softest full wall is softer than the stiffest empty one
+    assert max(walls["full"]) > min(walls["empty"])
