@@ -15,20 +15,26 @@ import numpy as np
 from agents.datasets import PADS
 from learners.features import PAD_SHAPE, HMPTactileEncoder, image_cues, pad_cues, pad_pressure, raw_taxels
 
-__all__ = ["CUE_SETS", "uses_images", "recognition_cues", "dictionary_arrays"]
+__all__ = ["CUE_SETS", "NOT_IN_PAPER_000", "uses_images", "recognition_cues", "dictionary_arrays"]
 
 
 #: cue sets of :func:`recognition_cues`: name -> ordered cue names
 CUE_SETS: dict[str, tuple[str, ...]] = {
-    # paper 000, BDH-KDC-10: tactile + SIFT and hue, whole frame and 3 x 1 (5 kernels)
-    "objects10": ("tactile", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"),
-    "objects10_hmp": ("tactile_hmp", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"),
+    # paper 000, BDH-KDC-10: tactile + SIFT and hue histograms of the (colour-coded) depth image, whole
+    # frame and 3 x 1 (5 kernels)
+    "objects10": ("tactile", "depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1"),
+    "objects10_hmp": ("tactile_hmp", "depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1"),
+    # not in paper 000: the depth SIFT-like cues with hue histograms of the RGB frame instead
+    "objects10_rgb": ("tactile", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"),
     # paper 000, BDH-5: fingers coded separately (3 kernels)
     "bottles5": ("finger1", "finger2", "finger3"),
     "bottles5_hmp": ("finger1_hmp", "finger2_hmp", "finger3_hmp"),
     "tactile": ("tactile",),
     "tactile_hmp": ("tactile_hmp",),
 }
+
+#: cue sets with a cue paper 000 does not have (labelled so in every output)
+NOT_IN_PAPER_000 = frozenset({"objects10_rgb"})
 
 
 

@@ -10,9 +10,10 @@ Tactile (paper 000, section 4.1):
   codes are max-pooled over a two-level spatial pyramid.
 
 Images (paper 000 describes its 50 x 50 Kinect depth images by SIFT and local hue histograms, each over
-the whole frame and over a 3 x 1 horizontal decomposition: four image cues). A depth image has no
-hue, so in the testbed the gradient descriptor is computed on the depth frame and the hue histogram
-on the RGB frame of the same camera at the same instant:
+the whole frame and over a 3 x 1 horizontal decomposition: four image cues, all of the depth image). A
+depth image has hue once it is colour-coded, as depth images are shown and stored: :func:`colour_coded_depth`
+maps each frame's valid depths through the jet colour map (near blue, far red), and the hue histograms
+are taken of that image. The hue histograms of the RGB frame are an extra cue the paper does not have:
 
 * :func:`gradient_orientation_histogram`: SIFT/HOG-like histogram of gradient orientations weighted
   by gradient magnitude, with linear interpolation between orientation bins, per spatial cell,
@@ -45,6 +46,8 @@ __all__ = [
     "gradient_orientation_histogram",
     "hue_saturation",
     "hue_histogram",
+    "jet_colormap",
+    "colour_coded_depth",
     "omp",
     "ksvd",
     "HMPTactileEncoder",
@@ -206,6 +209,37 @@ def hue_histogram(rgb: Any, *, n_bins: int = 12, regions: tuple[int, int] = (1, 
     return out[0] if single else out
 
 
+def jet_colormap(x: Any) -> np.ndarray:
+    """The jet colour map (MATLAB's, piecewise linear) of values ``x`` in [0, 1]: (..., 3) RGB in [0, 1],
+    dark blue at 0, cyan, yellow, dark red at 1.
+
+    >>> jet_colormap(np.array([0.0, 0.5, 1.0])).round(2)
+    array([[0. , 0. , 0.5],
+           [0.5, 1. , 0.5],
+           [0.5, 0. , 0. ]])
+    """
+    v = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)[..., None]
+    centres = np.array([3.0, 2.0, 1.0])                           # red, green, blue ramps of 4 v
+    return np.clip(1.5 - np.abs(4.0 * v - centres), 0.0, 1.0)
+
+
+def colour_coded_depth(depth_m: Any) -> np.ndarray:
+    """(H, W) or (N, H, W) depth frames, m (0 = no reading) -> (..., H, W, 3) RGB in [0, 1]: each frame's
+    valid depths scaled from its nearest (0) to its farthest (1) pixel and passed through
+    :func:`jet_colormap`; pixels without a reading are black (no hue: they weigh nothing in a hue histogram).
+    """
+    arr, single = _images(depth_m, "colour_coded_depth", 2)
+    arr = arr.astype(np.float64)
+    valid = np.isfinite(arr) & (arr > 0)
+    big = np.where(valid, arr, np.inf).reshape(len(arr), -1).min(axis=1)
+    small = np.where(valid, arr, -np.inf).reshape(len(arr), -1).max(axis=1)
+    lo = np.where(np.isfinite(big), big, 0.0)[:, None, None]
+    span = np.where(np.isfinite(small) & (small > lo[:, 0, 0]), small - lo[:, 0, 0], 1.0)[:, None, None]
+    rgb = jet_colormap(np.where(valid, (np.where(valid, arr, 0.0) - lo) / span, 0.0))
+    rgb[~valid] = 0.0
+    return rgb[0] if single else rgb
+
+
 # -- 1-layer HMP ----------------------------------------------------------------------------------
 def omp(dictionary: np.ndarray, signals: np.ndarray, sparsity: int) -> np.ndarray:
     """Orthogonal matching pursuit of every row of ``signals`` (n, d) over the unit-norm atoms (rows)
@@ -345,17 +379,24 @@ class HMPTactileEncoder:
                               axis=1)
 
 
-def image_cues(depth_m: np.ndarray | None, rgb: np.ndarray | None) -> dict[str, np.ndarray]:
-    """The four image cues of paper 000 per episode: gradient histograms of the depth frame (whole:
-    4 x 4 cells x 8 bins = 128; 3 x 1 bands of 2 x 4 cells: 192) and hue histograms of the RGB frame
-    (whole: 12 bins; 3 x 1: 36)."""
-    if depth_m is None or rgb is None:
-        raise ValueError("image cues need depth and RGB frames; this dataset is tactile only")
-    return {
+def image_cues(depth_m: np.ndarray | None, rgb: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The image cues per camera frame. Paper 000's four, all of the depth frame: gradient histograms
+    (``depth_grad``, whole: 4 x 4 cells x 8 bins = 128; ``depth_grad_3x1``, 3 x 1 bands of 2 x 4 cells: 192)
+    and hue histograms of the colour-coded depth image (:func:`colour_coded_depth`; ``depth_hue``, whole:
+    12 bins; ``depth_hue_3x1``: 36). With ``rgb``, also the hue histograms of the RGB frame (``rgb_hue``,
+    ``rgb_hue_3x1``), which paper 000 does not have."""
+    if depth_m is None:
+        raise ValueError("image cues need depth frames; this dataset is tactile only")
+    coded = colour_coded_depth(depth_m)
+    out = {
         "depth_grad": gradient_orientation_histogram(depth_m, cells=(4, 4), regions=(1, 1)),
         "depth_grad_3x1": gradient_orientation_histogram(depth_m, cells=(2, 4), regions=(3, 1)),
-        "rgb_hue": hue_histogram(rgb, regions=(1, 1)),
-        "rgb_hue_3x1": hue_histogram(rgb, regions=(3, 1)),
+        "depth_hue": hue_histogram(coded, regions=(1, 1)),
+        "depth_hue_3x1": hue_histogram(coded, regions=(3, 1)),
     }
+    if rgb is not None:
+        out["rgb_hue"] = hue_histogram(rgb, regions=(1, 1))
+        out["rgb_hue_3x1"] = hue_histogram(rgb, regions=(3, 1))
+    return out
 
 

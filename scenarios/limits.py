@@ -327,7 +327,9 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "dataset_quick": _FLAG,
         "stream_overrides": _STREAMS,
         "order": _STREAM_ORDER,
-        "tactile_only": _FLAG,
+        "single_cues": _FLAG,
+        "splits": Limit(choices=("frame", "grasp", "instance"), min_length=1),
+        "cue_set": Limit(choices="scenarios.recognize:CUE_SET_CHOICES"),
     },
     "forward": {
         "n_primitives": _COUNT,

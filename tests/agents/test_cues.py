@@ -37,15 +37,22 @@ def synthetic_dataset(lengths, labels, objects, individuals, camera=True, name="
 def test_recognition_cues_pairs_each_frame_with_its_episode_images():
     ds = synthetic_dataset([3, 5, 2], labels=[0, 1, 1], objects=[0, 1, 2], individuals=[0, 0, 0])
     X, y, dims, names, seq = cues.recognition_cues(ds, "objects10")
-    assert names == ["tactile", "depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1"]
+    # paper 000's five kernels: tactile and four of the depth image, no RGB
+    assert names == ["tactile", "depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1"]
     assert dims == [96, 128, 192, 12, 36] and X.shape == (10, sum(dims))
     assert y.tolist() == [0] * 3 + [1] * 5 + [1] * 2 and seq.tolist() == [0] * 3 + [1] * 5 + [2] * 2
     edges = np.cumsum([0] + dims)
     assert np.array_equal(X[:, :96], ds.tactile.reshape(10, 96))
     frame = 4                                   # second frame of episode 1
     assert np.array_equal(X[frame, edges[1]:edges[2]], F.gradient_orientation_histogram(ds.depth_m[1]))
-    assert np.array_equal(X[frame, edges[3]:edges[4]], F.hue_histogram(ds.rgb[1]))
-    assert np.array_equal(X[frame, edges[4]:], F.hue_histogram(ds.rgb[1], regions=(3, 1)))
+    coded = F.colour_coded_depth(ds.depth_m[1])
+    assert np.array_equal(X[frame, edges[3]:edges[4]], F.hue_histogram(coded))
+    assert np.array_equal(X[frame, edges[4]:], F.hue_histogram(coded, regions=(3, 1)))
+    # the RGB frame's hue only in the cue set labelled as not paper 000's
+    X_rgb, _, dims_rgb, names_rgb, _ = cues.recognition_cues(ds, "objects10_rgb")
+    assert names_rgb[3:] == ["rgb_hue", "rgb_hue_3x1"] and "objects10_rgb" in cues.NOT_IN_PAPER_000
+    assert np.array_equal(X_rgb[frame, edges[3]:edges[4]], F.hue_histogram(ds.rgb[1]))
+    assert not any(n.startswith("rgb") for n in cues.CUE_SETS["objects10"] + cues.CUE_SETS["objects10_hmp"])
     X_true, *_ = cues.recognition_cues(ds, "tactile", truth=True)
     assert np.array_equal(X_true, 2.0 * X[:, :96])
 
@@ -76,7 +83,7 @@ def test_newest_image_frames_give_each_frame_the_camera_frame_it_is_paired_with(
     edges = np.cumsum([0] + dims)
     for frame, cam in enumerate(index):
         assert np.array_equal(X[frame, edges[1]:edges[2]], F.gradient_orientation_histogram(cam_depth[cam]))
-        assert np.array_equal(X[frame, edges[3]:edges[4]], F.hue_histogram(cam_rgb[cam]))
+        assert np.array_equal(X[frame, edges[3]:edges[4]], F.hue_histogram(F.colour_coded_depth(cam_depth[cam])))
     assert np.array_equal(X[:, :96], ds.tactile.reshape(10, 96))
     X_episode, *_ = cues.recognition_cues(ds, "objects10")  # the default: the episode's one frame
     assert np.array_equal(X_episode[4, edges[1]:edges[2]], F.gradient_orientation_histogram(ds.depth_m[1]))

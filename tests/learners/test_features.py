@@ -169,3 +169,23 @@ def test_hmp_encoder_pools_patch_codes():
     assert np.allclose(codes[:, 5], 0.0)
     with pytest.raises(ValueError, match="before fit"):
         F.HMPTactileEncoder().transform(pads)
+
+
+def test_jet_colour_coding_maps_near_to_blue_and_far_to_red():
+    assert np.allclose(F.jet_colormap(np.array([0.0, 0.5, 1.0])), [[0, 0, 0.5], [0.5, 1, 0.5], [0.5, 0, 0]])
+    depth = np.tile(np.linspace(0.5, 1.0, 8), (4, 1))         # far to the right
+    depth[0, 0] = 0.0                                          # no reading
+    rgb = F.colour_coded_depth(depth)
+    assert rgb.shape == (4, 8, 3) and np.all(rgb[0, 0] == 0.0)
+    assert np.allclose(rgb[1, 0], [0, 0, 0.5]) and np.allclose(rgb[1, -1], [0.5, 0, 0])
+    # each frame is scaled to its own range: shifting every depth leaves the image as it was
+    assert np.allclose(F.colour_coded_depth(np.where(depth > 0, depth + 0.3, 0.0)), rgb)
+    # the hue histogram of the coded image tells a near-heavy frame from a far-heavy one
+    near = np.where(depth > 0, np.minimum(depth, 0.6), 0.0)
+    near[:, -1] = 1.0
+    h_near, h_ramp = F.hue_histogram(F.colour_coded_depth(near)), F.hue_histogram(rgb)
+    assert h_near[8] > h_ramp[8] and not np.allclose(h_near, h_ramp)      # more blue (bin 8)
+    frame = np.tile(np.linspace(0.5, 1.0, 50), (50, 1))
+    cues = F.image_cues(frame[None])
+    assert set(cues) == {"depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1"}
+    assert np.allclose(cues["depth_hue"][0], F.hue_histogram(F.colour_coded_depth(frame)))

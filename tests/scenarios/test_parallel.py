@@ -99,4 +99,4 @@ def test_recognize_with_two_workers_equals_one_worker_apart_from_timings(tmp_pat
                      "--json", str(out[workers])]) == 0
     one, two = (json.loads(out[w].read_text()) for w in (1, 2))
     assert without_timings(one) == without_timings(two)
-    assert set(one["p_sweep"]) == {"1.5", "2.0"} and one["tactile_only"]
+    assert set(one["p_sweep"]) == {"1.5", "2.0"} and one["single_cues"]
