@@ -12,8 +12,15 @@ Three checks, each computed from the files on disk (the dataset is collected fir
   is classified from the grasps of the *other* instances of all classes (leave one instance out), so a
   cue that only recognises a particular object, not its class, scores low. Where every class is one
   object (``dictionary15``), the grasps of the other grip styles ("individuals") are used instead.
-  Across instances, colour alone (``rgb_hue``) should stay near chance; if one cue gives the class, a
-  learner's score means little.
+  Across instances, colour alone (``rgb_hue``, not a cue of paper 000) should stay near chance; no cue
+  alone should come near 1.0 (asked: below ``single_cue_max``, 0.9): if one cue gives the class, a
+  learner's score means little. The cues are paper 000's five (the mean taxel frame, the depth
+  gradient and jet-coded depth hue histograms, whole and 3 x 1), the RGB hue, the peak grip force, the
+  hand's aperture and the mean fingertip force of the hold.
+- **Hold force overlap** (``bottles5``). The mean total fingertip force of each lifted grasp over its hold
+  phase, empty against full: the share of grasps that lie inside the other class's range, and the best
+  accuracy of one threshold on it. A threshold near 1.0 means the hand's squeeze, not the touch of the
+  contents, tells the classes apart.
 
 The last table row reports chance (1 / classes).
 """
@@ -23,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from agents.datasets import ensure
+from agents.grasp import PHASES
 from learners.features import image_cues, raw_taxels
 from learners.kernels import chi2_distance
 from sim.recorder import blueprint_for
@@ -43,6 +51,7 @@ def default_config() -> dict:
         "fingertip_n": 0.2,    # a fingertip pad counts as carrying force above this sum, N
         "tail_fraction": 0.25,  # the part of each grasp's window (its end) where fingertips must carry force
         "loaded_share": 0.9,   # ... in at least this share of its frames
+        "single_cue_max": 0.9,  # no single cue should name the class of unseen instances this often
     }
 
 
@@ -127,6 +136,38 @@ def held_out_groups(ds) -> tuple[np.ndarray, str]:
     return objects, "instance"
 
 
+def hold_fingertip_force(tactile: np.ndarray, phase: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """(E,) mean total fingertip force (N) of each episode over its hold-phase frames (NaN without any)."""
+    tips = tactile[:, list(FINGERTIP_PADS)].reshape(len(tactile), -1).sum(axis=1)
+    hold = np.asarray(phase) == PHASES.index("hold")
+    out = np.full(len(offsets) - 1, np.nan)
+    for e in range(len(out)):
+        sl = slice(int(offsets[e]), int(offsets[e + 1]))
+        if hold[sl].any():
+            out[e] = float(tips[sl][hold[sl]].mean())
+    return out
+
+
+def force_overlap(force: np.ndarray, labels: np.ndarray) -> dict:
+    """How much the hold forces of two classes overlap: ``inside_other_range`` (share of grasps lying
+    within the other class's min-max range) and ``best_threshold_accuracy`` (one threshold, either sign)."""
+    f, y = np.asarray(force, dtype=float), np.asarray(labels)
+    ok = np.isfinite(f)
+    f, y = f[ok], y[ok]
+    classes = np.unique(y)
+    if len(classes) != 2:
+        return {"inside_other_range": None, "best_threshold_accuracy": None, "n": int(len(f))}
+    a, b = f[y == classes[0]], f[y == classes[1]]
+    inside = np.sum((a >= b.min()) & (a <= b.max())) + np.sum((b >= a.min()) & (b <= a.max()))
+    cuts = np.concatenate([[-np.inf], np.sort(f)])
+    acc = [np.mean((f > c) == (y == classes[1])) for c in cuts]
+    best = max(max(acc), max(1 - x for x in acc))
+    return {"inside_other_range": float(inside / len(f)), "best_threshold_accuracy": float(best), "n": int(len(f)),
+            "mean_n": {str(classes[0]): float(a.mean()), str(classes[1]): float(b.mean())},
+            "range_n": {str(classes[0]): [float(a.min()), float(a.max())],
+                        str(classes[1]): [float(b.min()), float(b.max())]}}
+
+
 def single_cue_baselines(ds) -> dict[str, float]:
     """Leave-instance-out nearest-neighbour accuracy of each single cue, per grasp.
 
@@ -145,10 +186,14 @@ def single_cue_baselines(ds) -> dict[str, float]:
         "peak grip force": (peak_force, "euclidean"),
         "hand aperture (joint angles)": (aperture, "euclidean"),
     }
-    if ds.depth_m is not None and ds.rgb is not None:
+    hold = hold_fingertip_force(ds.tactile, ds.phase, offsets)
+    if np.all(np.isfinite(hold)):
+        cues["hold fingertip force"] = (hold[:, None], "euclidean")
+    if ds.depth_m is not None:
         images = image_cues(ds.depth_m, ds.rgb)
-        for name in ("rgb_hue", "rgb_hue_3x1", "depth_grad", "depth_grad_3x1"):
-            cues[name] = (images[name], "chi2")
+        for name in ("depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1", "rgb_hue", "rgb_hue_3x1"):
+            if name in images:
+                cues[name] = (images[name], "chi2")
     return {name: leave_instance_out_nn(X, labels, instances, metric) for name, (X, metric) in cues.items()}
 
 
@@ -179,16 +224,34 @@ def run(config: dict, ctx) -> dict:
             ["lifted grasps with every fingertip loaded", tips["share"], ">= 0.95",
              f"{tips['all_fingertips_loaded']} of {tips['lifted']} ({tips['in_every_frame']} in every frame)"]]
     for cue, acc in baselines.items():
-        # colour must not name the class of an unseen object; across grip styles it is the same object
-        asked = "<= 0.5" if cue.startswith("rgb_hue") and grouping == "instance" else ""
-        rows.append([f"1-NN across {grouping}s: {cue}", acc, asked,
-                     f"{kept.size} lifted grasps"])
+        # colour must not name the class of an unseen object; across grip styles it is the same object;
+        # no cue alone should name the class of unseen instances nearly always
+        asked = "<= 0.5" if cue.startswith("rgb_hue") and grouping == "instance" else (
+            f"< {config['single_cue_max']:g}" if grouping == "instance" else "")
+        label = " (not in paper 000)" if cue.startswith("rgb_hue") else ""
+        rows.append([f"1-NN across {grouping}s: {cue}{label}", acc, asked, f"{kept.size} lifted grasps"])
     rows.append(["chance", chance, "", f"{len(ds.class_names)} classes"])
+    overlap = None
+    if name == "bottles5" and kept.size:
+        hold = hold_fingertip_force(ds.tactile, ds.phase, ds.episode_offsets)[kept]
+        overlap = force_overlap(hold, ds.labels[kept])
+        rows.append(["hold fingertip force: grasps inside the other class's range", overlap["inside_other_range"],
+                     "> 0", f"{overlap['n']} lifted grasps, empty vs full"])
+        rows.append(["hold fingertip force: best one-threshold accuracy", overlap["best_threshold_accuracy"],
+                     f"< {config['single_cue_max']:g}", f"{overlap['n']} lifted grasps"])
+        if overlap["best_threshold_accuracy"] is not None and \
+                overlap["best_threshold_accuracy"] >= config["single_cue_max"]:
+            notes.append(f"bottles5: one threshold on the hold's fingertip force separates empty from full in "
+                         f"{overlap['best_threshold_accuracy']:.0%} of grasps: the squeeze gives the class")
     if taxels.get("within_tol") is not None and taxels["within_tol"] < 0.99:
         notes.append(f"taxel sums agree with the contact force in only {taxels['within_tol']:.1%} of loaded frames")
     if tips["share"] is not None and tips["share"] < 0.95:
         notes.append(f"{len(tips['episodes_with_empty_pad'])} lifted grasps have a fingertip pad without force "
                      f"at the end of their window: episodes {tips['episodes_with_empty_pad']}")
+    near_one = {cue: acc for cue, acc in baselines.items() if acc >= config["single_cue_max"]}
+    if near_one and grouping == "instance":
+        notes.append("single cues near 1.0 across instances (the data may be easier than real data): "
+                     + ", ".join(f"{cue} {acc:.2f}" for cue, acc in near_one.items()))
     strong = {cue: acc for cue, acc in baselines.items() if acc > 0.5}
     if strong:
         notes.append(f"single cues that name the class in more than half the grasps of unseen {grouping}s: "
@@ -198,6 +261,7 @@ def run(config: dict, ctx) -> dict:
     return {"dataset": name, "directory": str(directory), "n_episodes": ds.n_episodes,
             "n_lifted": int(lifted.sum()), "taxel_sums": taxels, "fingertips": tips,
             "single_cue_accuracy": baselines, "held_out_by": grouping, "chance": chance,
+            "hold_force_overlap": overlap,
             "table": {"title": f"audit of {name} ({ds.n_episodes} grasps, {int(lifted.sum())} lifted)",
                       "columns": ["check", "value", "asked", "over"], "rows": rows},
             "notes": notes}
@@ -239,7 +303,7 @@ def _subset(ds, episodes: np.ndarray):
     tactile = ds.tactile[frames]
     return SimpleNamespace(
         labels=ds.labels[episodes], objects=ds.objects[episodes], individuals=ds.individuals[episodes],
-        episode_offsets=sub_offsets,
+        episode_offsets=sub_offsets, phase=np.asarray(ds.phase)[frames],
         n_episodes=len(episodes), n_frames=len(frames), tactile=tactile,
         episode_tactile=lambda e: tactile[sub_offsets[e]:sub_offsets[e + 1]],
         joint_pos_rad=[ds.joint_pos_rad[e] for e in episodes],

@@ -308,6 +308,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "fingertip_n": _POSITIVE,
         "tail_fraction": Limit(gt=0, le=1),
         "loaded_share": Limit(gt=0, le=1),
+        "single_cue_max": Limit(gt=0, le=1),
         "quick": _FLAG,
         "stream_overrides": _STREAMS,
     },

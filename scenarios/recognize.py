@@ -179,8 +179,17 @@ def _evaluation_task(shared: tuple, task: tuple) -> dict:
 
 def _split(split: str, y: np.ndarray, seq: np.ndarray, instance: np.ndarray, fraction: float, rng):
     """Train and test indices of one split: ``frame`` (paper 000: a share of each class's frames, so frames
-    of one grasp fall on both sides), ``grasp`` (whole grasps held out) or ``instance`` (whole object
-    instances held out: every test grasp is of an object never touched in training)."""
+    of one grasp fall on both sides), ``grasp`` (whole grasps held out) or ``instance`` (whole physical
+    objects held out: every test grasp is of an object never touched in training). A physical object whose
+    grasps carry several labels (a bottle grasped empty and full) is held out whole: ``fraction`` of the
+    objects, drawn at random, go to training."""
+    if split == "instance" and any(len(np.unique(y[instance == i])) > 1 for i in np.unique(instance)):
+        objects = np.unique(instance)
+        perm = rng.permutation(len(objects))
+        n_train = min(max(int(round(fraction * len(objects))), 1), len(objects) - 1)
+        train_objects = objects[perm[:n_train]]
+        in_train = np.isin(instance, train_objects)
+        return np.flatnonzero(in_train), np.flatnonzero(~in_train)
     groups = {"frame": None, "grasp": seq, "instance": instance}[split]
     return stratified_split(y, fraction, rng=rng, groups=groups)
 
@@ -247,7 +256,7 @@ def run(config: dict, ctx: RunContext) -> dict:
                      seed=ctx.data_seed, progress=ctx.progress,
                      camera_frame="newest" if config["image_frames"] == "newest" else 0)
     X, y, cue_dims, cue_names, seq = recognition_cues(dataset, cue_set, image_frames=config["image_frames"])
-    instance = np.asarray(dataset.objects, dtype=np.int64)[seq]
+    instance = _physical_objects(dataset)[seq]
     if config["frame_stride"] > 1:
         keep = np.concatenate([np.nonzero(seq == s)[0][::config["frame_stride"]] for s in np.unique(seq)])
         keep.sort()
@@ -297,6 +306,15 @@ def run(config: dict, ctx: RunContext) -> dict:
             "single_cues": main_run["single_cues"], "p_sweep": main_run["p_sweep"],
             "kernel_widths": main_run["kernel_widths"], "paper": PAPER.get(name),
             "table": tables[0], "extra_tables": tables[1:], "notes": notes}
+
+
+def _physical_objects(dataset) -> np.ndarray:
+    """(episodes,) the physical object of each grasp: its instance, or for bottles5 the bottle (its empty and
+    full versions are one shell, so holding out one version while training on the other is no unseen object)."""
+    names = [str(n) for n in dataset.object_names]
+    keys = [n.rsplit("_", 1)[0] if dataset.name == "bottles5" else n for n in names]
+    key_id = {k: i for i, k in enumerate(dict.fromkeys(keys))}
+    return np.array([key_id[keys[o]] for o in np.asarray(dataset.objects, dtype=np.int64)], dtype=np.int64)
 
 
 def _frame_leak_note(r: dict) -> str:

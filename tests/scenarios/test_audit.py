@@ -5,7 +5,14 @@ import json
 import numpy as np
 import pytest
 
-from scenarios.audit import fingertips_loaded, leave_instance_out_nn, taxel_sum_agreement
+from agents.grasp import PHASES
+from scenarios.audit import (
+    fingertips_loaded,
+    force_overlap,
+    hold_fingertip_force,
+    leave_instance_out_nn,
+    taxel_sum_agreement,
+)
 from scenarios.cli import main
 
 
@@ -86,6 +93,41 @@ def test_audit_quick_objects10_from_the_cli(tmp_path):
     assert results["taxel_sums"]["within_tol"] >= 0.99
     assert results["fingertips"]["share"] >= 0.95
     assert results["single_cue_accuracy"]["rgb_hue"] <= 0.5
+    # paper 000's five cues each scored alone across instances
+    assert {"tactile (mean frame)", "depth_grad", "depth_grad_3x1", "depth_hue", "depth_hue_3x1"} <= set(
+        results["single_cue_accuracy"])
+    assert any("(not in paper 000)" in row[0] for row in results["table"]["rows"])
+
+
+def test_hold_force_of_the_fingertips_only_over_the_hold():
+    hold = PHASES.index("hold")
+    tactile = np.zeros((6, 4, 3, 8))
+    tactile[:, 0, 0, 0] = [1.0, 2.0, 3.0, 5.0, 7.0, 9.0]       # finger 1
+    tactile[:, 3] = 100.0                                       # the palm does not count
+    phase = np.array([0, hold, hold, hold, 4, 0])
+    force = hold_fingertip_force(tactile, phase, np.array([0, 3, 5, 6]))
+    assert force[0] == pytest.approx(2.5) and force[1] == pytest.approx(5.0) and np.isnan(force[2])
+
+
+def test_force_overlap_tells_separated_from_overlapping_classes():
+    labels = np.array([0, 0, 0, 1, 1, 1])
+    apart = force_overlap(np.array([1.0, 2.0, 3.0, 10.0, 11.0, 12.0]), labels)
+    assert apart["inside_other_range"] == 0.0 and apart["best_threshold_accuracy"] == 1.0
+    mixed = force_overlap(np.array([1.0, 5.0, 9.0, 4.0, 6.0, 8.0]), labels)
+    assert mixed["inside_other_range"] == pytest.approx(4 / 6) and mixed["best_threshold_accuracy"] < 0.9
+    # either sign: full bottles squeezed less than empty ones also separate
+    assert force_overlap(np.array([10.0, 11.0, 12.0, 1.0, 2.0, 3.0]), labels)["best_threshold_accuracy"] == 1.0
+
+
+@pytest.mark.slow
+def test_audit_quick_bottles5_reports_the_hold_force_overlap(tmp_path):
+    out = tmp_path / "a.json"
+    assert main(["audit", "bottles5", "--quick", "--data-dir", str(tmp_path), "--json", str(out), "--no-record",
+                 "--no-progress"]) == 0
+    overlap = json.loads(out.read_text())["hold_force_overlap"]
+    # a BH8 at its torque stop: the hold force of empty and full bottles overlaps (measured: 0.9 of the
+    # grasps inside the other class's range, one threshold 0.65)
+    assert overlap["n"] == 20 and overlap["inside_other_range"] > 0.3 and overlap["best_threshold_accuracy"] < 0.9
 
 
 def test_one_object_per_class_is_held_out_by_grip_style():

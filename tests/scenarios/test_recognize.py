@@ -69,6 +69,12 @@ def test_splits_hold_out_what_they_name():
     assert len(np.intersect1d(seq[tr], seq[te])) == 0 and len(np.intersect1d(instance[tr], instance[te])) > 0
     tr, te = _split("instance", y, seq, instance, 0.65, rng)
     assert len(np.intersect1d(instance[tr], instance[te])) == 0 and set(y[te]) == {0, 1}
+    # a bottle grasped empty and full is one object: held out whole, both labels with it
+    bottle = seq // 4                                    # 3 bottles, each 2 grasps empty, 2 full
+    fill = (seq // 2) % 2
+    tr, te = _split("instance", fill, seq, bottle, 0.65, rng)
+    assert len(np.intersect1d(bottle[tr], bottle[te])) == 0 and len(np.unique(bottle[tr])) == 2
+    assert set(fill[te]) == {0, 1}
 
 
 def test_rgb_cue_set_is_labelled_not_in_paper_000(tmp_path, data_dir):
