@@ -169,7 +169,8 @@ DATASETS: dict[str, dict[str, Any]] = {
         # paper 001's individuals are people wearing a tactile glove: a human grip follows the load
         # (grip-load coupling, Johansson and Westling 1984), which a BH8 at its torque stop does not
         "hand": {"grip_load_coupling": True, "grasp_height_rel": [0.45, 0.45]},
-        "quick": {"individuals": 2},
+        # quick: three, so that the dictionary keeps several individuals per object when one is the unknown
+        "quick": {"individuals": 3},
     },
 }
 

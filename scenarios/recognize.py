@@ -297,6 +297,9 @@ def run(config: dict, ctx: RunContext) -> dict:
                      "depth image")
     if "frame" in by_split:
         notes.append(_frame_leak_note(by_split["frame"]))
+        if not PAPER.get(name):
+            notes.append("paper 000 gives BDH-KDC-10's test accuracy as a curve only (Fig. 7(a): OM-ELM and OM-2 "
+                         "close, OM-2 slightly ahead from the third pass), so paper_test_acc is empty")
     for split, r in by_split.items():
         notes += [f"[{split} split] {n}" for n in _notes(r["learners"], r["single_cues"], r["p_sweep"], name)]
     return {"dataset": name, "cue_set": cue_set, "not_in_paper_000": cue_set in NOT_IN_PAPER_000,

@@ -289,17 +289,17 @@ def test_bottles_labels_and_dictionary_shape(fake, tmp_path):
 
     datasets.collect("dictionary15", tmp_path / "d", quick=True, seed=0)
     d = datasets.load("dictionary15", tmp_path / "d")
-    assert d.n_episodes == 15 * 2
+    assert d.n_episodes == 15 * 3                          # several individuals per object, quick size too
     assert np.all(np.diff(d.episode_offsets) == 1000)      # 4 s x 250 Hz
-    assert np.array_equal(d.individuals, np.tile([0, 1], 15))
+    assert np.array_equal(d.individuals, np.tile([0, 1, 2], 15))
     manifest = datasets.read_manifest(tmp_path / "d")
     assert all(e["n_camera_frames"] == 1 for e in manifest.episodes)
     # the loaded dataset is what the dictionary learners read
     from agents.cues import dictionary_arrays
 
     arrays = dictionary_arrays(d)
-    assert arrays["pressure"].shape == (15, 2, 1000, 4)
-    e = manifest.episodes[2 * 7 + 1]                        # object 7, individual 1
+    assert arrays["pressure"].shape == (15, 3, 1000, 4)
+    e = manifest.episodes[3 * 7 + 1]                        # object 7, individual 1
     expect = make_episode(e["object"], seed=e["seed"], individual=1, rate_hz=250.0, window="hold",
                           hold_s=4.0, camera=True)
     assert np.allclose(arrays["pressure"][7, 1], expect.tactile_reading.sum(axis=(2, 3)))
