@@ -299,6 +299,8 @@ LIMITS: dict[str, dict[str, Limit]] = {
                                            note="per finger f1, f2, f3; the proximal servos' range in bhand.xml"),
         "hand.dist_torque_limit_nm": Limit(gt=0, le=1.0, length=3,
                                            note="per finger f1, f2, f3; the distal servos' range in bhand.xml"),
+        "hand.grip_load_coupling": Limit(note="squeeze rising with the load (human-like); a BH8 has none"),
+        "hand.grasp_height_rel": Limit(gt=0, lt=1, length=2, note="low, high: shares of the object's height"),
         "stream_overrides": _STREAMS,
     },
     "audit": {
