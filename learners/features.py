@@ -12,7 +12,8 @@ Tactile (paper 000, section 4.1):
 Images (paper 000 describes its 50 x 50 Kinect depth images by SIFT and local hue histograms, each over
 the whole frame and over a 3 x 1 horizontal decomposition: four image cues, all of the depth image). A
 depth image has hue once it is colour-coded, as depth images are shown and stored: :func:`colour_coded_depth`
-maps each frame's valid depths through the jet colour map (near blue, far red), and the hue histograms
+maps each frame's valid depths (2nd to 98th percentile) through the jet colour map (near blue, far red), and
+the hue histograms
 are taken of that image. The hue histograms of the RGB frame are an extra cue the paper does not have:
 
 * :func:`gradient_orientation_histogram`: SIFT/HOG-like histogram of gradient orientations weighted
@@ -223,20 +224,28 @@ def jet_colormap(x: Any) -> np.ndarray:
     return np.clip(1.5 - np.abs(4.0 * v - centres), 0.0, 1.0)
 
 
+#: the share of a frame's valid depths below (above) which the colour scale saturates: a few stray far or near
+#: readings (the Kinect's edge pixels) would otherwise stretch the scale and paint the object one colour
+DEPTH_CODING_PERCENTILES = (2.0, 98.0)
+
+
 def colour_coded_depth(depth_m: Any) -> np.ndarray:
     """(H, W) or (N, H, W) depth frames, m (0 = no reading) -> (..., H, W, 3) RGB in [0, 1]: each frame's
-    valid depths scaled from its nearest (0) to its farthest (1) pixel and passed through
-    :func:`jet_colormap`; pixels without a reading are black (no hue: they weigh nothing in a hue histogram).
+    valid depths scaled from its 2nd (0) to its 98th (1) percentile (:data:`DEPTH_CODING_PERCENTILES`),
+    clipped, and passed through :func:`jet_colormap`; pixels without a reading are black (no hue: they weigh
+    nothing in a hue histogram).
     """
     arr, single = _images(depth_m, "colour_coded_depth", 2)
     arr = arr.astype(np.float64)
     valid = np.isfinite(arr) & (arr > 0)
-    big = np.where(valid, arr, np.inf).reshape(len(arr), -1).min(axis=1)
-    small = np.where(valid, arr, -np.inf).reshape(len(arr), -1).max(axis=1)
-    lo = np.where(np.isfinite(big), big, 0.0)[:, None, None]
-    span = np.where(np.isfinite(small) & (small > lo[:, 0, 0]), small - lo[:, 0, 0], 1.0)[:, None, None]
-    rgb = jet_colormap(np.where(valid, (np.where(valid, arr, 0.0) - lo) / span, 0.0))
-    rgb[~valid] = 0.0
+    rgb = np.zeros((*arr.shape, 3))
+    for k in range(len(arr)):
+        v = arr[k][valid[k]]
+        if v.size == 0:
+            continue
+        lo, hi = np.percentile(v, DEPTH_CODING_PERCENTILES)
+        span = hi - lo if hi > lo else 1.0
+        rgb[k][valid[k]] = jet_colormap((v - lo) / span)
     return rgb[0] if single else rgb
 
 

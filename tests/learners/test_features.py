@@ -178,6 +178,11 @@ def test_jet_colour_coding_maps_near_to_blue_and_far_to_red():
     rgb = F.colour_coded_depth(depth)
     assert rgb.shape == (4, 8, 3) and np.all(rgb[0, 0] == 0.0)
     assert np.allclose(rgb[1, 0], [0, 0, 0.5]) and np.allclose(rgb[1, -1], [0.5, 0, 0])
+    # a stray far reading (an edge pixel) does not squash the rest of the frame into blue
+    stray = np.tile(np.linspace(0.5, 1.0, 50), (50, 1))
+    stray[0, 0] = 5.0
+    coded = F.colour_coded_depth(stray)
+    assert np.allclose(coded[25, -1], [0.5, 0, 0]) and np.allclose(coded[25, 0], [0, 0, 0.5])
     # each frame is scaled to its own range: shifting every depth leaves the image as it was
     assert np.allclose(F.colour_coded_depth(np.where(depth > 0, depth + 0.3, 0.0)), rgb)
     # the hue histogram of the coded image tells a near-heavy frame from a far-heavy one
