@@ -8,9 +8,13 @@ The pieces, in the order a trial uses them:
   synthetic touch reference (``p* = 1`` while a key should be down, else 0: section 4, "designed as a
   piece-wise constant reference") and, for a constrained joint, its start angle. The notes the
   demonstrator's sound stream heard are the ground truth. The demonstrator's encoder log at the same
-  points is kept too (:attr:`Demonstration.q_rad`): with ``proprio_reference="demonstrated"`` it becomes
-  a synthetic joint-angle target for every joint (:func:`demonstrated_joint_reference`), as the paper
-  inputs "synthetic target trajectories" where a real robot would need motion capture.
+  points is kept too (:attr:`Demonstration.q_rad`). By default (``proprio_reference="held"``) the
+  imitator's error vector has the paper's k = 4 rows: hand u, v, binary touch and the held joint's
+  constant reference (section 4, ``eps_P = q_eta(t) - q_eta*``); nothing it reads comes from the
+  simulator's kinematics, true positions or the demonstrator's joint log. The option
+  ``proprio_reference="oracle-ik"`` turns the joint log, re-solved with the held joint by the scene's
+  own kinematics (:func:`demonstrated_joint_reference`), into a target for every joint: an oracle a
+  robot imitating from its camera does not have, labelled so in every output (:data:`ORACLE_IK_LABEL`).
 - :class:`agents.imitator.Experience`: what babbling gave (``S`` of eq. 5 with a binary touch row, ``A`` of eq. 6) and
   the forward-model ensemble (eqs 2-4) learned on the babbling steps; built once per run
   (:func:`experience_from_babbling`) and copied by every trial.
@@ -64,7 +68,7 @@ from sim.scenes.base import Scene
 from sim.scenes.keyboard import HOVER_M, build_keyboard_scene, key_press_point
 
 __all__ = ["Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats", "fingertip_placement",
-           "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "JointReference",
+           "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "ORACLE_IK_LABEL", "JointReference",
            "demonstrated_joint_reference", "referenced_rows", "ImitationExperiment", "ImitationResults",
            "IMITATOR_KEYS", "run_imitation_experiment", "summarise_trials", "error_over_time",
            "placement_over_trials", "MODALITIES"]
@@ -328,12 +332,15 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
 
 
 #: ``proprio_reference`` choices: what the proprioceptive rows of the imitation error are referenced to
-PROPRIO_REFERENCES = ("held", "demonstrated")
+PROPRIO_REFERENCES = ("held", "oracle-ik")
+#: what every output of an ``oracle-ik`` run says about it
+ORACLE_IK_LABEL = ("oracle-ik: every joint referenced to a pose solved by the simulator's own inverse kinematics; "
+                   "a robot imitating from its camera has no such target")
 
 
 @dataclass
 class JointReference:
-    """The synthetic joint-angle target of ``proprio_reference="demonstrated"``, before any trial.
+    """The synthetic joint-angle target of ``proprio_reference="oracle-ik"``, before any trial.
 
     ``q_rad`` (n_target, M): the target angles; ``normalised``: the same by joint range, as the rows
     ``dq_*`` of S are (:func:`agents.sensorimotor.normalise_state`); ``held``: the joints held at their
@@ -417,7 +424,7 @@ class TrialResult:
     before it (:func:`fingertip_placement`, evaluation only). ``errors``: per step the vision error
     (Euclidean, normalised image units), the touch
     error |p* - p| and the referenced joints' error (normalised, Euclidean): the constrained joints, or
-    every joint with a joint reference (``proprio_reference="demonstrated"``); None when no joint is referenced.
+    every joint with a joint reference (``proprio_reference="oracle-ik"``); None when no joint is referenced.
     """
 
     seed: int
@@ -438,6 +445,7 @@ class TrialResult:
     demonstrated_in_order: bool = False
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
+    referenced: list[str] = field(default_factory=list)
 
     def mse(self) -> dict[str, float]:
         """Mean squared error per referenced column over the imitation steps: vision x, vision y, touch."""
@@ -451,7 +459,7 @@ class TrialResult:
         out = {k: getattr(self, k) for k in ("seed", "notes_played", "notes_exploring", "notes_demonstrated",
                                              "success", "success_all_notes", "demonstrated_in_order",
                                              "empty_searches", "n_steps",
-                                             "n_explorations", "n_columns_added", "duration_s")}
+                                             "n_explorations", "n_columns_added", "duration_s", "referenced")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
         out["placement"] = self.placement
@@ -465,7 +473,7 @@ def referenced_rows(s_names: Sequence[str], constrained: Sequence[str], *, every
     """Rows of S searched by the inverse model: hand u, v, touch, then the referenced joints in arm order.
 
     The referenced joints are the constrained ones (``proprio_reference="held"``) or, with
-    ``every_joint``, all of them (``"demonstrated"``: every joint has a target).
+    ``every_joint``, all of them (``"oracle-ik"``: every joint has a target).
     """
     names = list(s_names)
     joints = [j for j in ARM_JOINTS if every_joint or j in constrained]
@@ -501,7 +509,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     draws the streams' noise and the exploration primitives. ``model``: a direct inverse model
     (:class:`DirectInverse`, Table 1) instead of the range search, used without online learning or
     exploration. ``joint_reference``: a target for every joint's proprioceptive row
-    (:func:`demonstrated_joint_reference`; ``proprio_reference="demonstrated"``); None references only
+    (:func:`demonstrated_joint_reference`; ``proprio_reference="oracle-ik"``); None references only
     the constrained joints, to their start angles.
     """
     settings = settings or ImitationSettings()
@@ -566,7 +574,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         errors=_errors(steps, len(imitator.r_idx)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        placement=placement, touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
+        placement=placement, referenced=[names[i] for i in rows], touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())
 
 
@@ -587,9 +595,10 @@ class ImitationExperiment:
     ``notes``: the demonstrated piece (MIDI; 64 then 67); ``repeat``: trials (the paper's 50);
     ``constrain``: the joint(s) held at the start angle (:data:`agents.imitator.CONSTRAINTS`; Fig. 11
     holds the shoulder yaw); ``proprio_reference``: what the joint rows of eps are referenced to
-    (:data:`PROPRIO_REFERENCES`: ``"demonstrated"``, every joint to the demonstrator's joint log
-    re-solved with the held joint at its start angle, the paper's synthetic joint-angle target of
-    section 4; ``"held"``, only the constrained joint, to its start angle); ``primitives``: babbling
+    (:data:`PROPRIO_REFERENCES`: ``"held"``, the default and the paper's information set, only the
+    constrained joint, to its start angle; ``"oracle-ik"``, every joint to the demonstrator's joint log
+    re-solved by the simulator's inverse kinematics with the held joint at its start angle, an oracle);
+    ``primitives``: babbling
     primitives (80, the paper's 1600 points); ``n_target``: reference points (135);
     ``forward_families``: the forward ensemble's families (the full pool of 20, esn, oesgp, rarx and
     lwpr, costs ~16 ms per step; ESN + RARX ~4 ms); ``demo_move_s`` / ``demo_press_s``: the
@@ -603,7 +612,7 @@ class ImitationExperiment:
     notes: list = field(default_factory=lambda: [64, 67])
     repeat: int = 50
     constrain: str = "shoulder_yaw"
-    proprio_reference: str = "demonstrated"
+    proprio_reference: str = "held"
     primitives: int = 80
     n_target: int = 135
     forward_families: list = field(default_factory=lambda: ["esn", "rarx"])
@@ -691,8 +700,8 @@ def _bar(progress, items, desc):
 
 def _joint_reference(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experience: Experience,
                      constrain: str) -> JointReference | None:
-    """The synthetic joint-angle target of ``proprio_reference="demonstrated"`` (None for ``"held"``)."""
-    if exp.proprio_reference != "demonstrated":
+    """The synthetic joint-angle target of ``proprio_reference="oracle-ik"`` (None for ``"held"``)."""
+    if exp.proprio_reference != "oracle-ik":
         return None
     return demonstrated_joint_reference(scene, demo, constrained_joints(constrain), experience.joint_ranges)
 
@@ -721,20 +730,20 @@ def _babbling(exp: ImitationExperiment, scene: Scene, n_prim: int, data_seed: in
 
 
 def _table1(exp, scene, demo, experience, seeds, progress) -> dict:
-    """Table 1: the proposed method, the ANN and LWPR as direct inverse models, no joint held."""
+    """Table 1: the proposed method, the ANN and LWPR as direct inverse models, no joint held, no joint target."""
     data = experience.babbling
     hidden = int(exp.ann_hidden_units)
     fits = {"proposed": None,
             "ann": lambda s: fit_direct_inverse(data, "ann", seed=s, hidden_units=hidden),
             "lwpr": lambda s: fit_direct_inverse(data, "lwpr", seed=s)}
-    joint_ref = _joint_reference(exp, scene, demo, experience, "none")
     out = {}
     for name, fit in fits.items():
         trials = []
         for seed in _bar(progress, list(seeds), f"table 1: {name}"):
             model = None if fit is None else fit(int(seed))
+            # image and touch only (k = 3), as the paper's Table 1, whatever proprio_reference says
             trials.extend(_trials(exp, scene, demo, experience, [seed], progress, name, constrain="none",
-                                  joint_reference=joint_ref, model=model))
+                                  joint_reference=None, model=model))
         out[name] = trials
     return out
 

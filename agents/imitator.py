@@ -43,7 +43,7 @@ Choices the paper leaves open, made here:
   eye the played keys lie about 50 degrees to the side, so the line runs 0.3-0.4 along the key row,
   and the hand's drift along it during the approach (about 2 cm) puts the 7 mm fingertip on a
   neighbouring key (``testbed imitate``'s placement note). A joint-angle target for the free joints
-  (``proprio_reference="demonstrated"``) fixes the pose, and with it the depth along that line.
+  (``proprio_reference="oracle-ik"``) fixes the pose, and with it the depth along that line.
 - **Notes while exploring.** A babbling primitive near the keys can sound a note. Success counts the
   notes heard while imitating (``notes_played``); the notes heard while exploring are kept apart
   (``notes_exploring``) and :attr:`TrialResult.success_all_notes` counts every note.
@@ -323,7 +323,7 @@ class Imitator:
     ``reference`` (n_target, 3): u, v, p*; ``ctrl0``: the servo set-points at the start (home, gravity
     offset included); ``rng``: draws the exploration primitives. Logs per imitation step in ``steps``.
     ``joint_reference`` (n_target, M), normalised by joint range: a target for every joint's
-    proprioceptive row (``proprio_reference="demonstrated"``, :func:`demonstrated_joint_reference`); the
+    proprioceptive row (``proprio_reference="oracle-ik"``, :func:`demonstrated_joint_reference`); the
     model's rows must then be u, v, p and every joint. A constrained joint's target stays its first
     encoder reading either way. None: only the constrained joints' rows are referenced (to that reading).
     """

@@ -10,14 +10,16 @@ own copy of S, A and the ensemble and its own seed (drawn up front). A trial suc
 note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
 for the controller and every choice the paper leaves open.
 
-``--proprio-reference`` (``proprio_reference``): ``demonstrated`` (default) references every joint to the
-demonstrator's recorded joint trajectory at the same 135 points, the paper's "synthetic target
-trajectories" (section 4: joint-angle references "could be acquired ... from motion capture", which it
-leaves out of scope; Fig. 11 plots the proprioception error against them), re-solved with the held
-joint at its start angle so that the fingertip follows the demonstrator's
-(:func:`agents.imitation.demonstrated_joint_reference`); ``demonstration.joint_reference`` in the JSON holds
-it. ``held`` references only the constrained joint's proprioceptive row, to its start angle: the image
-and touch alone, where one camera leaves the hand free along the eye's line of sight (below).
+``--proprio-reference`` (``proprio_reference``): ``held`` (default) is the paper's information set: the
+imitator's error vector has k = 4 rows, the hand's image x and y, binary touch and the held joint's
+constant reference (its start angle; section 4, sec. 5.2), and nothing it reads comes from the
+simulator's kinematics, true positions or the demonstrator's joint log. ``oracle-ik`` references every
+joint to the demonstrator's recorded joint trajectory re-solved by the scene's own MuJoCo kinematics
+with the held joint at its start angle (:func:`agents.imitation.demonstrated_joint_reference`): exact
+inverse kinematics that a robot imitating from its camera does not have. Every output of such a run
+says so (the table's row, ``summary.oracle``, ``notes``, the recording's ``imitation/oracle`` text);
+``demonstration.joint_reference`` in the JSON holds the target. Table 1 always uses image and touch
+only (k = 3), as the paper.
 
 ``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
 encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
@@ -43,6 +45,7 @@ import numpy as np
 from agents.imitation import (
     LATERAL_CLEARANCE_M,
     MODALITIES,
+    ORACLE_IK_LABEL,
     ImitationExperiment,
     error_over_time,
     placement_over_trials,
@@ -81,8 +84,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--constrain", default=None, metavar="JOINT",
                         help="joint(s) held at the start angle: none, shoulder_pitch, shoulder_yaw (default), both")
     parser.add_argument("--proprio-reference", default=None, metavar="KIND",
-                        help="reference of the joint rows: demonstrated (every joint follows the demonstrator's "
-                             "joint trajectory, default) or held (only the constrained joint)")
+                        help="reference of the joint rows: held (only the constrained joint, to its start angle: "
+                             "the paper's k = 4 rows, default) or oracle-ik (every joint to a pose solved by the "
+                             "simulator's inverse kinematics, which a camera-imitating robot does not have)")
     parser.add_argument("--radius", type=float, default=None, help="range of the search (Fig. 12a; default 0.3)")
     parser.add_argument("--primitives", type=int, default=None, help="babbling primitives (default 80; Fig. 12b)")
     parser.add_argument("--notes", default=None, help="comma-separated MIDI notes or names (default 64,67)")
@@ -139,6 +143,9 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
     if not rec.enabled:
         return
     w, h = image_size
+    rec.log_static_text("imitation/oracle", ORACLE_IK_LABEL if joint_ref is not None else
+                        "held: the paper's information set (hand image, binary touch, the held joint's "
+                        "constant reference); no oracle")
     for i, t_s in enumerate(demo.t_s):
         rec.set_time(float(t_s))
         r = demo.reference[i]
@@ -289,11 +296,10 @@ def run(config: dict, ctx: RunContext) -> dict:
         out["demonstration"]["joint_reference"] = joint_ref.to_json()
         gap = joint_ref.fingertip_gap_mm
         notes_out.append(
-            "proprio_reference demonstrated: every joint's row referenced to the demonstrator's encoder log"
+            ORACLE_IK_LABEL + ": the demonstrator's encoder log"
             + (f", re-solved with {', '.join(joint_ref.held)} held at the start angle (the fingertip of the target "
                f"pose is {np.mean(gap):.2g} mm on average, {np.max(gap):.2g} mm at most, from the demonstrator's)"
-               if joint_ref.resolved else "")
-            + "; the paper's synthetic joint-angle target (section 4)")
+               if joint_ref.resolved else ""))
     s = summarise_trials(trials)
     n_keep = int(config["steps_in_json"])
     out["trials"] = [t.to_json(with_steps=i < n_keep) for i, t in enumerate(trials)]
@@ -303,6 +309,8 @@ def run(config: dict, ctx: RunContext) -> dict:
                       "demonstrated_in_order": s["demonstrated_in_order"],
                       "explorations": s["explorations"], "constrain": config["constrain"],
                       "proprio_reference": config["proprio_reference"],
+                      "oracle": ORACLE_IK_LABEL if joint_ref is not None else None,
+                      "referenced_rows": trials[0].referenced if trials else [],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
     out["placement"] = placement_over_trials(trials)
     out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
@@ -310,8 +318,8 @@ def run(config: dict, ctx: RunContext) -> dict:
                                        "hover_along_ray_mm": p["hover_along_ray_mm"]}
                                    for n, p in out["placement"].items()}
     _record(ctx.recorder, demo, trials[:n_keep], res.image_size, joint_ref)
-    label = f"constrain {config['constrain']}" + (", proprio demonstrated"
-                                                   if config["proprio_reference"] == "demonstrated" else "")
+    label = f"constrain {config['constrain']}" + (", ORACLE-IK joint target (not a camera robot's)"
+                                                   if joint_ref is not None else "")
     rows = [[label, f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
              s["explorations"], f"{s['mse_mean']['vision_x']:.5f}", f"{s['mse_mean']['vision_y']:.5f}",

@@ -421,3 +421,43 @@ def test_with_a_held_joint_the_demonstration_is_re_solved_to_the_demonstrators_f
                                                           notes_asked=[67], duration_s=1.0, vision_t_s=np.zeros(0),
                                                           vision_uv=np.zeros((0, 2)), press_intervals_s=[]),
                                      ("shoulder_yaw",), ranges)
+
+
+def test_the_default_imitator_reads_only_the_papers_k4_rows_and_never_a_kinematic_solver(monkeypatch):
+    """The default run (proprio_reference held): the error vector is hand u, v, binary touch and the held
+    joint's row, no joint target is made, and no inverse kinematics or free-joint fit runs while imitating."""
+    import agents.imitation as im
+    import sim.scenes.keyboard as kb
+    from learners.inverse_model import RangeSearchInverseModel
+
+    exp = im.ImitationExperiment(repeat=1, primitives=3, n_target=10, forward_families=["rarx"],
+                                 demo_move_s=3.0, demo_press_s=1.5)
+    assert exp.proprio_reference == "held" and exp.constrain == "shoulder_yaw"
+
+    def solver_called(*args, **kwargs):
+        raise AssertionError("the default imitator asked the simulator's kinematics for a joint target")
+
+    monkeypatch.setattr(im, "demonstrated_joint_reference", solver_called)
+    seen = {"eps": []}
+    real_command = RangeSearchInverseModel.command
+
+    def command(self, eps, constrained=None):
+        seen["eps"].append(np.asarray(eps).size)
+        return real_command(self, eps, constrained)
+
+    real_trial = im.imitation_trial
+
+    def trial(*args, **kwargs):
+        with monkeypatch.context() as m:
+            m.setattr(kb, "fingertip_ik", solver_called)
+            m.setattr(kb, "key_targets", solver_called)
+            m.setattr(im._FreeJointFit, "fit", solver_called)
+            m.setattr(RangeSearchInverseModel, "command", command)
+            return real_trial(*args, **kwargs)
+
+    monkeypatch.setattr(im, "imitation_trial", trial)
+    res = im.run_imitation_experiment(exp, np.random.default_rng(0), seed=0, data_seed=0)
+    assert res.joint_reference is None
+    (t,) = res.trials
+    assert t.referenced == ["du", "dv", "dp", "dq_shoulder_yaw"]
+    assert seen["eps"] and set(seen["eps"]) == {4}

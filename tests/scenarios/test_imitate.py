@@ -12,7 +12,7 @@ from scenarios.cli import main
     (["--radius", "-0.1"], "radius"),
     (["--repeat", "0"], "repeat"),
     (["--constrain", "wrist"], "allowed: one of none, shoulder_pitch, shoulder_yaw, both"),
-    (["--proprio-reference", "mocap"], "allowed: one of held, demonstrated"),
+    (["--proprio-reference", "mocap"], "allowed: one of held, oracle-ik"),
     (["--set", "proprio_reference=joints"], "proprio_reference"),
     (["--notes", "90"], "notes"),
     (["--primitives", "0"], "primitives"),
@@ -43,13 +43,14 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
     "notes touched without sounding (the paper's own failure) left 5/10. With proprio_reference=demonstrated "
     "(the default, the test below) the same seeds give 5/5"))
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_with_only_the_held_joint_referenced_the_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
+def test_the_default_quick_imitation_with_the_papers_information_set_succeeds_in_most_trials(seed, tmp_path):
     out = tmp_path / "q.json"
-    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out),
-               "--proprio-reference", "held"])
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out)])
     assert rc == 0
     res = json.loads(out.read_text())
     s = res["summary"]
+    assert s["proprio_reference"] == "held" and s["oracle"] is None
+    assert s["referenced_rows"] == ["du", "dv", "dp", "dq_shoulder_yaw"]
     assert s["trials"] == 5 and s["paper_successes"] == [45, 50]
     for note in ("64", "67"):
         p = s["placement"][note]
@@ -62,14 +63,18 @@ def test_with_only_the_held_joint_referenced_the_quick_imitation_succeeds_in_mos
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_quick_imitation_succeeds_in_most_trials(seed, tmp_path):
-    # the defaults: shoulder yaw held, every joint referenced to the demonstrated joint trajectory
+def test_quick_imitation_with_the_oracle_ik_joint_target_succeeds_and_says_it_is_an_oracle(seed, tmp_path):
+    # shoulder yaw held, every joint referenced to a pose the simulator's inverse kinematics solved
     out = tmp_path / "q.json"
-    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out)])
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out),
+               "--proprio-reference", "oracle-ik"])
     assert rc == 0
     res = json.loads(out.read_text())
     s = res["summary"]
-    assert s["proprio_reference"] == "demonstrated" and s["constrain"] == "shoulder_yaw"
+    assert s["proprio_reference"] == "oracle-ik" and s["constrain"] == "shoulder_yaw"
+    assert "inverse kinematics" in s["oracle"] and "ORACLE-IK" in res["table"]["rows"][0][0]
+    assert any(n.startswith("oracle-ik:") for n in res["notes"])
+    assert len(s["referenced_rows"]) == 7
     ref = res["demonstration"]["joint_reference"]
     assert len(ref["normalised"]) == res["demonstration"]["n_target"] and ref["held"] == ["shoulder_yaw"]
     # the target pose's fingertip is the demonstrator's, so the hand no longer drifts along the line of sight
