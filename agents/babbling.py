@@ -83,6 +83,7 @@ def run_keyboard_babbling(seed: int = 0, n_primitives: int = 80, *, primitive_du
         prim = np.minimum((touch.t_s // primitive_duration_s).astype(int), n_primitives - 1)
         touching[prim[touch.truth[:, -1] > 0]] = True
     info = {"seed": int(seed), "n_primitives": int(n_primitives), "v_max_rad_s": float(v_max_rad_s),
+            "layout": scene.info.get("keyboard", {}).get("layout"),
             "home_qpos": q_home.tolist(), "joint_ranges": ranges.tolist(), "image_size": [width, height],
             "primitives_touching": int(touching.sum()), "primitives_keys_moved": int(keys_moved.sum()),
             "primitives_with_note": int(np.count_nonzero(notes)),

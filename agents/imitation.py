@@ -65,7 +65,7 @@ from learners.inverse_model import RangeSearchInverseModel
 from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
-from sim.scenes.keyboard import HOVER_M, build_keyboard_scene, key_press_point
+from sim.scenes.keyboard import HOVER_M, NEIGHBOUR_CLEARANCE_M, build_keyboard_scene, key_press_point
 
 __all__ = ["Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats", "fingertip_placement",
            "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "ORACLE_IK_LABEL", "JointReference",
@@ -179,7 +179,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
 #: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
 #: presses the key below its neighbours' tops without touching them: the key pitch (23.5 mm) minus the
 #: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.scenes.keyboard)
-LATERAL_CLEARANCE_M = 0.0235 - 0.011 - 0.007
+LATERAL_CLEARANCE_M = NEIGHBOUR_CLEARANCE_M
 
 
 def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], joint_ranges: np.ndarray,
@@ -606,7 +606,9 @@ class ImitationExperiment:
     ``sweep_radii``, ``sweep_primitives``, ``sweep_repeat``: Fig. 12; ``table1`` with
     ``table1_repeat`` and ``ann_hidden_units``: Table 1 instead of the trials; ``babbling_path``:
     babbling saved as .npz to reuse; ``camera_eye_m`` / ``camera_target_m``: a viewpoint experiment
-    (not the iCub's head; ``[]`` keeps the model's left eye); ``imitator``: the controller's settings.
+    (not the iCub's head; ``[]`` keeps the model's left eye); ``layout``: the keyboard scene's layout
+    (:data:`sim.scenes.keyboard.LAYOUTS`: ``front``, the paper's Figs. 1 and 6, or ``side``, the former
+    layout beside the shoulder); ``imitator``: the controller's settings.
     """
 
     notes: list = field(default_factory=lambda: [64, 67])
@@ -629,6 +631,7 @@ class ImitationExperiment:
     stream_overrides: list = field(default_factory=list)
     camera_eye_m: list = field(default_factory=list)
     camera_target_m: list = field(default_factory=list)
+    layout: str = "front"
     imitator: ImitationSettings = field(default_factory=ImitationSettings)
 
     def flat(self) -> dict:
@@ -718,6 +721,9 @@ def _trials(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experie
 def _babbling(exp: ImitationExperiment, scene: Scene, n_prim: int, data_seed: int, progress) -> SensorimotorData:
     if exp.babbling_path:
         data = SensorimotorData.load(exp.babbling_path)
+        if data.info.get("layout", "side") != exp.layout:
+            raise ConfigError(f"babbling_path {exp.babbling_path}: babbled in the keyboard layout "
+                              f"{data.info.get('layout', 'side')!r}; this run uses {exp.layout!r}")
         if int(data.info.get("n_primitives", 0)) != n_prim or int(data.info.get("seed", -1)) != data_seed:
             raise ConfigError(f"babbling_path {exp.babbling_path}: holds {data.info.get('n_primitives')} "
                               f"primitives of data seed {data.info.get('seed')}; this run needs {n_prim} of data "
@@ -770,7 +776,7 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
     view = exp.check()
     notes = [int(n) for n in exp.notes]
     rng_scene, rng_seeds = rng.spawn(2)
-    scene = build_keyboard_scene(rng_scene, **view)
+    scene = build_keyboard_scene(rng_scene, layout=exp.layout, **view)
     Demonstrator(scene, notes)  # a note off the keyboard or out of reach fails here, before any work
     started = time.perf_counter()
     n_prim = int(exp.primitives)

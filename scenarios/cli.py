@@ -24,6 +24,7 @@ from common.errors import ConfigError, OutputError, TestbedError
 from common.keyvalue import split_assignment
 from sim.recorder import Recorder
 from sim.scenes import SCENE_ALIASES, SCENES, build_scene
+from sim.scenes.keyboard import format_task_figures, task_figures
 
 from .base import (
     RunContext,
@@ -99,7 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(scenario=name)
     p = sub.add_parser("scene", help="write a compiled scene as MJCF (open it with python -m mujoco.viewer)")
     p.add_argument("name", help="scene name (see `testbed list`)")
-    p.add_argument("--xml", type=Path, required=True, help="output MJCF path")
+    p.add_argument("--xml", type=Path, default=None, help="output MJCF path (without it the scene is built, its "
+                   "figures printed, nothing written)")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene randomisation")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene option override")
     p = sub.add_parser("bench", help="speed benchmarks as ratios to a baseline measured in the same run")
@@ -226,7 +228,8 @@ def _write_scene(args: argparse.Namespace) -> int:
 
 
     _check_seed("--seed", args.seed)
-    check_output_path(args.xml, "--xml")
+    if args.xml is not None:
+        check_output_path(args.xml, "--xml")
     overrides: dict = {}
     for text in args.set:
         parts, raw = split_assignment(text, what="--set", form="KEY=VALUE", error=ConfigError)
@@ -237,6 +240,10 @@ def _write_scene(args: argparse.Namespace) -> int:
             overrides[key] = raw
 
     scene = build_scene(args.name, np.random.default_rng(args.seed), **overrides)
+    if args.name == "keyboard":
+        print(format_task_figures(task_figures(scene)))
+    if args.xml is None:
+        return 0
     args.xml.parent.mkdir(parents=True, exist_ok=True)
     scene.write_xml(args.xml)
     print(f"wrote {args.xml} ({scene.model.nbody} bodies, {scene.model.nu} actuators); "

@@ -55,6 +55,7 @@ from agents.imitation import (
 from agents.imitator import constrained_joints
 from common.errors import ConfigError
 from sim.recorder import blueprint_for
+from sim.scenes.keyboard import format_task_figures, task_figures
 
 from .base import RunContext
 from .play import _parse_notes
@@ -283,7 +284,9 @@ def run(config: dict, ctx: RunContext) -> dict:
                  "babbling": res.babbling, "timing_s": dict(res.timing_s),
                  "viewpoint": {"camera_eye_m": config["camera_eye_m"], "camera_target_m": config["camera_target_m"],
                                "icub_left_eye": not (config["camera_eye_m"] or config["camera_target_m"])}}
-    notes_out: list[str] = []
+    figures = task_figures(res.scene, notes)
+    out["scene"] = figures
+    notes_out: list[str] = ["scene: " + format_task_figures(figures).replace("\n  ", "; ")]
     missing = [n for n in notes if n not in res.babbling["notes"]]
     if missing:
         notes_out.append(f"notes {missing} were never heard during babbling ({n_prim} primitives): the imitator has "

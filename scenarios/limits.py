@@ -255,6 +255,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "repeat": _COUNT,
         "constrain": Limit(choices="agents.imitator:CONSTRAINTS"),
         "proprio_reference": Limit(choices="agents.imitation:PROPRIO_REFERENCES"),
+        "layout": Limit(choices="sim.scenes.keyboard:LAYOUTS"),
         "radius": Limit(gt=0, note="range of the search in normalised units (paper 002, Fig. 12a)"),
         "primitives": _COUNT,
         "n_target": Limit(ge=2),
@@ -386,6 +387,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
     "play": {
         "notes": Limit(min_length=1, check=lambda v: _note_list_problem(v),
                        note="MIDI keys of the keyboard; reach is checked at the start"),
+        "layout": Limit(choices="sim.scenes.keyboard:LAYOUTS"),
         "midi_path": _OUTPUT_FILE,
         "rate_hz": _RATE,
         "move_s": Limit(gt=0, le=60, note="s, at least one control period 1/rate_hz"),

@@ -27,6 +27,7 @@ from .base import RunContext
 def default_config() -> dict:
     return {
         "notes": [60, 64, 67],
+        "layout": "front",           # sim.scenes.keyboard.LAYOUTS: the paper's Figs. 1 and 6, or the former side
         "midi_path": "",             # write the performance here ("" = not written)
         # the demonstrator's control rate (Hz), its minimum-jerk move from key to key, press and release,
         # and how long it waits for the note (s): agents.demonstrator.Demonstrator's own defaults
@@ -79,7 +80,7 @@ def config_from_args(config: dict, args) -> dict:
 def run(config: dict, ctx: RunContext) -> dict:
     notes = _parse_notes(config["notes"])
     rng_scene, _ = ctx.rng.spawn(2)
-    scene = build_keyboard_scene(rng_scene)
+    scene = build_keyboard_scene(rng_scene, layout=config["layout"])
     rec = ctx.recorder
     if rec.enabled:
         rec.log_model(scene.model)

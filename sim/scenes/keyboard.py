@@ -48,9 +48,10 @@ from common.errors import ConfigError
 from models import model_path
 from sim.scenes.arm import ARM_ARMATURE_KG_M2, ARM_JOINTS, _restore_home_key, _take_home_key, set_actuator_mode
 from sim.scenes.base import Scene, load_spec, look_at_quat
+from sim.sensors.camera import project_points
 from sim.streams import Corruption, StreamSpec
 
-__all__ = ["KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "build_keyboard_scene",
+__all__ = ["LAYOUTS", "ICUB_FOVY_DEG", "task_figures", "format_task_figures", "NEIGHBOUR_CLEARANCE_M", "KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "build_keyboard_scene",
            "add_finger", "key_joint_names", "key_press_point", "is_black", "fingertip_ik", "gravity_setpoint",
            "reachable_notes", "key_targets"]
 
@@ -58,6 +59,9 @@ __all__ = ["KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "
 KEYBOARD_NOTES = tuple(range(48, 73))
 #: key travel (rad): 10 mm at the white key's front, the joints' range in models/keyboard/keyboard.xml
 KEY_TRAVEL_RAD = 0.0625
+#: white key pitch and half width (models/keyboard/README.md: 164.5 mm octave over 7 keys; 22 mm keys)
+WHITE_PITCH_M = 0.0235
+WHITE_HALF_WIDTH_M = 0.011
 WHITE_LENGTH_M = 0.150
 BLACK_LENGTH_M = 0.095
 BLACK_RAISE_M = 0.012
@@ -67,6 +71,9 @@ N_TAXELS = 60
 FINGER_RADIUS_M = 0.007
 FINGER_REACH_M = 0.030        # tip past the closed-finger box
 FINGER_BEND_RAD = np.deg2rad(60.0)
+#: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
+#: presses the key without touching its white neighbours: pitch - half width - finger radius (5.5 mm)
+NEIGHBOUR_CLEARANCE_M = WHITE_PITCH_M - WHITE_HALF_WIDTH_M - FINGER_RADIUS_M
 # forearm-frame geometry of arm4's hand boxes (models/arm4/arm4.xml): centre and half-sizes
 _PALM = (np.array([-0.015, 0.010, 0.1823]), np.array([0.028, 0.012, 0.035]))
 _FINGERS = (np.array([-0.015, 0.012, 0.2473]), np.array([0.025, 0.009, 0.030]))
@@ -82,6 +89,23 @@ HOVER_M = 0.02
 # is the branch with the finger pointing down at the keys (the other branches lay the hand on them)
 IK_SEED_RAD = np.array([-0.4, 1.1, 1.3, 1.1])
 _KB_PREFIX = "kb-"
+
+#: the iCub left camera at 320 x 240: focal length fy = 219.03 px (iCub ``icubEyes.ini``,
+#: [CAMERA_CALIBRATION_LEFT]), vertical field of view 2 atan(120 / 219.03) = 57.4 deg (models/arm4/README.md)
+ICUB_LEFT_FY_PX = 219.028
+ICUB_FOVY_DEG = float(np.degrees(2.0 * np.arctan(120.0 / ICUB_LEFT_FY_PX)))
+
+#: keyboard layouts (world, m; models/keyboard/README.md gives the sources). ``front``: paper 002's Figs. 1
+#: and 6, the robot in front of the keyboard, its key row across the robot (along y), the played keys E4
+#: and G4 in front of the left eye and the left hand; the head's gaze is on the keys between them and the
+#: hand, 12 cm in front of the pivot line; the iCub camera's field of view. ``side``: the former layout,
+#: the keyboard beside the left shoulder (keys at y = 0.11-0.44 m), gaze beside it, fovy 60 deg.
+LAYOUTS: dict[str, dict] = {
+    "front": {"pivot_x_m": 0.35, "lowest_key_y_m": 0.25, "key_top_z_m": 0.47,
+              "camera_target_m": (0.23, 0.015, 0.47), "fovy_deg": ICUB_FOVY_DEG},
+    "side": {"pivot_x_m": 0.35, "lowest_key_y_m": 0.4425, "key_top_z_m": 0.47,
+             "camera_target_m": (0.27, 0.25, 0.47), "fovy_deg": 60.0},
+}
 
 KEYBOARD_STREAMS: dict[str, StreamSpec] = {
     "proprio": StreamSpec("proprio", "proprio", rate_hz=5.0, delay_s=0.0,
@@ -177,15 +201,31 @@ def add_finger(spec: mujoco.MjSpec) -> list[str]:
     return names
 
 
-def build_keyboard_scene(rng: np.random.Generator, *, pivot_x_m: float = 0.35, lowest_key_y_m: float = 0.4425,
-                         key_top_z_m: float = 0.47, camera_target_m: Iterable[float] = (0.27, 0.25, 0.47),
-                         light_jitter: float = 0.0, home_note: int = 64,
-                         camera_eye_m: Iterable[float] | None = None) -> Scene:
+def _layout(name: str) -> dict:
+    if name not in LAYOUTS:
+        raise ConfigError(f"unknown keyboard layout {name!r}; valid: {', '.join(LAYOUTS)}")
+    return dict(LAYOUTS[name])
+
+
+def build_keyboard_scene(rng: np.random.Generator, *, layout: str = "front", pivot_x_m: float | None = None,
+                         lowest_key_y_m: float | None = None, key_top_z_m: float | None = None,
+                         camera_target_m: Iterable[float] | None = None, light_jitter: float = 0.0,
+                         home_note: int = 64, camera_eye_m: Iterable[float] | None = None,
+                         fovy_deg: float | None = None) -> Scene:
     """The arm before the keyboard (see the module docstring); ``rng`` draws the light jitter only.
 
-    ``camera_eye_m``: move the eye camera there (world, m) instead of the model's iCub left eye, for
-    experiments on the viewpoint; it still looks at ``camera_target_m``.
+    ``layout``: where the keyboard and the gaze are (:data:`LAYOUTS`: ``front``, the paper's Figs. 1 and 6,
+    or ``side``, the former layout beside the left shoulder); ``pivot_x_m``, ``lowest_key_y_m``,
+    ``key_top_z_m``, ``camera_target_m`` and ``fovy_deg`` override the layout's. ``camera_eye_m``: move the
+    eye camera there (world, m) instead of the model's iCub left eye, for experiments on the viewpoint;
+    it still looks at ``camera_target_m``.
     """
+    lay = _layout(layout)
+    pivot_x_m = float(lay["pivot_x_m"] if pivot_x_m is None else pivot_x_m)
+    lowest_key_y_m = float(lay["lowest_key_y_m"] if lowest_key_y_m is None else lowest_key_y_m)
+    key_top_z_m = float(lay["key_top_z_m"] if key_top_z_m is None else key_top_z_m)
+    camera_target_m = lay["camera_target_m"] if camera_target_m is None else camera_target_m
+    fovy_deg = float(lay["fovy_deg"] if fovy_deg is None else fovy_deg)
     spec = load_spec(model_path("arm4", "scene.xml"))
     home_values, home_ctrl = _take_home_key(spec)
     set_actuator_mode(spec, "position")
@@ -206,7 +246,7 @@ def build_keyboard_scene(rng: np.random.Generator, *, pivot_x_m: float = 0.35, l
         if element.name.startswith(_KB_PREFIX):
             element.name = element.name[len(_KB_PREFIX):]
     # the table under the keyboard's case (case bottom 4 cm below the key tops); laminate, friction 0.6
-    span_y = (len([n for n in KEYBOARD_NOTES if not is_black(n)]) - 1) * 0.0235
+    span_y = (len([n for n in KEYBOARD_NOTES if not is_black(n)]) - 1) * WHITE_PITCH_M
     table = spec.worldbody.add_body(name="table")
     top_z = key_top_z_m - 0.04
     table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.17, span_y / 2 + 0.07, 0.015],
@@ -223,12 +263,14 @@ def build_keyboard_scene(rng: np.random.Generator, *, pivot_x_m: float = 0.35, l
         cam.pos = eye
     cam.quat = look_at_quat(np.asarray(cam.pos, dtype=float), np.asarray(list(camera_target_m), dtype=float))
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
-    cam.fovy = 60.0
+    cam.fovy = fovy_deg
     info: dict[str, Any] = {
         "joints": list(ARM_JOINTS), "encoder_joints": list(ARM_JOINTS), "actuator_mode": "position",
         "notes": list(KEYBOARD_NOTES), "key_joints": [f"key_{n}" for n in KEYBOARD_NOTES],
         "taxels": taxels, "fingertip_site": "fingertip",
-        "keyboard": {"pivot_x_m": pivot_x_m, "lowest_key_y_m": lowest_key_y_m, "key_top_z_m": key_top_z_m},
+        "keyboard": {"layout": layout, "pivot_x_m": pivot_x_m, "lowest_key_y_m": lowest_key_y_m,
+                     "key_top_z_m": key_top_z_m, "camera_target_m": [float(v) for v in camera_target_m],
+                     "fovy_deg": fovy_deg},
     }
     if light_jitter > 0:
         for light in spec.lights:
@@ -371,3 +413,66 @@ def key_targets(scene: Scene, note: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 
+
+
+def task_figures(scene: Scene, notes: Iterable[int] = (64, 67), *, width: int = 320, height: int = 240) -> dict:
+    """The figures of the scene that decide the imitation task, per played key (geometry only).
+
+    ``line_of_sight_across_row``: of a slide of the hand along the eye camera's line of sight to the
+    key's press point (which one camera cannot see), the share that lands across the key row (world y);
+    ``slide_within_clearance_mm``: the slide along that line that keeps the fingertip within
+    :data:`NEIGHBOUR_CLEARANCE_M` of the key's centre line; ``px_per_key_pitch``: the image distance
+    between the press points of the key and its white neighbour one pitch away (``width`` x
+    ``height`` image); ``press_point_px``: where the press point is in the image (in view or not);
+    ``eye_distance_m``; ``reachable``: the hover and press points are reached with the four arm joints
+    (:func:`key_targets`). Also the camera's field of view, the clearance and where the fingertip is
+    in the image at home.
+    """
+    model = scene.model
+    data = mujoco.MjData(model)
+    qi = scene.joint_qpos_indices()
+    data.qpos[qi] = scene.info["home_qpos"]
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    eye = data.cam("head_cam").xpos.copy()
+    home_px = project_points(model, data, "head_cam", data.site(scene.info["fingertip_site"]).xpos, width, height)
+    out: dict = {"layout": scene.info["keyboard"].get("layout"), "image_px": [int(width), int(height)],
+                 "fovy_deg": float(model.cam_fovy[model.camera("head_cam").id]), "eye_m": eye.tolist(),
+                 "neighbour_clearance_mm": NEIGHBOUR_CLEARANCE_M * 1e3,
+                 "fingertip_at_home_px": home_px.tolist(), "keys": {}}
+    for note in notes:
+        p = key_press_point(scene, note)
+        ray = (p - eye) / np.linalg.norm(p - eye)
+        share = float(abs(ray[1]))
+        uv = project_points(model, data, "head_cam", np.stack([p, p + np.array([0.0, WHITE_PITCH_M, 0.0])]),
+                            width, height)
+        try:
+            key_targets(scene, int(note))
+            reachable = True
+        except ConfigError:
+            reachable = False
+        out["keys"][str(int(note))] = {
+            "line_of_sight_across_row": share,
+            "slide_within_clearance_mm": float(NEIGHBOUR_CLEARANCE_M / share * 1e3) if share > 0 else float("inf"),
+            "px_per_key_pitch": float(np.linalg.norm(uv[1] - uv[0])),
+            "press_point_px": uv[0].tolist(),
+            "in_view": bool(np.all(np.isfinite(uv[0])) and 0 <= uv[0][0] < width and 0 <= uv[0][1] < height),
+            "eye_distance_m": float(np.linalg.norm(p - eye)),
+            "reachable": reachable}
+    return out
+
+
+def format_task_figures(fig: dict) -> str:
+    """:func:`task_figures` as lines of text (``testbed scene keyboard`` prints them)."""
+    lines = [f"keyboard layout {fig['layout']}: eye camera {fig['image_px'][0]} x {fig['image_px'][1]} px, fovy "
+             f"{fig['fovy_deg']:.1f} deg, at {np.round(fig['eye_m'], 3).tolist()} m; fingertip at home at "
+             f"{np.round(fig['fingertip_at_home_px'], 1).tolist()} px; clearance to the white neighbours "
+             f"{fig['neighbour_clearance_mm']:.1f} mm across the row"]
+    for note, k in fig["keys"].items():
+        lines.append(f"  key {note}: {k['line_of_sight_across_row']:.2f} of a line-of-sight slide lands across the "
+                     f"key row ({k['slide_within_clearance_mm']:.0f} mm of slide stay within the clearance), "
+                     f"{k['px_per_key_pitch']:.1f} px per key pitch, {k['eye_distance_m']:.2f} m from the eye, "
+                     f"{'in view' if k['in_view'] else 'OUT OF VIEW'} at "
+                     f"{np.round(k['press_point_px'], 1).tolist()} px, "
+                     f"{'reachable' if k['reachable'] else 'NOT reachable'} with the four arm joints")
+    return "\n".join(lines)

@@ -17,7 +17,7 @@ import numpy as np
 from ..render import camera_id, camera_renderer
 from .base import PhysicsChunk, Sensor
 
-__all__ = ["DepthSensor", "RgbSensor", "VisionSensor"]
+__all__ = ["DepthSensor", "RgbSensor", "VisionSensor", "project_points"]
 
 
 class _CameraSensor(Sensor):
@@ -107,3 +107,22 @@ class VisionSensor(_CameraSensor):
         value, valid = self.corruption.apply(np.where(seen[:, None], truth, 0.0), instants)
         value[~seen] = np.nan
         return self.stream_data(instants, value, truth, valid & seen)
+
+
+def project_points(model: mujoco.MjModel, data: mujoco.MjData, camera: int | str, points_m: np.ndarray,
+                   width: int, height: int) -> np.ndarray:
+    """Pinhole projection (px, u right and v down from the top-left corner, as the rendered images) of
+    world points (m, shape (..., 3)) into ``camera`` at ``width`` x ``height``; ``data`` must hold the
+    camera's pose (``mj_kinematics`` and ``mj_camlight`` done). NaN for points behind the camera."""
+    cam = model.camera(camera).id if isinstance(camera, str) else int(camera)
+    pos = data.cam_xpos[cam]
+    R = data.cam_xmat[cam].reshape(3, 3)
+    f = (height / 2.0) / np.tan(np.deg2rad(model.cam_fovy[cam]) / 2.0)
+    pc = (np.asarray(points_m, dtype=float) - pos) @ R  # camera frame: x right, y up, looking along -z
+    depth = -pc[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = width / 2.0 + f * pc[..., 0] / depth
+        v = height / 2.0 - f * pc[..., 1] / depth
+    out = np.stack([u, v], axis=-1)
+    out[depth <= 0] = np.nan
+    return out

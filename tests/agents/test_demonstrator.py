@@ -33,5 +33,8 @@ def test_demonstrator_sounds_each_reachable_key_alone(scene):
 def test_notes_out_of_keyboard_or_reach_are_refused_listing_reachable(scene):
     with pytest.raises(ConfigError, match="not on the keyboard; keys: MIDI 48-72"):
         Demonstrator(scene, [90])
+    # every key is within reach in front of the keyboard; beside it (the side layout) the low keys are not
+    assert reachable_notes(scene) == list(range(48, 73))
+    side = build_keyboard_scene(np.random.default_rng(0), layout="side")
     with pytest.raises(ConfigError, match=r"out of the fingertip.s reach; reachable keys: 57, 58, "):
-        Demonstrator(scene, [48])
+        Demonstrator(side, [48])

@@ -16,6 +16,7 @@ from scenarios.cli import main
     (["--set", "proprio_reference=joints"], "proprio_reference"),
     (["--notes", "90"], "notes"),
     (["--primitives", "0"], "primitives"),
+    (["--set", "layout=top"], "allowed: one of front, side"),
     (["--set", "camera_eye_m=[0.1,0.2]"], "camera_eye_m has 2 value(s), expected 0 or 3"),
 ])
 def test_bad_input_is_refused_with_a_named_error(args, message, capsys):
@@ -26,7 +27,7 @@ def test_bad_input_is_refused_with_a_named_error(args, message, capsys):
 
 
 def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
-    rc = main(["imitate", "--no-record", "--no-progress", "--notes", "48,64"])
+    rc = main(["imitate", "--no-record", "--no-progress", "--notes", "48,64", "--set", "layout=side"])
     assert rc == 2
     assert "note 48 is out of the fingertip's reach; reachable keys: 57" in capsys.readouterr().err
 

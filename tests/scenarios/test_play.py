@@ -24,6 +24,7 @@ def test_play_prints_and_writes_notes_played_and_midi(tmp_path, capsys):
 @pytest.mark.parametrize("notes, message", [("90", "not on the keyboard; keys: MIDI 48-72"),
                                             ("48", "out of the fingertip's reach; reachable keys: 57, 58")])
 def test_bad_notes_are_refused_listing_the_keys(notes, message, capsys):
-    rc = main(["play", "--notes", notes, "--no-record", "--no-progress"])
+    # the side layout (keyboard beside the shoulder) leaves the low keys out of reach
+    rc = main(["play", "--notes", notes, "--no-record", "--no-progress", "--set", "layout=side"])
     assert rc == 2
     assert message in capsys.readouterr().err

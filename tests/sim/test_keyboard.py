@@ -101,3 +101,47 @@ def test_touch_binarises_each_taxel_and_averages_them(scene):
     expected[:, 60] = expected[:, :60].mean(axis=1)
     np.testing.assert_array_equal(part.value, expected)
     assert part.channels[0] == "taxel_00" and part.channels[-1] == "p_mean"
+
+
+def test_project_points_is_the_pinhole_of_the_cameras_field_of_view(scene):
+    from sim.sensors.camera import project_points
+
+    model = scene.model
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    cam = model.camera("head_cam").id
+    pos, R = data.cam_xpos[cam], data.cam_xmat[cam].reshape(3, 3)
+    half = np.deg2rad(model.cam_fovy[cam]) / 2
+    # on the optical axis, at the top edge of the field of view, and behind the camera
+    pts = np.stack([pos - 0.5 * R[:, 2], pos + 0.5 * (-R[:, 2] + np.tan(half) * R[:, 1]), pos + 0.5 * R[:, 2]])
+    uv = project_points(model, data, cam, pts, 320, 240)
+    np.testing.assert_allclose(uv[0], [160.0, 120.0], atol=1e-9)
+    np.testing.assert_allclose(uv[1], [160.0, 0.0], atol=1e-9)
+    assert np.all(np.isnan(uv[2]))
+
+
+def test_in_front_of_the_keyboard_a_line_of_sight_slide_stays_on_the_played_keys_beside_it_it_does_not(scene):
+    from sim.scenes.keyboard import ICUB_FOVY_DEG, NEIGHBOUR_CLEARANCE_M, task_figures
+
+    front = task_figures(scene, (64, 67))
+    assert front["layout"] == "front" and front["fovy_deg"] == pytest.approx(ICUB_FOVY_DEG)
+    assert ICUB_FOVY_DEG == pytest.approx(57.43, abs=0.01)  # 2 atan(120 / 219.03 px), the iCub left camera
+    assert front["neighbour_clearance_mm"] == pytest.approx(NEIGHBOUR_CLEARANCE_M * 1e3) == pytest.approx(5.5)
+    for k in front["keys"].values():
+        assert k["reachable"] and k["in_view"]
+        assert k["line_of_sight_across_row"] < 0.12 and k["slide_within_clearance_mm"] > 45.0
+        # 23.5 mm at 0.5 m with a 219 px focal length
+        assert k["px_per_key_pitch"] == pytest.approx(219.03 * 0.0235 / k["eye_distance_m"], rel=0.1)
+    side = task_figures(build_keyboard_scene(np.random.default_rng(0), layout="side"), (64, 67))
+    for k in side["keys"].values():
+        assert k["line_of_sight_across_row"] > 0.25 and k["slide_within_clearance_mm"] < 25.0
+
+
+def test_testbed_scene_keyboard_prints_the_task_figures(capsys):
+    from scenarios.cli import main
+
+    assert main(["scene", "keyboard"]) == 0
+    out = capsys.readouterr().out
+    assert "keyboard layout front" in out and "key 64: 0.01 of a line-of-sight slide lands across" in out
+    assert "px per key pitch" in out and "clearance to the white neighbours 5.5 mm" in out
