@@ -67,8 +67,9 @@ from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
 from sim.scenes.keyboard import HOVER_M, NEIGHBOUR_CLEARANCE_M, build_keyboard_scene, key_press_point
 
-__all__ = ["Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats", "fingertip_placement",
-           "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "ORACLE_IK_LABEL", "JointReference",
+__all__ = ["FAILURE_CAUSES", "Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats",
+           "fingertip_placement", "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES",
+           "ORACLE_IK_LABEL", "JointReference",
            "demonstrated_joint_reference", "referenced_rows", "ImitationExperiment", "ImitationResults",
            "IMITATOR_KEYS", "run_imitation_experiment", "summarise_trials", "error_over_time",
            "placement_over_trials", "MODALITIES"]
@@ -411,6 +412,9 @@ def demonstrated_joint_reference(scene: Scene, demo: Demonstration, held: Sequen
 
 # -- a trial --------------------------------------------------------------------------------------
 
+#: why a trial failed (:attr:`TrialResult.failure_cause`)
+FAILURE_CAUSES = ("neighbour key sounded", "key touched, not sounded", "wrong order", "no contact")
+
 @dataclass
 class TrialResult:
     """One trial: notes heard (imitating / exploring), success, counts, the per-step log.
@@ -446,6 +450,23 @@ class TrialResult:
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
     referenced: list[str] = field(default_factory=list)
+    algorithm1: dict = field(default_factory=dict)
+
+    @property
+    def failure_cause(self) -> str | None:
+        """None for a success, else one of :data:`FAILURE_CAUSES`: another key sounded while imitating
+        (``neighbour key sounded``), a demonstrated note missed though its key was touched (``key touched,
+        not sounded``) or never touched (``no contact``), or the demonstrated notes all sounded but not
+        as demonstrated (``wrong order``)."""
+        if self.success:
+            return None
+        if any(n not in self.notes_demonstrated for n in self.notes_played):
+            return FAILURE_CAUSES[0]
+        missed = [i for i, n in enumerate(self.notes_demonstrated) if n not in self.notes_played]
+        if not missed:
+            return FAILURE_CAUSES[2]
+        touched = any(i < len(self.placement) and self.placement[i].get("contact") is not None for i in missed)
+        return FAILURE_CAUSES[1] if touched else FAILURE_CAUSES[3]
 
     def mse(self) -> dict[str, float]:
         """Mean squared error per referenced column over the imitation steps: vision x, vision y, touch."""
@@ -459,7 +480,8 @@ class TrialResult:
         out = {k: getattr(self, k) for k in ("seed", "notes_played", "notes_exploring", "notes_demonstrated",
                                              "success", "success_all_notes", "demonstrated_in_order",
                                              "empty_searches", "n_steps",
-                                             "n_explorations", "n_columns_added", "duration_s", "referenced")}
+                                             "n_explorations", "n_columns_added", "duration_s", "referenced",
+                                             "algorithm1", "failure_cause")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
         out["placement"] = self.placement
@@ -565,6 +587,12 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     played = merge_repeats([e.note for e in on if not exploring(e.t_s)])
     exploring_notes = [int(e.note) for e in on if exploring(e.t_s)]
     steps = imitator.steps
+    sup = imitator.supervisor
+    algorithm1 = {"steps": int(sup.n_steps), "threshold": float(sup.threshold), "sigma": float(sup.sigma),
+                  "kappa_bar": int(sup.kappa_bar),
+                  "low_C_r": int(sum(h.C_r < sup.threshold for h in sup.history)),
+                  "low_C_p": int(sum(h.C_p is not None and h.C_p < sup.threshold for h in sup.history)),
+                  "triggers": int(sup.n_babbles), "explorations": len(imitator.explorations)}
     return TrialResult(
         seed=int(seed), notes_played=played, notes_exploring=exploring_notes, notes_demonstrated=list(demo.notes),
         success=played == list(demo.notes), success_all_notes=merge_repeats([e.note for e in on]) == list(demo.notes),
@@ -574,7 +602,8 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         errors=_errors(steps, len(imitator.r_idx)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        placement=placement, referenced=[names[i] for i in rows], touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
+        placement=placement, referenced=[names[i] for i in rows], algorithm1=algorithm1,
+        touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())
 
 
@@ -825,6 +854,10 @@ def summarise_trials(trials: Sequence[TrialResult]) -> dict:
             "demonstrated_in_order": int(sum(t.demonstrated_in_order for t in trials)),
             "empty_searches": int(sum(t.empty_searches for t in trials)),
             "explorations": int(sum(t.n_explorations for t in trials)),
+            "explorations_per_trial": [int(t.n_explorations) for t in trials],
+            "failures": {c: int(sum(t.failure_cause == c for t in trials)) for c in FAILURE_CAUSES},
+            "low_confidence_steps": int(sum(t.algorithm1.get("low_C_r", 0) + t.algorithm1.get("low_C_p", 0)
+                                            for t in trials)),
             "notes_played": [t.notes_played for t in trials],
             "notes_exploring": [t.notes_exploring for t in trials],
             "mse_mean": {k: float(np.nanmean(mse[:, i])) for i, k in enumerate(keys)},

@@ -265,8 +265,9 @@ def run_keyboard(config: dict, ctx: RunContext) -> dict:
     notes = []
     if info["mujoco_warnings"]:
         notes.append(f"MuJoCo raised warnings: {info['mujoco_warnings']}")
-    notes.append(f"keys moved in {info['primitives_keys_moved']} of {kb['n_primitives']} primitives "
-                 f"(paper 002: the keyboard was touched in 32 of 80)")
+    notes.append(f"keys touched in {info['primitives_touching']} and moved in {info['primitives_keys_moved']} of "
+                 f"{kb['n_primitives']} primitives (paper 002: the keyboard was hit in 32 of 80); notes sounded in "
+                 f"{info['primitives_with_note']} primitives: {info['notes']}")
     return {
         "summary": summary,
         "keyboard": {k: info[k] for k in ("primitives_touching", "primitives_keys_moved", "primitives_with_note",

@@ -40,6 +40,8 @@ method on the task without constraint, MSE +- std over 10 trials).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from agents.imitation import (
@@ -249,18 +251,9 @@ def _sweep_output(sweeps: dict, n_target: int, rows: list) -> dict:
 
 def _failure_note(s: dict, trials, notes) -> str:
     fails = [t.notes_played for t in trials if not t.success]
-    extra = [f for f in fails if any(n not in notes for n in f)]
-    short = [f for f in fails if all(n in notes for n in f)]
-    missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
-              and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
-              if n not in t.notes_played and i < len(t.placement)]
-    return (f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
-            f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
-            f"before the target: the fingertip lands off the key's centre line, see the placement note), "
-            f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
-            f"{sum(missed)} were touched without sounding, the paper's own failure, and "
-            f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
-            f"{' ...' if len(fails) > 10 else ''}")
+    causes = ", ".join(f"{c} {k}" for c, k in s["failures"].items())
+    return (f"{s['successes']}/{s['trials']} successes, below the paper's 45/50; failures by cause: {causes}; "
+            f"heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
 
 
 def _reach_note(reach: dict, held) -> str:
@@ -288,9 +281,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     out["scene"] = figures
     notes_out: list[str] = ["scene: " + format_task_figures(figures).replace("\n  ", "; ")]
     missing = [n for n in notes if n not in res.babbling["notes"]]
+    notes_out.append(f"babbling ({n_prim} primitives): keys touched in {res.babbling['primitives_touching']} "
+                     f"(paper 002: 32 of 80), notes sounded in {res.babbling['primitives_with_note']}: "
+                     f"{res.babbling['notes']}")
     if missing:
-        notes_out.append(f"notes {missing} were never heard during babbling ({n_prim} primitives): the imitator has "
-                         f"no experience of pressing them")
+        text = (f"demonstrated notes {missing} were never heard during babbling ({n_prim} primitives): the imitator "
+                f"has no experience of pressing them")
+        warnings.warn(text, UserWarning, stacklevel=2)
+        notes_out.append(text)
     if res.table1 is not None:
         return _table1_output(out, res.table1, notes_out)
 
@@ -310,7 +308,9 @@ def run(config: dict, ctx: RunContext) -> dict:
     out["summary"] = {"successes": s["successes"], "trials": s["trials"], "paper_successes": list(PAPER_SUCCESSES),
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
                       "demonstrated_in_order": s["demonstrated_in_order"],
-                      "explorations": s["explorations"], "constrain": config["constrain"],
+                      "failures": s["failures"],
+                      "explorations": s["explorations"], "explorations_per_trial": s["explorations_per_trial"],
+                      "low_confidence_steps": s["low_confidence_steps"], "constrain": config["constrain"],
                       "proprio_reference": config["proprio_reference"],
                       "oracle": ORACLE_IK_LABEL if joint_ref is not None else None,
                       "referenced_rows": trials[0].referenced if trials else [],
@@ -349,6 +349,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     notes_out.append(f"forward ensemble: families {', '.join(config['forward_families'])} (the paper's pool of 20 "
                      f"is esn, oesgp, rarx, lwpr; smaller by default for run time, --set forward_families=...)")
     out["notes"] = notes_out
+    per = s["explorations_per_trial"]
+    a1 = trials[0].algorithm1 if trials else {}
+    notes_out.append(f"Algorithm 1 (sigma {a1.get('sigma')}, threshold {a1.get('threshold')}, kappa_bar "
+                     f"{a1.get('kappa_bar')}): "
+                     f"{s['low_confidence_steps']} low-confidence steps (C_r or C_p below the threshold), "
+                     f"{s['explorations']} explorations in {s['trials']} trials, per trial {per[:50]}"
+                     f"{' ...' if len(per) > 50 else ''}")
     print(f"successes: {s['successes']}/{s['trials']} (paper {PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}), "
-          f"empty searches {s['empty_searches']}")
+          f"empty searches {s['empty_searches']}, Algorithm 1 explorations per trial {per[:20]}"
+          f"{' ...' if len(per) > 20 else ''}")
     return out

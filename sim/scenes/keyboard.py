@@ -51,7 +51,8 @@ from sim.scenes.base import Scene, load_spec, look_at_quat
 from sim.sensors.camera import project_points
 from sim.streams import Corruption, StreamSpec
 
-__all__ = ["LAYOUTS", "ICUB_FOVY_DEG", "task_figures", "format_task_figures", "NEIGHBOUR_CLEARANCE_M", "KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "build_keyboard_scene",
+__all__ = ["LAYOUTS", "ICUB_FOVY_DEG", "task_figures", "format_task_figures", "NEIGHBOUR_CLEARANCE_M",
+           "KEYBOARD_NOTES", "KEY_TRAVEL_RAD", "KEYBOARD_STREAMS", "N_TAXELS", "build_keyboard_scene",
            "add_finger", "key_joint_names", "key_press_point", "is_black", "fingertip_ik", "gravity_setpoint",
            "reachable_notes", "key_targets"]
 

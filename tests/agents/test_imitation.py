@@ -461,3 +461,21 @@ def test_the_default_imitator_reads_only_the_papers_k4_rows_and_never_a_kinemati
     (t,) = res.trials
     assert t.referenced == ["du", "dv", "dp", "dq_shoulder_yaw"]
     assert seen["eps"] and set(seen["eps"]) == {4}
+    assert t.algorithm1["threshold"] == 0.6 and t.algorithm1["sigma"] == 0.4
+    assert t.algorithm1["explorations"] == t.n_explorations and t.algorithm1["steps"] > 0
+
+
+def test_each_failed_trial_has_one_cause():
+    from agents.imitation import FAILURE_CAUSES, TrialResult
+
+    def trial(played, contact=(None, None)):
+        return TrialResult(seed=0, notes_played=played, notes_exploring=[], notes_demonstrated=[64, 67],
+                           success=played == [64, 67], success_all_notes=False, empty_searches=0, n_steps=0,
+                           n_explorations=0, n_columns_added=0, duration_s=0.0, steps=[], errors={}, events=[],
+                           placement=[{"contact": c} for c in contact])
+
+    assert trial([64, 67]).failure_cause is None
+    assert trial([64, 65, 67]).failure_cause == FAILURE_CAUSES[0] == "neighbour key sounded"
+    assert trial([64], contact=({"k": 1}, {"k": 9})).failure_cause == "key touched, not sounded"
+    assert trial([64], contact=({"k": 1}, None)).failure_cause == "no contact"
+    assert trial([67, 64]).failure_cause == "wrong order"
