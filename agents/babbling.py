@@ -18,6 +18,7 @@ from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
 from sim.scenes.keyboard import KEY_TRAVEL_RAD, build_keyboard_scene, key_joint_names
+from sim.sensors.camera import tracker_stats
 from sim.sensors.sound import events_array
 from sim.streams import StreamSpec
 
@@ -88,7 +89,8 @@ def run_keyboard_babbling(seed: int = 0, n_primitives: int = 80, *, primitive_du
             "primitives_touching": int(touching.sum()), "primitives_keys_moved": int(keys_moved.sum()),
             "primitives_with_note": int(np.count_nonzero(notes)),
             "notes": sorted({int(n) for n in events["note"][events["on"]]}) if len(events) else [],
-            "mujoco_warnings": run.warnings()}
+            "mujoco_warnings": run.warnings(),
+            "vision_tracker": tracker_stats(run.sensors["vision"]) if "vision" in run.sensors else None}
     smd = SensorimotorData(t_s=t_s[:-1], x=x[:-1], m=m[:-1], x_next=x[1:], x_names=names,
                            m_names=[f"v_{j}" for j in ARM_JOINTS], S=S, A=A, s_names=s_names,
                            primitive_t0_s=t0, primitive_duration_s=float(primitive_duration_s), notes=notes,

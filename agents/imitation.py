@@ -65,6 +65,7 @@ from learners.inverse_model import RangeSearchInverseModel
 from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
+from sim.sensors.camera import tracker_stats
 from sim.scenes.keyboard import HOVER_M, NEIGHBOUR_CLEARANCE_M, build_keyboard_scene, key_press_point
 
 __all__ = ["FAILURE_CAUSES", "Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats",
@@ -110,10 +111,16 @@ class Demonstration:
     press_intervals_s: list[tuple[float, float]]
     hover_end_s: list[float] = field(default_factory=list)
     q_rad: np.ndarray = field(default_factory=lambda: np.zeros((0, len(ARM_JOINTS))))
+    tracker: dict = field(default_factory=dict)
+    eye_frames: list = field(default_factory=list, repr=False)
 
     @property
     def n_target(self) -> int:
         return int(self.reference.shape[0])
+
+
+#: every how many vision frames the demonstration and a recorded trial keep the eye image and tracked points
+EYE_FRAME_EVERY = 5
 
 
 def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed: int = 0,
@@ -130,7 +137,8 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
     """
     if int(n_target) < 2:
         raise ConfigError(f"n_target must be >= 2 reference points, got {n_target!r}")
-    result = play_notes(scene, list(notes), seed=seed, stream_overrides=stream_overrides,
+    result = play_notes(scene, list(notes), seed=seed,
+                        stream_overrides=list(stream_overrides) + [f"vision.option.keep_frames={EYE_FRAME_EVERY}"],
                         demonstrator_options={"move_s": float(move_s), "press_s": float(press_s),
                                               "hold_timeout_s": float(hold_timeout_s), "rate_hz": float(rate_hz)})
     run = result.run
@@ -138,6 +146,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
         raise ConfigError("the imitation reference is the demonstrator's vision stream; do not disable it")
     vis = run.samples("vision")
     prop = run.samples("proprio")
+    tracker, eye_frames = tracker_stats(run.sensors["vision"]), list(run.sensors["vision"].kept)
     width = float(run.specs["vision"].options.get("width", 320))
     height = float(run.specs["vision"].options.get("height", 240))
     run.close()
@@ -172,7 +181,8 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
                               f"{result.notes_played}: no ground truth to imitate")
     return Demonstration(reference=ref, t_s=t_ref, notes=heard, notes_asked=[int(n) for n in notes],
                          duration_s=float(end_s), vision_t_s=np.asarray(vis.t_s[ok]), vision_uv=uv[ok],
-                         press_intervals_s=intervals, hover_end_s=list(starts["press"]), q_rad=q_ref)
+                         press_intervals_s=intervals, hover_end_s=list(starts["press"]), q_rad=q_ref,
+                         tracker=tracker, eye_frames=eye_frames)
 
 
 # -- where the fingertip went (evaluation only) ---------------------------------------------------
@@ -451,6 +461,8 @@ class TrialResult:
     touch_p: list[float] = field(repr=False, default_factory=list)
     referenced: list[str] = field(default_factory=list)
     algorithm1: dict = field(default_factory=dict)
+    tracker: dict = field(default_factory=dict)
+    eye_frames: list = field(repr=False, default_factory=list)
 
     @property
     def failure_cause(self) -> str | None:
@@ -481,7 +493,7 @@ class TrialResult:
                                              "success", "success_all_notes", "demonstrated_in_order",
                                              "empty_searches", "n_steps",
                                              "n_explorations", "n_columns_added", "duration_s", "referenced",
-                                             "algorithm1", "failure_cause")}
+                                             "algorithm1", "failure_cause", "tracker")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
         out["placement"] = self.placement
@@ -524,7 +536,8 @@ def _in_order(wanted: list[int], heard: list[int]) -> bool:
 def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *, seed: int,
                     constrain: str | Iterable[str] = "shoulder_yaw", settings: ImitationSettings | None = None,
                     model=None, stream_overrides: Iterable[str] = (), recorder=None,
-                    record_rate_hz: float = 10.0, joint_reference: JointReference | None = None) -> TrialResult:
+                    record_rate_hz: float = 10.0, joint_reference: JointReference | None = None,
+                    keep_eye_frames: bool = False) -> TrialResult:
     """One imitation trial from the scene's home pose (module docstring).
 
     ``experience`` is copied (S, A and the forward ensemble), so trials are independent; ``seed``
@@ -536,7 +549,8 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     """
     settings = settings or ImitationSettings()
     joints = constrained_joints(constrain)
-    specs = scene.stream_specs(list(stream_overrides))
+    specs = scene.stream_specs(list(stream_overrides)
+                               + ([f"vision.option.keep_frames={EYE_FRAME_EVERY}"] if keep_eye_frames else []))
     for needed in ("proprio", "vision", "touch", "sound"):
         if needed not in specs:
             raise ConfigError(f"the imitator reads the {needed!r} stream; do not disable it")
@@ -576,6 +590,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         run.advance(run.now_s + 0.3)  # the last release reaches the switches
         sound = run.sensors["sound"]
         touch = run.samples("touch")
+        tracker, eye_frames = tracker_stats(run.sensors["vision"]), list(run.sensors["vision"].kept)
     finally:
         run.close()
     on = [e for e in sound.events if e.on]
@@ -602,7 +617,8 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         errors=_errors(steps, len(imitator.r_idx)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        placement=placement, referenced=[names[i] for i in rows], algorithm1=algorithm1,
+        placement=placement, referenced=[names[i] for i in rows], algorithm1=algorithm1, tracker=tracker,
+        eye_frames=eye_frames,
         touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())
 
@@ -740,11 +756,12 @@ def _joint_reference(exp: ImitationExperiment, scene: Scene, demo: Demonstration
 
 def _trials(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experience: Experience, seeds,
             progress, desc: str, *, constrain: str, joint_reference: JointReference | None, model=None,
-            **over) -> list[TrialResult]:
+            keep_frames: bool = False, **over) -> list[TrialResult]:
     settings = exp.settings(**over)
     return [imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain, settings=settings,
-                            model=model, stream_overrides=exp.stream_overrides, joint_reference=joint_reference)
-            for seed in _bar(progress, list(seeds), desc)]
+                            model=model, stream_overrides=exp.stream_overrides, joint_reference=joint_reference,
+                            keep_eye_frames=keep_frames and i == 0)
+            for i, seed in enumerate(_bar(progress, list(seeds), desc))]
 
 
 def _babbling(exp: ImitationExperiment, scene: Scene, n_prim: int, data_seed: int, progress) -> SensorimotorData:
@@ -822,7 +839,8 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
                        move_s=float(exp.demo_move_s), press_s=float(exp.demo_press_s))
     results = ImitationResults(
         scene=scene, demo=demo, n_primitives_babbled=n_prim, image_size=experience.image_size,
-        babbling={k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note", "notes")},
+        babbling={**{k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note", "notes")},
+                  "vision_tracker": data.info.get("vision_tracker")},
         timing_s={"babbling": babble_s, "forward_ensemble": forward_s})
     if exp.table1:
         seeds = rng_seeds.integers(0, 2**31 - 1, size=int(exp.table1_repeat))
@@ -833,7 +851,7 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
     joint_ref = _joint_reference(exp, scene, demo, experience, exp.constrain)
     t0 = time.perf_counter()
     results.trials = _trials(exp, scene, demo, experience, seeds, progress, "trials", constrain=exp.constrain,
-                             joint_reference=joint_ref)
+                             joint_reference=joint_ref, keep_frames=True)
     results.timing_s["trials"] = time.perf_counter() - t0
     results.joint_reference = joint_ref
     if exp.sweeps:
@@ -860,6 +878,8 @@ def summarise_trials(trials: Sequence[TrialResult]) -> dict:
                                             for t in trials)),
             "notes_played": [t.notes_played for t in trials],
             "notes_exploring": [t.notes_exploring for t in trials],
+            "tracker_mean_px": (float(np.mean([t.tracker["mean_px"] for t in trials if "mean_px" in t.tracker]))
+                                if any("mean_px" in t.tracker for t in trials) else None),
             "mse_mean": {k: float(np.nanmean(mse[:, i])) for i, k in enumerate(keys)},
             "mse_std": {k: float(np.nanstd(mse[:, i])) for i, k in enumerate(keys)}}
 

@@ -268,6 +268,12 @@ def run_keyboard(config: dict, ctx: RunContext) -> dict:
     notes.append(f"keys touched in {info['primitives_touching']} and moved in {info['primitives_keys_moved']} of "
                  f"{kb['n_primitives']} primitives (paper 002: the keyboard was hit in 32 of 80); notes sounded in "
                  f"{info['primitives_with_note']} primitives: {info['notes']}")
+    vt = info.get("vision_tracker")
+    if vt and "mean_px" in vt:
+        notes.append(f"vision tracker {vt['tracker']}: error against the hand's true image position (the hand site "
+                     f"projected) {vt['mean_px']:.1f} px mean, {vt['p95_px']:.1f} px 95th percentile, "
+                     f"{vt['detections']} detections in {vt['frames']} frames")
+    summary["vision_tracker"] = vt
     return {
         "summary": summary,
         "keyboard": {k: info[k] for k in ("primitives_touching", "primitives_keys_moved", "primitives_with_note",

@@ -157,6 +157,14 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
         rec.log_scalars("imitation/demonstrated/touch", [float(r[2])], names=["p*"])
         if joint_ref is not None:
             rec.log_scalars("imitation/demonstrated/q", joint_ref.normalised[i], names=["q0*", "q1*", "q2*", "q3*"])
+    for root, frames in (("imitation/eye/demonstration", demo.eye_frames),
+                         ("imitation/eye/trial_00", trials[0].eye_frames if trials else [])):
+        for t_s, rgb, pts in frames:
+            rec.set_time(float(t_s))
+            rec.log_image(root, rgb)
+            rec.log_points2d(f"{root}/tracked_points", pts, radii=-2.0, color=(255, 220, 0))
+            if len(pts):
+                rec.log_points2d(f"{root}/hand", pts.mean(axis=0), radii=-5.0, color=(255, 60, 60))
     for n, trial in enumerate(trials):
         base = f"imitation/trial_{n:02d}"
         for s in trial.steps:
@@ -191,7 +199,10 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
         plots=plots,
         images=[{"name": "vision: demonstrated and executed hand paths (px)", "origin": "imitation",
                  "paths": ["imitation/demonstrated/vision"] + ([f"{first}/vision"] if has_steps else []),
-                 "history": True, "size_px": (w, h)}],
+                 "history": True, "size_px": (w, h)}]
+        + [{"name": f"eye image and tracked points: {name}", "origin": f"imitation/eye/{name}", "size_px": (w, h)}
+           for name, frames in (("demonstration", demo.eye_frames),
+                                ("trial_00", trials[0].eye_frames if trials else [])) if frames],
         text_logs=[f"{first}/sound"] if trials and trials[0].events else [], world=None))
 
 
@@ -256,6 +267,20 @@ def _failure_note(s: dict, trials, notes) -> str:
             f"heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
 
 
+def _tracker_note(vt: dict) -> str:
+    def one(st):
+        if not st or "mean_px" not in st:
+            return "n/a"
+        return (f"{st['mean_px']:.1f} px mean, {st['p95_px']:.1f} px 95th percentile (offset std "
+                f"{st['offset_std_px'][0]:.1f}, {st['offset_std_px'][1]:.1f} px; {st['detections']} detections in "
+                f"{st['frames']} frames)")
+    kind = (vt.get("demonstration") or {}).get("tracker", "?")
+    imit = vt.get("imitation_mean_px")
+    return (f"vision tracker {kind}: error against the hand's true image position (the hand site projected): "
+            f"babbling {one(vt.get('babbling'))}; demonstration {one(vt.get('demonstration'))}; imitation "
+            + (f"{imit:.1f} px mean over trials" if imit is not None else "n/a"))
+
+
 def _reach_note(reach: dict, held) -> str:
     far = {n: r for n, r in reach.items() if max(r.values()) > 1.0}
     if far:
@@ -279,6 +304,7 @@ def run(config: dict, ctx: RunContext) -> dict:
                                "icub_left_eye": not (config["camera_eye_m"] or config["camera_target_m"])}}
     figures = task_figures(res.scene, notes)
     out["scene"] = figures
+    out["vision_tracker"] = {"babbling": res.babbling.get("vision_tracker"), "demonstration": demo.tracker}
     notes_out: list[str] = ["scene: " + format_task_figures(figures).replace("\n  ", "; ")]
     missing = [n for n in notes if n not in res.babbling["notes"]]
     notes_out.append(f"babbling ({n_prim} primitives): keys touched in {res.babbling['primitives_touching']} "
@@ -302,6 +328,8 @@ def run(config: dict, ctx: RunContext) -> dict:
                f"pose is {np.mean(gap):.2g} mm on average, {np.max(gap):.2g} mm at most, from the demonstrator's)"
                if joint_ref.resolved else ""))
     s = summarise_trials(trials)
+    out["vision_tracker"]["imitation_mean_px"] = s["tracker_mean_px"]
+    notes_out.append(_tracker_note(out["vision_tracker"]))
     n_keep = int(config["steps_in_json"])
     out["trials"] = [t.to_json(with_steps=i < n_keep) for i, t in enumerate(trials)]
     out["error_over_time"] = error_over_time(trials, demo.n_target)

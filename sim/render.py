@@ -121,6 +121,15 @@ class CameraRenderer:
 
     def centroid(self, data: mujoco.MjData, camera: str | int, geom_ids: np.ndarray) -> tuple[np.ndarray, int]:
         """Pixel centroid (u right, v down) of the given geoms and how many pixels they cover."""
+        mask = self.mask(data, camera, geom_ids)
+        count = int(mask.sum())
+        if count == 0:
+            return np.array([np.nan, np.nan]), 0
+        rows, cols = np.nonzero(mask)
+        return np.array([cols.mean(), rows.mean()]), count
+
+    def mask(self, data: mujoco.MjData, camera: str | int, geom_ids: np.ndarray) -> np.ndarray:
+        """(H, W) bool: the pixels where one of the given geoms is drawn."""
         codes = self._colour_codes(data, camera)
         scene = self._renderer.scene
         wanted = {int(i) for i in np.asarray(geom_ids).ravel()}
@@ -130,12 +139,7 @@ class CameraRenderer:
         for g in scene.geoms[:scene.ngeom]:
             if g.segid != -1 and g.objtype == geom and g.objid in wanted:
                 lut[g.segid + 1] = True
-        mask = lut.take(codes, mode="clip")
-        count = int(mask.sum())
-        if count == 0:
-            return np.array([np.nan, np.nan]), 0
-        rows, cols = np.nonzero(mask)
-        return np.array([cols.mean(), rows.mean()]), count
+        return lut.take(codes, mode="clip")
 
     def close(self) -> None:
         self._renderer.close()

@@ -2,8 +2,10 @@
 
 The scene (``build_keyboard_scene``, registered as ``keyboard``) is ``models/arm4/scene.xml`` with
 
-- the keyboard of ``models/keyboard`` on a table within reach: pivot line at x = 0.35 m, the lowest
-  key (C3) centred on y = 0.4425 m, key tops at z = 0.47 m;
+- the keyboard of ``models/keyboard`` on a table within reach, laid out by ``layout``
+  (:data:`LAYOUTS`): ``front`` (default, paper 002's Figs. 1 and 6) has the robot in front of the keys,
+  pivot line at x = 0.35 m, the lowest key (C3) centred on y = 0.25 m, key tops at z = 0.47 m;
+  ``side`` is the former layout beside the left shoulder (C3 on y = 0.4425 m);
 - an index finger on ``forearm`` (:func:`add_finger`): a capsule of 7 mm radius reaching 30 mm past the
   closed-finger box, bent 60 deg toward the palm, with the ``fingertip`` site at its tip. arm4's
   ``hand`` site is the palm centre, and its 50 mm finger box sounds two or three keys at once;
@@ -13,14 +15,18 @@ The scene (``build_keyboard_scene``, registered as ``keyboard``) is ``models/arm
   identify scene on each arm joint (``ARM_ARMATURE_KG_M2``), and bit 2 added to the contype of the
   arm's collision geoms so they touch the keys (keys have contype 0, conaffinity 2: they never touch
   each other or the table). The integrator stays the model file's ``implicitfast``;
-- the head camera re-aimed at the keyboard and the hand; the offscreen buffer set to 320 x 240 px;
+- the head camera re-aimed at the keyboard and the hand with the iCub left camera's field of view
+  (``layout``, :data:`LAYOUTS`); the offscreen buffer set to 320 x 240 px; the hand's visual geoms
+  textured (:func:`_texture_hand`) so that an optical-flow tracker finds points on it;
 - the ``home`` keyframe: the fingertip 2 cm above the middle of E4 (MIDI 64), found by inverse kinematics, with the
   servo set-points offset by the gravity sag (``gravity_setpoint``).
 
 Streams (``KEYBOARD_STREAMS``, 5 Hz as in the paper): ``proprio`` (joint encoders), ``vision`` (hand
-pixel position at 320 x 240 from a rendered segmentation), ``touch`` (binarised taxel pressures and
-their mean, eqs. 11-13; :class:`sim.sensors.tactile.TouchSensor`) and ``sound`` (two switches per key
-scanned at 1 kHz, note events; :class:`sim.sensors.sound.SoundSensor`).
+pixel position at 320 x 240: the mean of feature points tracked by pyramidal Lucas-Kanade optical flow on
+the rendered eye images, as paper 002 measured it, ``tracker`` option; ``segmentation`` gives the
+centroid of a rendered segmentation instead; truth is the ``hand`` site projected), ``touch``
+(binarised taxel pressures and their mean, eqs. 11-13; :class:`sim.sensors.tactile.TouchSensor`) and
+``sound`` (two switches per key scanned at 1 kHz, note events; :class:`sim.sensors.sound.SoundSensor`).
 
 API for experiments built on this scene:
 
@@ -78,7 +84,9 @@ NEIGHBOUR_CLEARANCE_M = WHITE_PITCH_M - WHITE_HALF_WIDTH_M - FINGER_RADIUS_M
 # forearm-frame geometry of arm4's hand boxes (models/arm4/arm4.xml): centre and half-sizes
 _PALM = (np.array([-0.015, 0.010, 0.1823]), np.array([0.028, 0.012, 0.035]))
 _FINGERS = (np.array([-0.015, 0.012, 0.2473]), np.array([0.025, 0.009, 0.030]))
-TAXEL_HALF_THICKNESS_M = 0.003  # each skin taxel straddles the surface by 3 mm on each side
+TAXEL_HALF_THICKNESS_M = 0.003
+#: the side of a square of the hand's checker texture (:func:`_texture_hand`; about a phalanx's width)
+HAND_CHECKER_M = 0.01  # each skin taxel straddles the surface by 3 mm on each side
 
 # Where a fingertip presses a key (m behind the key's front) and how far below the key top it aims:
 # past the bottom of the key's travel there, so the servo holds the key on its stop.
@@ -113,7 +121,8 @@ KEYBOARD_STREAMS: dict[str, StreamSpec] = {
                           corruption=Corruption(quantum=2.0 * np.pi / 4096.0),
                           options={"derivatives": "numerical", "window": 35, "joints": list(ARM_JOINTS)}),
     "vision": StreamSpec("vision", "vision", rate_hz=5.0, delay_s=0.033, corruption=Corruption(noise_std=0.5),
-                         options={"camera": "head_cam", "width": 320, "height": 240, "geom_prefix": "hand"}),
+                         options={"camera": "head_cam", "width": 320, "height": 240, "geom_prefix": "hand",
+                                  "tracker": "optical_flow", "truth_site": "hand"}),
     "touch": StreamSpec("touch", "touch", rate_hz=5.0, delay_s=0.0,
                         options={"threshold_n": 0.05}),
     "sound": StreamSpec("sound", "sound", rate_hz=5.0, delay_s=0.0,
@@ -153,6 +162,27 @@ def _face_grid(centre, half, axis: int, sign: float, counts: tuple[int, int], ma
 def _finger_axis() -> np.ndarray:
     # forearm frame: +z distal, palm facing +y (arm4's hand site sits on the +y side of the palm box)
     return np.array([0.0, np.sin(FINGER_BEND_RAD), np.cos(FINGER_BEND_RAD)])
+
+
+def _texture_hand(spec: mujoco.MjSpec) -> None:
+    """Give the hand's visual geoms a checker of two skin tones (``HAND_CHECKER_M`` squares).
+
+    The iCub's hand shows structure to a camera (phalanges and joints, the skin's patches on palm and
+    fingertips); arm4's plain-coloured boxes show none, so the only corners an optical-flow tracker
+    finds on them are on the silhouette, where the window mixes the hand with the static keys behind
+    it and the points stick to the keys. The checker stands in for that structure (an approximation).
+    """
+    tex = spec.add_texture(name="hand_checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
+                           rgb1=[0.92, 0.86, 0.78], rgb2=[0.55, 0.45, 0.38])
+    mat = spec.add_material(name="hand_checker")
+    mat.textures[int(mujoco.mjtTextureRole.mjTEXROLE_RGB)] = tex.name
+    mat.texuniform = True
+    mat.texrepeat = [1.0 / HAND_CHECKER_M / 2.0] * 2
+    for geom in spec.geoms:
+        if geom.name.startswith("hand_") and geom.name.endswith("_visual"):
+            geom.material = "hand_checker"
+            geom.rgba = [1.0, 1.0, 1.0, 1.0]
 
 
 def add_finger(spec: mujoco.MjSpec) -> list[str]:
@@ -236,6 +266,7 @@ def build_keyboard_scene(rng: np.random.Generator, *, layout: str = "front", piv
         if geom.name.endswith("_collision") and geom.contype == 1:
             geom.contype = 3   # the arm and the torso also touch the keys (conaffinity 2)
     taxels = add_finger(spec)
+    _texture_hand(spec)
     spec.visual.global_.offwidth = max(int(spec.visual.global_.offwidth), 320)
     spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), 240)
 

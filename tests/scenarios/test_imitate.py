@@ -5,6 +5,7 @@ import json
 import pytest
 
 from scenarios.cli import main
+from sim.recorder.readback import read_recording
 
 
 @pytest.mark.parametrize("args, message", [
@@ -45,13 +46,23 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
     "(the default, the test below) the same seeds give 5/5"))
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_default_quick_imitation_with_the_papers_information_set_succeeds_in_most_trials(seed, tmp_path):
-    out = tmp_path / "q.json"
-    rc = main(["imitate", "--quick", "--seed", str(seed), "--no-record", "--no-progress", "--json", str(out)])
+    out, rrd = tmp_path / "q.json", tmp_path / "q.rrd"
+    rc = main(["imitate", "--quick", "--seed", str(seed), "--out", str(rrd), "--no-progress", "--json", str(out)])
     assert rc == 0
     res = json.loads(out.read_text())
     s = res["summary"]
     assert s["proprio_reference"] == "held" and s["oracle"] is None
     assert s["referenced_rows"] == ["du", "dv", "dp", "dq_shoulder_yaw"]
+    assert set(s["failures"]) == {"neighbour key sounded", "key touched, not sounded", "wrong order", "no contact"}
+    assert sum(s["failures"].values()) == s["trials"] - s["successes"]
+    assert len(s["explorations_per_trial"]) == s["trials"] and s["explorations"] > 0  # Algorithm 1 fires
+    vt = res["vision_tracker"]
+    assert vt["demonstration"]["tracker"] == "optical_flow" and vt["babbling"]["mean_px"] > 0
+    # the recording shows the eye images with the tracked points, and says the run has no oracle
+    logs = read_recording(rrd)
+    for path in ("imitation/eye/demonstration", "imitation/eye/demonstration/tracked_points",
+                 "imitation/eye/trial_00/tracked_points", "imitation/oracle"):
+        assert path in logs, path
     assert s["trials"] == 5 and s["paper_successes"] == [45, 50]
     for note in ("64", "67"):
         p = s["placement"][note]

@@ -123,3 +123,56 @@ def test_centroid_is_that_of_the_geoms_pixels_in_the_segmentation():
                 assert np.all(np.isnan(uv))
     cam.close()
     assert min(counts) == 0 and max(counts) > 50
+
+
+def _tracked_sweep(tracker: str):
+    """The keyboard scene's hand swept 0.25 rad by the shoulder yaw in 4 s (open loop), vision without noise."""
+    from sim.run import Run
+    from sim.scenes.keyboard import build_keyboard_scene
+
+    scene = build_keyboard_scene(np.random.default_rng(0))
+    specs = scene.stream_specs(["vision.noise_std=0", f"vision.tracker={tracker}"])
+    specs = {k: specs[k] for k in ("vision", "proprio")}
+    data = scene.make_data()
+    ctrl0 = data.ctrl.copy()
+    run = Run(scene, specs, rng=np.random.default_rng(0), data=data, keep_trace=False)
+    yaw = 2  # shoulder_yaw
+
+    def commands(t):
+        c = np.tile(ctrl0, (len(t), 1))
+        c[:, yaw] += 0.25 * np.clip(np.asarray(t) / 4.0, 0.0, 1.0)
+        return c
+
+    run.advance(4.5, commands=commands)
+    vis, sensor = run.samples("vision"), run.sensors["vision"]
+    run.close()
+    return vis, sensor
+
+
+def test_the_optical_flow_tracker_follows_the_hands_projected_position_on_a_known_motion():
+    from sim.sensors.camera import LK_DETECT_INTERVAL, tracker_stats
+
+    vis, sensor = _tracked_sweep("optical_flow")
+    value, truth = np.asarray(vis.value, dtype=float), np.asarray(vis.truth, dtype=float)
+    assert np.all(vis.valid)
+    moved = np.linalg.norm(truth[-1] - truth[0])
+    assert moved > 15.0  # px: the sweep moves the hand's projection over a key pitch and a half
+    # between two detections (every LK_DETECT_INTERVAL frames) the tracked points' mean moves with the
+    # projected hand: its displacement since the detection within 1 px of the truth's
+    n = LK_DETECT_INTERVAL
+    for d in range(0, len(value), n):
+        drift = np.linalg.norm((value[d:d + n] - value[d]) - (truth[d:d + n] - truth[d]), axis=1)
+        assert np.max(drift) < 1.0, (d, drift)
+    # and it stays on the hand: the set of points differs from the hand site by a few px
+    assert np.mean(np.linalg.norm(value - truth, axis=1)) < 6.0
+    stats = tracker_stats(sensor)
+    assert stats["tracker"] == "optical_flow" and stats["frames"] == len(value)
+    assert stats["detections"] == -(-len(value) // n)
+    assert stats["mean_px"] == pytest.approx(np.mean(np.linalg.norm(value - truth, axis=1)))
+
+
+def test_the_segmentation_tracker_gives_the_centroid_and_the_flow_tracker_does_not():
+    seg, _ = _tracked_sweep("segmentation")
+    flow, _ = _tracked_sweep("optical_flow")
+    np.testing.assert_allclose(seg.value, seg.truth)
+    assert np.max(np.linalg.norm(np.asarray(flow.value) - np.asarray(seg.value), axis=1)) > 0.5
