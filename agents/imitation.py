@@ -45,7 +45,9 @@ import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Iterable, Sequence
 
+import mujoco
 import numpy as np
+import scipy.optimize
 
 from agents.babbling import run_keyboard_babbling
 from agents.demonstrator import Demonstrator, play_notes
@@ -66,9 +68,16 @@ from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
 from sim.sensors.camera import tracker_stats
-from sim.scenes.keyboard import HOVER_M, NEIGHBOUR_CLEARANCE_M, build_keyboard_scene, key_press_point
+from sim.scenes.keyboard import (
+    HOVER_M,
+    NEIGHBOUR_CLEARANCE_M,
+    build_keyboard_scene,
+    gravity_setpoint,
+    key_press_point,
+)
 
-__all__ = ["FAILURE_CAUSES", "Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats",
+__all__ = ["FAILURE_CAUSES", "STARTS", "feasible_start", "Demonstration", "demonstrate", "TrialResult",
+           "imitation_trial", "merge_repeats",
            "fingertip_placement", "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES",
            "ORACLE_IK_LABEL", "JointReference",
            "demonstrated_joint_reference", "referenced_rows", "ImitationExperiment", "ImitationResults",
@@ -213,9 +222,6 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     deep the demonstrator's own fingertip went over the same reference points (forward kinematics of its
     encoder log, :attr:`Demonstration.q_rad`; None without it).
     """
-    import mujoco
-
-
     model = scene.model
     data = mujoco.MjData(model)
     qi = scene.joint_qpos_indices()
@@ -285,8 +291,6 @@ class _FreeJointFit:
     """
 
     def __init__(self, scene: Scene, held: Sequence[str]):
-        import mujoco
-
         self._mujoco = mujoco
         self.model = scene.model
         self.data = mujoco.MjData(scene.model)
@@ -303,8 +307,6 @@ class _FreeJointFit:
     def fit(self, target_m: np.ndarray, q_rad: np.ndarray, start: np.ndarray | None = None
             ) -> tuple[np.ndarray, float]:
         """(joint angles, distance in m from the fingertip to ``target_m``); ``start``: the free joints' first guess."""
-        import scipy.optimize
-
         q0 = np.asarray(q_rad, dtype=float).copy()
         free = self.free
         if not free:
@@ -340,6 +342,50 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
 
     return {int(n): {"hover_mm": closest(key_press_point(scene, n, depth_m=-HOVER_M)) * 1e3,
                      "press_mm": closest(key_press_point(scene, n)) * 1e3} for n in notes}
+
+
+#: ``start`` choices: where the trials start (:func:`feasible_start`)
+STARTS = ("feasible", "home")
+#: a held joint leaves a key within reach when the fingertip comes this close to its press point (m)
+REACH_TOLERANCE_M = 1e-3
+
+
+def feasible_start(scene: Scene, notes: Sequence[int], held: Sequence[str]) -> tuple[np.ndarray, dict]:
+    """A start pose from which ``held`` joints, kept at their start angles, leave the ``notes`` playable.
+
+    The scene's home pose when the free joints reach every note's press point from it (within
+    :data:`REACH_TOLERANCE_M`); else the held joints' angles (inside their ranges; a bounded least-squares
+    fit from a grid of starts) that bring the fingertip closest to every press point with the free joints
+    fitted, and the free joints that put the fingertip at the first note's hover point from there.
+    Geometry only (forward kinematics of the scene's model): it chooses where the robot starts, before
+    babbling's experience is used; the imitator reads nothing of it. Returns (joint angles in rad,
+    ``{"moved": bool, "press_mm": {note: distance}, "hover_mm": ...}``).
+    """
+    held = constrained_joints(held)
+    home = np.asarray(scene.info["home_qpos"], dtype=float)
+    reach = reach_with_held_joints(scene, notes, held, home) if held else {}
+    if all(r["press_mm"] <= REACH_TOLERANCE_M * 1e3 for r in reach.values()):
+        return home, {"moved": False, "reach": reach}
+    fitter = _FreeJointFit(scene, held)
+    hidx = [ARM_JOINTS.index(j) for j in held]
+    lo, hi = fitter.ranges[hidx, 0], fitter.ranges[hidx, 1]
+    press = [key_press_point(scene, n) for n in notes]
+
+    def residual(z):
+        q = home.copy()
+        q[hidx] = z
+        return np.array([fitter.fit(p, q, home[fitter.free])[1] for p in press])
+
+    grids = np.meshgrid(*[np.linspace(a, b, 5) for a, b in zip(lo, hi)])
+    best = None
+    for z0 in np.stack([g.ravel() for g in grids], axis=1):
+        fit = scipy.optimize.least_squares(residual, z0, bounds=(lo, hi))
+        if best is None or fit.cost < best.cost:
+            best = fit
+    q = home.copy()
+    q[hidx] = best.x
+    q, _ = fitter.fit(key_press_point(scene, notes[0], depth_m=-HOVER_M), q, home[fitter.free])
+    return q, {"moved": True, "reach": reach_with_held_joints(scene, notes, held, q)}
 
 
 #: ``proprio_reference`` choices: what the proprioceptive rows of the imitation error are referenced to
@@ -537,8 +583,8 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
                     constrain: str | Iterable[str] = "shoulder_yaw", settings: ImitationSettings | None = None,
                     model=None, stream_overrides: Iterable[str] = (), recorder=None,
                     record_rate_hz: float = 10.0, joint_reference: JointReference | None = None,
-                    keep_eye_frames: bool = False) -> TrialResult:
-    """One imitation trial from the scene's home pose (module docstring).
+                    keep_eye_frames: bool = False, start_qpos: np.ndarray | None = None) -> TrialResult:
+    """One imitation trial from the scene's home pose, or ``start_qpos`` (rad), (module docstring).
 
     ``experience`` is copied (S, A and the forward ensemble), so trials are independent; ``seed``
     draws the streams' noise and the exploration primitives. ``model``: a direct inverse model
@@ -574,6 +620,10 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         settings = copy.copy(settings)
         settings.learn_online = False
     data = scene.make_data()
+    if start_qpos is not None:  # a start pose other than home (feasible_start), servos offset for gravity
+        data.qpos[scene.joint_qpos_indices()] = start_qpos
+        data.ctrl[:] = gravity_setpoint(scene, np.asarray(start_qpos, dtype=float))
+        mujoco.mj_forward(scene.model, data)
     ctrl_range = np.array([scene.model.actuator(j).ctrlrange for j in ARM_JOINTS])
     imitator = Imitator(model, demo.reference, experience=experience, constrained=joints, settings=settings,
                         ctrl0=np.asarray(data.ctrl, dtype=float), ctrl_range=ctrl_range, rate_hz=rate_hz,
@@ -653,7 +703,9 @@ class ImitationExperiment:
     babbling saved as .npz to reuse; ``camera_eye_m`` / ``camera_target_m``: a viewpoint experiment
     (not the iCub's head; ``[]`` keeps the model's left eye); ``layout``: the keyboard scene's layout
     (:data:`sim.scenes.keyboard.LAYOUTS`: ``front``, the paper's Figs. 1 and 6, or ``side``, the former
-    layout beside the shoulder); ``imitator``: the controller's settings.
+    layout beside the shoulder); ``start``: where the trials start (:data:`STARTS`: ``feasible``, the
+    scene's home pose unless the held joints leave a demonstrated key out of reach from it, then the
+    pose of :func:`feasible_start`; ``home``, always the home pose); ``imitator``: the controller's settings.
     """
 
     notes: list = field(default_factory=lambda: [64, 67])
@@ -677,6 +729,7 @@ class ImitationExperiment:
     camera_eye_m: list = field(default_factory=list)
     camera_target_m: list = field(default_factory=list)
     layout: str = "front"
+    start: str = "feasible"
     imitator: ImitationSettings = field(default_factory=ImitationSettings)
 
     def flat(self) -> dict:
@@ -739,6 +792,7 @@ class ImitationResults:
     sweeps: dict | None = None
     table1: dict | None = None
     reach: dict | None = None
+    start: dict | None = None
     timing_s: dict = field(default_factory=dict)
 
 
@@ -756,11 +810,11 @@ def _joint_reference(exp: ImitationExperiment, scene: Scene, demo: Demonstration
 
 def _trials(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experience: Experience, seeds,
             progress, desc: str, *, constrain: str, joint_reference: JointReference | None, model=None,
-            keep_frames: bool = False, **over) -> list[TrialResult]:
+            keep_frames: bool = False, start_qpos: np.ndarray | None = None, **over) -> list[TrialResult]:
     settings = exp.settings(**over)
     return [imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain, settings=settings,
                             model=model, stream_overrides=exp.stream_overrides, joint_reference=joint_reference,
-                            keep_eye_frames=keep_frames and i == 0)
+                            keep_eye_frames=keep_frames and i == 0, start_qpos=start_qpos)
             for i, seed in enumerate(_bar(progress, list(seeds), desc))]
 
 
@@ -850,15 +904,21 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
     # the re-solve (a least-squares fit per reference point) is made once, for every trial
     joint_ref = _joint_reference(exp, scene, demo, experience, exp.constrain)
     t0 = time.perf_counter()
+    held = constrained_joints(exp.constrain)
+    start_qpos = None
+    if held and exp.start == "feasible":
+        start_qpos, info = feasible_start(scene, notes, held)
+        results.start = {"moved": info["moved"], "qpos_rad": start_qpos.tolist(), "reach": info["reach"]}
+        if not info["moved"]:
+            start_qpos = None
     results.trials = _trials(exp, scene, demo, experience, seeds, progress, "trials", constrain=exp.constrain,
-                             joint_reference=joint_ref, keep_frames=True)
+                             joint_reference=joint_ref, keep_frames=True, start_qpos=start_qpos)
     results.timing_s["trials"] = time.perf_counter() - t0
     results.joint_reference = joint_ref
     if exp.sweeps:
         results.sweeps = _sweeps(exp, scene, demo, experience, seeds, progress, joint_ref)
-    held = constrained_joints(exp.constrain)
     if held:
-        results.reach = reach_with_held_joints(scene, notes, held)
+        results.reach = reach_with_held_joints(scene, notes, held, start_qpos)
     return results
 
 

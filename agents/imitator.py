@@ -39,11 +39,12 @@ Choices the paper leaves open, made here:
   hand only up to the eye camera's line of sight: with three or four joints free, a pose whose hand
   image matches the demonstration may sit deeper along that line, and nothing in ``eps`` pulls it
   back (it is the paper's method, not a defect of the search, when only the held joint has a
-  proprioceptive reference). :func:`fingertip_placement` measures it per trial. From the iCub's left
-  eye the played keys lie about 50 degrees to the side, so the line runs 0.3-0.4 along the key row,
-  and the hand's drift along it during the approach (about 2 cm) puts the 7 mm fingertip on a
-  neighbouring key (``testbed imitate``'s placement note). A joint-angle target for the free joints
-  (``proprio_reference="oracle-ik"``) fixes the pose, and with it the depth along that line.
+  proprioceptive reference). :func:`fingertip_placement` measures it per trial. In the keyboard
+  scene's ``front`` layout (paper 002, Figs. 1 and 6) the line of sight to the played keys runs 0.01
+  (E4) and 0.09 (G4) along the key row, so such a slide barely moves the fingertip across the keys; in
+  the former ``side`` layout it ran 0.3-0.4 along the row and a 2 cm slide put the 7 mm fingertip on
+  a neighbouring key. A joint-angle target for the free joints (``proprio_reference="oracle-ik"``,
+  an oracle) fixes the pose, and with it the depth along that line.
 - **Notes while exploring.** A babbling primitive near the keys can sound a note. Success counts the
   notes heard while imitating (``notes_played``); the notes heard while exploring are kept apart
   (``notes_exploring``) and :attr:`TrialResult.success_all_notes` counts every note.

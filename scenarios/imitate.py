@@ -2,11 +2,14 @@
 
 The run babbles once on the keyboard (``--primitives``, 80 by default: eq. 10, the paper's 1600
 points), learns the forward-model ensemble on the babbling steps, lets the scripted demonstrator play
-``--notes`` (64 then 67) and gives the imitator its hand image trajectory (135 points), a synthetic
-touch reference, a synthetic joint-angle reference (``--proprio-reference``, below) and the constraint
-(``--constrain``: a joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then
-``--repeat`` trials (50) run closed loop through the scene's streams, each from the home pose with its
-own copy of S, A and the ensemble and its own seed (drawn up front). A trial succeeds when the
+``--notes`` (64 then 67) and gives the imitator its hand image trajectory (135 points, tracked by
+optical flow on the eye images), a synthetic touch reference and the constraint (``--constrain``: a
+joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then ``--repeat`` trials
+(50) run closed loop through the scene's streams, each from the home pose (``start``: from a pose
+where the held joints leave the keys within reach when home does not,
+:func:`agents.imitation.feasible_start`)
+with its own copy of S, A and the ensemble and its own seed (drawn up front). The scene is laid out as
+the paper's Figs. 1 and 6 (``layout``; its figures are printed first, as ``testbed scene keyboard`` does). A trial succeeds when the
 note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
 for the controller and every choice the paper leaves open.
 
@@ -25,12 +28,13 @@ only (k = 3), as the paper.
 encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
 the key row at first contact against the 5.5 mm that clears the neighbouring keys, and its offset from
 the demonstrator's at the hover before the press, along and across the eye camera's line of sight. One
-camera image fixes the hand only up to that line: from the iCub's left eye the played keys lie about
-50 degrees to the side, so the line runs 0.3-0.4 along the key row and a hand that matches the image
-while sitting deeper along it lands on a neighbour. ``--set camera_eye_m=[x,y,z]`` (with
+camera image fixes the hand only up to that line; how much of a slide along it lands across the key
+row is the scene's figure (``scene`` in the JSON). ``--set camera_eye_m=[x,y,z]`` (with
 ``camera_target_m``) moves the eye for a viewpoint experiment; that is not the iCub's head.
 
-Results: successes beside the paper's 45/50, ``summary.empty_searches`` (an empty range search is no
+Results: successes beside the paper's 45/50, each failure by cause (``summary.failures``: neighbour key
+sounded, key touched but not sounded, wrong order, no contact), Algorithm 1's explorations per trial,
+the vision tracker's error, ``summary.empty_searches`` (an empty range search is no
 error: the arm holds still and it is counted), the error per modality over the reference points
 (mean and std over trials, Fig. 11), the per-step log of the first trials (demonstrated vs executed
 trajectories, notes and touch; also in the recording). ``--sweeps`` adds Fig. 12 (radius, and
@@ -78,7 +82,8 @@ def default_config() -> dict:
 
 
 def quick_config() -> dict:
-    return {"repeat": 5, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
+    # 3 trials: the optical-flow tracker renders every eye image, and 5 trials took 68 s of CPU
+    return {"repeat": 3, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
             "sweep_radii": [0.1, 0.3], "sweep_primitives": [10, 20], "steps_in_json": 2}
 
 
@@ -364,6 +369,12 @@ def run(config: dict, ctx: RunContext) -> dict:
     if s["successes"] < PAPER_SUCCESSES[0] * s["trials"] / PAPER_SUCCESSES[1]:
         notes_out.append(_failure_note(s, trials, notes))
     notes_out.append(_placement_note(out["placement"]))
+    if res.start is not None:
+        out["start"] = res.start
+        if res.start["moved"]:
+            notes_out.append(f"start: with {config['constrain']} held the home pose leaves the keys out of reach; "
+                             f"the trials start from {np.round(res.start['qpos_rad'], 3).tolist()} rad instead "
+                             f"(agents.imitation.feasible_start; start=home keeps the home pose)")
     if res.reach is not None:
         out["reach_with_held_joints"] = {str(n): r for n, r in res.reach.items()}
         notes_out.append(_reach_note(res.reach, constrained_joints(config["constrain"])))

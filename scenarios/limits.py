@@ -256,6 +256,7 @@ LIMITS: dict[str, dict[str, Limit]] = {
         "constrain": Limit(choices="agents.imitator:CONSTRAINTS"),
         "proprio_reference": Limit(choices="agents.imitation:PROPRIO_REFERENCES"),
         "layout": Limit(choices="sim.scenes.keyboard:LAYOUTS"),
+        "start": Limit(choices="agents.imitation:STARTS"),
         "radius": Limit(gt=0, note="range of the search in normalised units (paper 002, Fig. 12a)"),
         "primitives": _COUNT,
         "n_target": Limit(ge=2),

@@ -479,3 +479,21 @@ def test_each_failed_trial_has_one_cause():
     assert trial([64], contact=({"k": 1}, {"k": 9})).failure_cause == "key touched, not sounded"
     assert trial([64], contact=({"k": 1}, None)).failure_cause == "no contact"
     assert trial([67, 64]).failure_cause == "wrong order"
+
+
+def test_a_feasible_start_keeps_home_when_the_held_joint_allows_the_keys_and_moves_the_held_joints_otherwise():
+    from agents.imitation import feasible_start, reach_with_held_joints
+    from sim.scenes.keyboard import build_keyboard_scene
+
+    scene = build_keyboard_scene(np.random.default_rng(0))
+    home = np.asarray(scene.info["home_qpos"])
+    q, info = feasible_start(scene, [64, 67], ["shoulder_yaw"])
+    assert not info["moved"] and np.array_equal(q, home)
+    # pitch and yaw held at home: roll and elbow leave the keys centimetres away; the start moves them
+    at_home = reach_with_held_joints(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
+    assert min(r["press_mm"] for r in at_home.values()) > 20.0
+    q, info = feasible_start(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
+    assert info["moved"] and not np.allclose(q[[0, 2]], home[[0, 2]])
+    ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+    assert np.all(q >= ranges[:, 0] - 1e-9) and np.all(q <= ranges[:, 1] + 1e-9)
+    assert max(r["press_mm"] for r in info["reach"].values()) < 0.3 * min(r["press_mm"] for r in at_home.values())
