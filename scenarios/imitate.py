@@ -7,10 +7,10 @@ optical flow on the eye images), a synthetic touch reference and the constraint 
 joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then ``--repeat`` trials
 (50) run closed loop through the scene's streams, each from the home pose (``start``: from a pose
 where the held joints leave the keys within reach when home does not,
-:func:`agents.imitation.feasible_start`)
-with its own copy of S, A and the ensemble and its own seed (drawn up front). The scene is laid out as
-the paper's Figs. 1 and 6 (``layout``; its figures are printed first, as ``testbed scene keyboard``
-does). A trial succeeds when the note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
+:func:`agents.imitation.feasible_start`) with its own copy of S, A and the ensemble and its own seed
+(drawn up front). The scene is laid out as the paper's Figs. 1 and 6 (``layout``; its figures are
+printed first, as ``testbed scene keyboard`` does). A trial succeeds when the note-ons heard while
+imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
 for the controller and every choice the paper leaves open.
 
 ``--proprio-reference`` (``proprio_reference``): ``held`` (default) is the paper's information set: the
