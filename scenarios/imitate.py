@@ -362,6 +362,9 @@ def run(config: dict, ctx: RunContext) -> dict:
              f"{s['mse_mean']['touch']:.3f}"]]
     if res.sweeps is not None:
         out["sweeps"] = _sweep_output(res.sweeps, demo.n_target, rows)
+        if joint_ref is not None:  # every row of an oracle-ik run says so
+            for row in rows[1:]:
+                row[0] = f"{row[0]}, ORACLE-IK"
     out["table"] = {"title": f"imitate: notes {demo.notes}, {s['trials']} trials, {n_prim} babbling primitives, "
                              f"radius {config['radius']}",
                     "columns": ["run", "successes", "paper", "all notes", "empty searches", "explorations",

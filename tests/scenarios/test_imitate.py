@@ -34,7 +34,13 @@ def test_a_note_out_of_reach_is_refused_listing_the_reachable_keys(capsys):
 
 
 #: why the default quick run does not reach the paper's share of successes (measured; see README)
-BELOW_PAPER = "PLACEHOLDER"
+BELOW_PAPER = (
+    "the paper's 45/50 is not reached with its information set (image, touch, the held joint) in the front layout "
+    "with the optical-flow tracker: 0/50 at seed 0 (full size), 23 trials sounding a neighbour key and 27 touching "
+    "a demonstrated key without sounding it. The line of sight no longer runs along the key row (0.01 and 0.09 "
+    "of a slide), but at first contact the hand's tracked image is 6.1 +- 3.6 px (E4) and 10.0 +- 4.9 px (G4) off "
+    "the reference, about 0.6 and 1 key pitch (10.4 px), so the fingertip lands 9.6 and 14.3 mm across the key "
+    "row against 5.5 mm of clearance; G4 is pressed -0.1 +- 5.2 mm deep where the demonstrator reached 6.3 mm")
 
 
 @pytest.mark.slow
