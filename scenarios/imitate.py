@@ -82,8 +82,8 @@ def default_config() -> dict:
 
 
 def quick_config() -> dict:
-    # 3 trials: the optical-flow tracker renders every eye image, and 5 trials took 68 s of CPU
-    return {"repeat": 3, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
+    # 2 trials: the optical-flow tracker renders every eye image; 5 trials took 68 s of CPU, 3 took 63 s
+    return {"repeat": 2, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
             "sweep_radii": [0.1, 0.3], "sweep_primitives": [10, 20], "steps_in_json": 2}
 
 

@@ -63,15 +63,15 @@ def test_the_default_quick_imitation_with_the_papers_information_set_succeeds_in
     for path in ("imitation/eye/demonstration", "imitation/eye/demonstration/tracked_points",
                  "imitation/eye/trial_00/tracked_points", "imitation/oracle"):
         assert path in logs, path
-    assert s["trials"] == 3 and s["paper_successes"] == [45, 50]
+    assert s["trials"] == 2 and s["paper_successes"] == [45, 50]
     for note in ("64", "67"):
         p = s["placement"][note]
-        assert 0 <= p["within_clearance"] <= p["touched"] <= 3
+        assert 0 <= p["within_clearance"] <= p["touched"] <= 2
     assert s["demonstrated_in_order"] >= s["successes"]
     assert s["empty_searches"] >= 0
     assert len(res["error_over_time"]["vision"]["mean"]) == res["demonstration"]["n_target"]
     if s["successes"] < 2:
-        pytest.xfail(f"{BELOW_PAPER}; this seed: {s['successes']}/3, failures {s['failures']}")
+        pytest.xfail(f"{BELOW_PAPER}; this seed: {s['successes']}/2, failures {s['failures']}")
 
 
 @pytest.mark.slow
