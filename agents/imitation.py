@@ -8,9 +8,13 @@ The pieces, in the order a trial uses them:
   synthetic touch reference (``p* = 1`` while a key should be down, else 0: section 4, "designed as a
   piece-wise constant reference") and, for a constrained joint, its start angle. The notes the
   demonstrator's sound stream heard are the ground truth. The demonstrator's encoder log at the same
-  points is kept too (:attr:`Demonstration.q_rad`): with ``proprio_reference="demonstrated"`` it becomes
-  a synthetic joint-angle target for every joint (:func:`demonstrated_joint_reference`), as the paper
-  inputs "synthetic target trajectories" where a real robot would need motion capture.
+  points is kept too (:attr:`Demonstration.q_rad`). By default (``proprio_reference="held"``) the
+  imitator's error vector has the paper's k = 4 rows: hand u, v, binary touch and the held joint's
+  constant reference (section 4, ``eps_P = q_eta(t) - q_eta*``); nothing it reads comes from the
+  simulator's kinematics, true positions or the demonstrator's joint log. The option
+  ``proprio_reference="oracle-ik"`` turns the joint log, re-solved with the held joint by the scene's
+  own kinematics (:func:`demonstrated_joint_reference`), into a target for every joint: an oracle a
+  robot imitating from its camera does not have, labelled so in every output (:data:`ORACLE_IK_LABEL`).
 - :class:`agents.imitator.Experience`: what babbling gave (``S`` of eq. 5 with a binary touch row, ``A`` of eq. 6) and
   the forward-model ensemble (eqs 2-4) learned on the babbling steps; built once per run
   (:func:`experience_from_babbling`) and copied by every trial.
@@ -41,7 +45,9 @@ import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Iterable, Sequence
 
+import mujoco
 import numpy as np
+import scipy.optimize
 
 from agents.babbling import run_keyboard_babbling
 from agents.demonstrator import Demonstrator, play_notes
@@ -61,10 +67,19 @@ from learners.inverse_model import RangeSearchInverseModel
 from sim.run import Run
 from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.base import Scene
-from sim.scenes.keyboard import HOVER_M, build_keyboard_scene, key_press_point
+from sim.sensors.camera import tracker_stats
+from sim.scenes.keyboard import (
+    HOVER_M,
+    NEIGHBOUR_CLEARANCE_M,
+    build_keyboard_scene,
+    gravity_setpoint,
+    key_press_point,
+)
 
-__all__ = ["Demonstration", "demonstrate", "TrialResult", "imitation_trial", "merge_repeats", "fingertip_placement",
-           "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES", "JointReference",
+__all__ = ["FAILURE_CAUSES", "STARTS", "feasible_start", "Demonstration", "demonstrate", "TrialResult",
+           "imitation_trial", "merge_repeats",
+           "fingertip_placement", "LATERAL_CLEARANCE_M", "reach_with_held_joints", "PROPRIO_REFERENCES",
+           "ORACLE_IK_LABEL", "JointReference",
            "demonstrated_joint_reference", "referenced_rows", "ImitationExperiment", "ImitationResults",
            "IMITATOR_KEYS", "run_imitation_experiment", "summarise_trials", "error_over_time",
            "placement_over_trials", "MODALITIES"]
@@ -105,10 +120,16 @@ class Demonstration:
     press_intervals_s: list[tuple[float, float]]
     hover_end_s: list[float] = field(default_factory=list)
     q_rad: np.ndarray = field(default_factory=lambda: np.zeros((0, len(ARM_JOINTS))))
+    tracker: dict = field(default_factory=dict)
+    eye_frames: list = field(default_factory=list, repr=False)
 
     @property
     def n_target(self) -> int:
         return int(self.reference.shape[0])
+
+
+#: every how many vision frames the demonstration and a recorded trial keep the eye image and tracked points
+EYE_FRAME_EVERY = 5
 
 
 def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed: int = 0,
@@ -125,7 +146,8 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
     """
     if int(n_target) < 2:
         raise ConfigError(f"n_target must be >= 2 reference points, got {n_target!r}")
-    result = play_notes(scene, list(notes), seed=seed, stream_overrides=stream_overrides,
+    result = play_notes(scene, list(notes), seed=seed,
+                        stream_overrides=list(stream_overrides) + [f"vision.option.keep_frames={EYE_FRAME_EVERY}"],
                         demonstrator_options={"move_s": float(move_s), "press_s": float(press_s),
                                               "hold_timeout_s": float(hold_timeout_s), "rate_hz": float(rate_hz)})
     run = result.run
@@ -133,6 +155,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
         raise ConfigError("the imitation reference is the demonstrator's vision stream; do not disable it")
     vis = run.samples("vision")
     prop = run.samples("proprio")
+    tracker, eye_frames = tracker_stats(run.sensors["vision"]), list(run.sensors["vision"].kept)
     width = float(run.specs["vision"].options.get("width", 320))
     height = float(run.specs["vision"].options.get("height", 240))
     run.close()
@@ -167,7 +190,8 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
                               f"{result.notes_played}: no ground truth to imitate")
     return Demonstration(reference=ref, t_s=t_ref, notes=heard, notes_asked=[int(n) for n in notes],
                          duration_s=float(end_s), vision_t_s=np.asarray(vis.t_s[ok]), vision_uv=uv[ok],
-                         press_intervals_s=intervals, hover_end_s=list(starts["press"]), q_rad=q_ref)
+                         press_intervals_s=intervals, hover_end_s=list(starts["press"]), q_rad=q_ref,
+                         tracker=tracker, eye_frames=eye_frames)
 
 
 # -- where the fingertip went (evaluation only) ---------------------------------------------------
@@ -175,7 +199,7 @@ def demonstrate(scene: Scene, notes: Sequence[int], *, n_target: int = 135, seed
 #: how far the fingertip's centre may be from a white key's centre line, across the key row, while it
 #: presses the key below its neighbours' tops without touching them: the key pitch (23.5 mm) minus the
 #: key's half width (11 mm, models/keyboard) minus the finger's radius (7 mm, sim.scenes.keyboard)
-LATERAL_CLEARANCE_M = 0.0235 - 0.011 - 0.007
+LATERAL_CLEARANCE_M = NEIGHBOUR_CLEARANCE_M
 
 
 def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], joint_ranges: np.ndarray,
@@ -198,9 +222,6 @@ def fingertip_placement(scene: Scene, demo: Demonstration, steps: list[dict], jo
     deep the demonstrator's own fingertip went over the same reference points (forward kinematics of its
     encoder log, :attr:`Demonstration.q_rad`; None without it).
     """
-    import mujoco
-
-
     model = scene.model
     data = mujoco.MjData(model)
     qi = scene.joint_qpos_indices()
@@ -270,8 +291,6 @@ class _FreeJointFit:
     """
 
     def __init__(self, scene: Scene, held: Sequence[str]):
-        import mujoco
-
         self._mujoco = mujoco
         self.model = scene.model
         self.data = mujoco.MjData(scene.model)
@@ -288,8 +307,6 @@ class _FreeJointFit:
     def fit(self, target_m: np.ndarray, q_rad: np.ndarray, start: np.ndarray | None = None
             ) -> tuple[np.ndarray, float]:
         """(joint angles, distance in m from the fingertip to ``target_m``); ``start``: the free joints' first guess."""
-        import scipy.optimize
-
         q0 = np.asarray(q_rad, dtype=float).copy()
         free = self.free
         if not free:
@@ -327,13 +344,60 @@ def reach_with_held_joints(scene: Scene, notes: Sequence[int], held: Sequence[st
                      "press_mm": closest(key_press_point(scene, n)) * 1e3} for n in notes}
 
 
+#: ``start`` choices: where the trials start (:func:`feasible_start`)
+STARTS = ("feasible", "home")
+#: a held joint leaves a key within reach when the fingertip comes this close to its press point (m)
+REACH_TOLERANCE_M = 1e-3
+
+
+def feasible_start(scene: Scene, notes: Sequence[int], held: Sequence[str]) -> tuple[np.ndarray, dict]:
+    """A start pose from which ``held`` joints, kept at their start angles, leave the ``notes`` playable.
+
+    The scene's home pose when the free joints reach every note's press point from it (within
+    :data:`REACH_TOLERANCE_M`); else the held joints' angles (inside their ranges; a bounded least-squares
+    fit from a grid of starts) that bring the fingertip closest to every press point with the free joints
+    fitted, and the free joints that put the fingertip at the first note's hover point from there.
+    Geometry only (forward kinematics of the scene's model): it chooses where the robot starts, before
+    babbling's experience is used; the imitator reads nothing of it. Returns (joint angles in rad,
+    ``{"moved": bool, "press_mm": {note: distance}, "hover_mm": ...}``).
+    """
+    held = constrained_joints(held)
+    home = np.asarray(scene.info["home_qpos"], dtype=float)
+    reach = reach_with_held_joints(scene, notes, held, home) if held else {}
+    if all(r["press_mm"] <= REACH_TOLERANCE_M * 1e3 for r in reach.values()):
+        return home, {"moved": False, "reach": reach}
+    fitter = _FreeJointFit(scene, held)
+    hidx = [ARM_JOINTS.index(j) for j in held]
+    lo, hi = fitter.ranges[hidx, 0], fitter.ranges[hidx, 1]
+    press = [key_press_point(scene, n) for n in notes]
+
+    def residual(z):
+        q = home.copy()
+        q[hidx] = z
+        return np.array([fitter.fit(p, q, home[fitter.free])[1] for p in press])
+
+    grids = np.meshgrid(*[np.linspace(a, b, 5) for a, b in zip(lo, hi)])
+    best = None
+    for z0 in np.stack([g.ravel() for g in grids], axis=1):
+        fit = scipy.optimize.least_squares(residual, z0, bounds=(lo, hi))
+        if best is None or fit.cost < best.cost:
+            best = fit
+    q = home.copy()
+    q[hidx] = best.x
+    q, _ = fitter.fit(key_press_point(scene, notes[0], depth_m=-HOVER_M), q, home[fitter.free])
+    return q, {"moved": True, "reach": reach_with_held_joints(scene, notes, held, q)}
+
+
 #: ``proprio_reference`` choices: what the proprioceptive rows of the imitation error are referenced to
-PROPRIO_REFERENCES = ("held", "demonstrated")
+PROPRIO_REFERENCES = ("held", "oracle-ik")
+#: what every output of an ``oracle-ik`` run says about it
+ORACLE_IK_LABEL = ("oracle-ik: every joint referenced to a pose solved by the simulator's own inverse kinematics; "
+                   "a robot imitating from its camera has no such target")
 
 
 @dataclass
 class JointReference:
-    """The synthetic joint-angle target of ``proprio_reference="demonstrated"``, before any trial.
+    """The synthetic joint-angle target of ``proprio_reference="oracle-ik"``, before any trial.
 
     ``q_rad`` (n_target, M): the target angles; ``normalised``: the same by joint range, as the rows
     ``dq_*`` of S are (:func:`agents.sensorimotor.normalise_state`); ``held``: the joints held at their
@@ -404,6 +468,9 @@ def demonstrated_joint_reference(scene: Scene, demo: Demonstration, held: Sequen
 
 # -- a trial --------------------------------------------------------------------------------------
 
+#: why a trial failed (:attr:`TrialResult.failure_cause`)
+FAILURE_CAUSES = ("neighbour key sounded", "key touched, not sounded", "wrong order", "no contact")
+
 @dataclass
 class TrialResult:
     """One trial: notes heard (imitating / exploring), success, counts, the per-step log.
@@ -417,7 +484,7 @@ class TrialResult:
     before it (:func:`fingertip_placement`, evaluation only). ``errors``: per step the vision error
     (Euclidean, normalised image units), the touch
     error |p* - p| and the referenced joints' error (normalised, Euclidean): the constrained joints, or
-    every joint with a joint reference (``proprio_reference="demonstrated"``); None when no joint is referenced.
+    every joint with a joint reference (``proprio_reference="oracle-ik"``); None when no joint is referenced.
     """
 
     seed: int
@@ -438,6 +505,26 @@ class TrialResult:
     demonstrated_in_order: bool = False
     touch_t_s: list[float] = field(repr=False, default_factory=list)
     touch_p: list[float] = field(repr=False, default_factory=list)
+    referenced: list[str] = field(default_factory=list)
+    algorithm1: dict = field(default_factory=dict)
+    tracker: dict = field(default_factory=dict)
+    eye_frames: list = field(repr=False, default_factory=list)
+
+    @property
+    def failure_cause(self) -> str | None:
+        """None for a success, else one of :data:`FAILURE_CAUSES`: another key sounded while imitating
+        (``neighbour key sounded``), a demonstrated note missed though its key was touched (``key touched,
+        not sounded``) or never touched (``no contact``), or the demonstrated notes all sounded but not
+        as demonstrated (``wrong order``)."""
+        if self.success:
+            return None
+        if any(n not in self.notes_demonstrated for n in self.notes_played):
+            return FAILURE_CAUSES[0]
+        missed = [i for i, n in enumerate(self.notes_demonstrated) if n not in self.notes_played]
+        if not missed:
+            return FAILURE_CAUSES[2]
+        touched = any(i < len(self.placement) and self.placement[i].get("contact") is not None for i in missed)
+        return FAILURE_CAUSES[1] if touched else FAILURE_CAUSES[3]
 
     def mse(self) -> dict[str, float]:
         """Mean squared error per referenced column over the imitation steps: vision x, vision y, touch."""
@@ -451,7 +538,8 @@ class TrialResult:
         out = {k: getattr(self, k) for k in ("seed", "notes_played", "notes_exploring", "notes_demonstrated",
                                              "success", "success_all_notes", "demonstrated_in_order",
                                              "empty_searches", "n_steps",
-                                             "n_explorations", "n_columns_added", "duration_s")}
+                                             "n_explorations", "n_columns_added", "duration_s", "referenced",
+                                             "algorithm1", "failure_cause", "tracker")}
         out["mse"] = self.mse()
         out["errors"] = self.errors
         out["placement"] = self.placement
@@ -465,7 +553,7 @@ def referenced_rows(s_names: Sequence[str], constrained: Sequence[str], *, every
     """Rows of S searched by the inverse model: hand u, v, touch, then the referenced joints in arm order.
 
     The referenced joints are the constrained ones (``proprio_reference="held"``) or, with
-    ``every_joint``, all of them (``"demonstrated"``: every joint has a target).
+    ``every_joint``, all of them (``"oracle-ik"``: every joint has a target).
     """
     names = list(s_names)
     joints = [j for j in ARM_JOINTS if every_joint or j in constrained]
@@ -494,19 +582,21 @@ def _in_order(wanted: list[int], heard: list[int]) -> bool:
 def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *, seed: int,
                     constrain: str | Iterable[str] = "shoulder_yaw", settings: ImitationSettings | None = None,
                     model=None, stream_overrides: Iterable[str] = (), recorder=None,
-                    record_rate_hz: float = 10.0, joint_reference: JointReference | None = None) -> TrialResult:
-    """One imitation trial from the scene's home pose (module docstring).
+                    record_rate_hz: float = 10.0, joint_reference: JointReference | None = None,
+                    keep_eye_frames: bool = False, start_qpos: np.ndarray | None = None) -> TrialResult:
+    """One imitation trial from the scene's home pose, or ``start_qpos`` (rad), (module docstring).
 
     ``experience`` is copied (S, A and the forward ensemble), so trials are independent; ``seed``
     draws the streams' noise and the exploration primitives. ``model``: a direct inverse model
     (:class:`DirectInverse`, Table 1) instead of the range search, used without online learning or
     exploration. ``joint_reference``: a target for every joint's proprioceptive row
-    (:func:`demonstrated_joint_reference`; ``proprio_reference="demonstrated"``); None references only
+    (:func:`demonstrated_joint_reference`; ``proprio_reference="oracle-ik"``); None references only
     the constrained joints, to their start angles.
     """
     settings = settings or ImitationSettings()
     joints = constrained_joints(constrain)
-    specs = scene.stream_specs(list(stream_overrides))
+    specs = scene.stream_specs(list(stream_overrides)
+                               + ([f"vision.option.keep_frames={EYE_FRAME_EVERY}"] if keep_eye_frames else []))
     for needed in ("proprio", "vision", "touch", "sound"):
         if needed not in specs:
             raise ConfigError(f"the imitator reads the {needed!r} stream; do not disable it")
@@ -530,6 +620,10 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         settings = copy.copy(settings)
         settings.learn_online = False
     data = scene.make_data()
+    if start_qpos is not None:  # a start pose other than home (feasible_start), servos offset for gravity
+        data.qpos[scene.joint_qpos_indices()] = start_qpos
+        data.ctrl[:] = gravity_setpoint(scene, np.asarray(start_qpos, dtype=float))
+        mujoco.mj_forward(scene.model, data)
     ctrl_range = np.array([scene.model.actuator(j).ctrlrange for j in ARM_JOINTS])
     imitator = Imitator(model, demo.reference, experience=experience, constrained=joints, settings=settings,
                         ctrl0=np.asarray(data.ctrl, dtype=float), ctrl_range=ctrl_range, rate_hz=rate_hz,
@@ -546,6 +640,7 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         run.advance(run.now_s + 0.3)  # the last release reaches the switches
         sound = run.sensors["sound"]
         touch = run.samples("touch")
+        tracker, eye_frames = tracker_stats(run.sensors["vision"]), list(run.sensors["vision"].kept)
     finally:
         run.close()
     on = [e for e in sound.events if e.on]
@@ -557,6 +652,12 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
     played = merge_repeats([e.note for e in on if not exploring(e.t_s)])
     exploring_notes = [int(e.note) for e in on if exploring(e.t_s)]
     steps = imitator.steps
+    sup = imitator.supervisor
+    algorithm1 = {"steps": int(sup.n_steps), "threshold": float(sup.threshold), "sigma": float(sup.sigma),
+                  "kappa_bar": int(sup.kappa_bar),
+                  "low_C_r": int(sum(h.C_r < sup.threshold for h in sup.history)),
+                  "low_C_p": int(sum(h.C_p is not None and h.C_p < sup.threshold for h in sup.history)),
+                  "triggers": int(sup.n_babbles), "explorations": len(imitator.explorations)}
     return TrialResult(
         seed=int(seed), notes_played=played, notes_exploring=exploring_notes, notes_demonstrated=list(demo.notes),
         success=played == list(demo.notes), success_all_notes=merge_repeats([e.note for e in on]) == list(demo.notes),
@@ -566,7 +667,9 @@ def imitation_trial(scene: Scene, demo: Demonstration, experience: Experience, *
         errors=_errors(steps, len(imitator.r_idx)),
         events=[{"t_s": float(e.t_s), "note": int(e.note), "on": bool(e.on), "exploring": exploring(e.t_s)}
                 for e in sound.events],
-        placement=placement, touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
+        placement=placement, referenced=[names[i] for i in rows], algorithm1=algorithm1, tracker=tracker,
+        eye_frames=eye_frames,
+        touch_t_s=np.asarray(touch.t_s, dtype=float).tolist(),
         touch_p=touch_contact(np.asarray(touch.value, dtype=float)[:, -1]).tolist())
 
 
@@ -587,9 +690,10 @@ class ImitationExperiment:
     ``notes``: the demonstrated piece (MIDI; 64 then 67); ``repeat``: trials (the paper's 50);
     ``constrain``: the joint(s) held at the start angle (:data:`agents.imitator.CONSTRAINTS`; Fig. 11
     holds the shoulder yaw); ``proprio_reference``: what the joint rows of eps are referenced to
-    (:data:`PROPRIO_REFERENCES`: ``"demonstrated"``, every joint to the demonstrator's joint log
-    re-solved with the held joint at its start angle, the paper's synthetic joint-angle target of
-    section 4; ``"held"``, only the constrained joint, to its start angle); ``primitives``: babbling
+    (:data:`PROPRIO_REFERENCES`: ``"held"``, the default and the paper's information set, only the
+    constrained joint, to its start angle; ``"oracle-ik"``, every joint to the demonstrator's joint log
+    re-solved by the simulator's inverse kinematics with the held joint at its start angle, an oracle);
+    ``primitives``: babbling
     primitives (80, the paper's 1600 points); ``n_target``: reference points (135);
     ``forward_families``: the forward ensemble's families (the full pool of 20, esn, oesgp, rarx and
     lwpr, costs ~16 ms per step; ESN + RARX ~4 ms); ``demo_move_s`` / ``demo_press_s``: the
@@ -597,13 +701,17 @@ class ImitationExperiment:
     ``sweep_radii``, ``sweep_primitives``, ``sweep_repeat``: Fig. 12; ``table1`` with
     ``table1_repeat`` and ``ann_hidden_units``: Table 1 instead of the trials; ``babbling_path``:
     babbling saved as .npz to reuse; ``camera_eye_m`` / ``camera_target_m``: a viewpoint experiment
-    (not the iCub's head; ``[]`` keeps the model's left eye); ``imitator``: the controller's settings.
+    (not the iCub's head; ``[]`` keeps the model's left eye); ``layout``: the keyboard scene's layout
+    (:data:`sim.scenes.keyboard.LAYOUTS`: ``front``, the paper's Figs. 1 and 6, or ``side``, the former
+    layout beside the shoulder); ``start``: where the trials start (:data:`STARTS`: ``feasible``, the
+    scene's home pose unless the held joints leave a demonstrated key out of reach from it, then the
+    pose of :func:`feasible_start`; ``home``, always the home pose); ``imitator``: the controller's settings.
     """
 
     notes: list = field(default_factory=lambda: [64, 67])
     repeat: int = 50
     constrain: str = "shoulder_yaw"
-    proprio_reference: str = "demonstrated"
+    proprio_reference: str = "held"
     primitives: int = 80
     n_target: int = 135
     forward_families: list = field(default_factory=lambda: ["esn", "rarx"])
@@ -620,6 +728,8 @@ class ImitationExperiment:
     stream_overrides: list = field(default_factory=list)
     camera_eye_m: list = field(default_factory=list)
     camera_target_m: list = field(default_factory=list)
+    layout: str = "front"
+    start: str = "feasible"
     imitator: ImitationSettings = field(default_factory=ImitationSettings)
 
     def flat(self) -> dict:
@@ -682,6 +792,7 @@ class ImitationResults:
     sweeps: dict | None = None
     table1: dict | None = None
     reach: dict | None = None
+    start: dict | None = None
     timing_s: dict = field(default_factory=dict)
 
 
@@ -691,24 +802,28 @@ def _bar(progress, items, desc):
 
 def _joint_reference(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experience: Experience,
                      constrain: str) -> JointReference | None:
-    """The synthetic joint-angle target of ``proprio_reference="demonstrated"`` (None for ``"held"``)."""
-    if exp.proprio_reference != "demonstrated":
+    """The synthetic joint-angle target of ``proprio_reference="oracle-ik"`` (None for ``"held"``)."""
+    if exp.proprio_reference != "oracle-ik":
         return None
     return demonstrated_joint_reference(scene, demo, constrained_joints(constrain), experience.joint_ranges)
 
 
 def _trials(exp: ImitationExperiment, scene: Scene, demo: Demonstration, experience: Experience, seeds,
             progress, desc: str, *, constrain: str, joint_reference: JointReference | None, model=None,
-            **over) -> list[TrialResult]:
+            keep_frames: bool = False, start_qpos: np.ndarray | None = None, **over) -> list[TrialResult]:
     settings = exp.settings(**over)
     return [imitation_trial(scene, demo, experience, seed=int(seed), constrain=constrain, settings=settings,
-                            model=model, stream_overrides=exp.stream_overrides, joint_reference=joint_reference)
-            for seed in _bar(progress, list(seeds), desc)]
+                            model=model, stream_overrides=exp.stream_overrides, joint_reference=joint_reference,
+                            keep_eye_frames=keep_frames and i == 0, start_qpos=start_qpos)
+            for i, seed in enumerate(_bar(progress, list(seeds), desc))]
 
 
 def _babbling(exp: ImitationExperiment, scene: Scene, n_prim: int, data_seed: int, progress) -> SensorimotorData:
     if exp.babbling_path:
         data = SensorimotorData.load(exp.babbling_path)
+        if data.info.get("layout", "side") != exp.layout:
+            raise ConfigError(f"babbling_path {exp.babbling_path}: babbled in the keyboard layout "
+                              f"{data.info.get('layout', 'side')!r}; this run uses {exp.layout!r}")
         if int(data.info.get("n_primitives", 0)) != n_prim or int(data.info.get("seed", -1)) != data_seed:
             raise ConfigError(f"babbling_path {exp.babbling_path}: holds {data.info.get('n_primitives')} "
                               f"primitives of data seed {data.info.get('seed')}; this run needs {n_prim} of data "
@@ -721,20 +836,20 @@ def _babbling(exp: ImitationExperiment, scene: Scene, n_prim: int, data_seed: in
 
 
 def _table1(exp, scene, demo, experience, seeds, progress) -> dict:
-    """Table 1: the proposed method, the ANN and LWPR as direct inverse models, no joint held."""
+    """Table 1: the proposed method, the ANN and LWPR as direct inverse models, no joint held, no joint target."""
     data = experience.babbling
     hidden = int(exp.ann_hidden_units)
     fits = {"proposed": None,
             "ann": lambda s: fit_direct_inverse(data, "ann", seed=s, hidden_units=hidden),
             "lwpr": lambda s: fit_direct_inverse(data, "lwpr", seed=s)}
-    joint_ref = _joint_reference(exp, scene, demo, experience, "none")
     out = {}
     for name, fit in fits.items():
         trials = []
         for seed in _bar(progress, list(seeds), f"table 1: {name}"):
             model = None if fit is None else fit(int(seed))
+            # image and touch only (k = 3), as the paper's Table 1, whatever proprio_reference says
             trials.extend(_trials(exp, scene, demo, experience, [seed], progress, name, constrain="none",
-                                  joint_reference=joint_ref, model=model))
+                                  joint_reference=None, model=model))
         out[name] = trials
     return out
 
@@ -761,7 +876,7 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
     view = exp.check()
     notes = [int(n) for n in exp.notes]
     rng_scene, rng_seeds = rng.spawn(2)
-    scene = build_keyboard_scene(rng_scene, **view)
+    scene = build_keyboard_scene(rng_scene, layout=exp.layout, **view)
     Demonstrator(scene, notes)  # a note off the keyboard or out of reach fails here, before any work
     started = time.perf_counter()
     n_prim = int(exp.primitives)
@@ -778,7 +893,8 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
                        move_s=float(exp.demo_move_s), press_s=float(exp.demo_press_s))
     results = ImitationResults(
         scene=scene, demo=demo, n_primitives_babbled=n_prim, image_size=experience.image_size,
-        babbling={k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note", "notes")},
+        babbling={**{k: data.info[k] for k in ("n_primitives", "primitives_touching", "primitives_with_note", "notes")},
+                  "vision_tracker": data.info.get("vision_tracker")},
         timing_s={"babbling": babble_s, "forward_ensemble": forward_s})
     if exp.table1:
         seeds = rng_seeds.integers(0, 2**31 - 1, size=int(exp.table1_repeat))
@@ -788,15 +904,21 @@ def run_imitation_experiment(exp: ImitationExperiment, rng: np.random.Generator,
     # the re-solve (a least-squares fit per reference point) is made once, for every trial
     joint_ref = _joint_reference(exp, scene, demo, experience, exp.constrain)
     t0 = time.perf_counter()
+    held = constrained_joints(exp.constrain)
+    start_qpos = None
+    if held and exp.start == "feasible":
+        start_qpos, info = feasible_start(scene, notes, held)
+        results.start = {"moved": info["moved"], "qpos_rad": start_qpos.tolist(), "reach": info["reach"]}
+        if not info["moved"]:
+            start_qpos = None
     results.trials = _trials(exp, scene, demo, experience, seeds, progress, "trials", constrain=exp.constrain,
-                             joint_reference=joint_ref)
+                             joint_reference=joint_ref, keep_frames=True, start_qpos=start_qpos)
     results.timing_s["trials"] = time.perf_counter() - t0
     results.joint_reference = joint_ref
     if exp.sweeps:
         results.sweeps = _sweeps(exp, scene, demo, experience, seeds, progress, joint_ref)
-    held = constrained_joints(exp.constrain)
     if held:
-        results.reach = reach_with_held_joints(scene, notes, held)
+        results.reach = reach_with_held_joints(scene, notes, held, start_qpos)
     return results
 
 
@@ -810,8 +932,14 @@ def summarise_trials(trials: Sequence[TrialResult]) -> dict:
             "demonstrated_in_order": int(sum(t.demonstrated_in_order for t in trials)),
             "empty_searches": int(sum(t.empty_searches for t in trials)),
             "explorations": int(sum(t.n_explorations for t in trials)),
+            "explorations_per_trial": [int(t.n_explorations) for t in trials],
+            "failures": {c: int(sum(t.failure_cause == c for t in trials)) for c in FAILURE_CAUSES},
+            "low_confidence_steps": int(sum(t.algorithm1.get("low_C_r", 0) + t.algorithm1.get("low_C_p", 0)
+                                            for t in trials)),
             "notes_played": [t.notes_played for t in trials],
             "notes_exploring": [t.notes_exploring for t in trials],
+            "tracker_mean_px": (float(np.mean([t.tracker["mean_px"] for t in trials if "mean_px" in t.tracker]))
+                                if any("mean_px" in t.tracker for t in trials) else None),
             "mse_mean": {k: float(np.nanmean(mse[:, i])) for i, k in enumerate(keys)},
             "mse_std": {k: float(np.nanstd(mse[:, i])) for i, k in enumerate(keys)}}
 

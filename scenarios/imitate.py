@@ -2,33 +2,39 @@
 
 The run babbles once on the keyboard (``--primitives``, 80 by default: eq. 10, the paper's 1600
 points), learns the forward-model ensemble on the babbling steps, lets the scripted demonstrator play
-``--notes`` (64 then 67) and gives the imitator its hand image trajectory (135 points), a synthetic
-touch reference, a synthetic joint-angle reference (``--proprio-reference``, below) and the constraint
-(``--constrain``: a joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then
-``--repeat`` trials (50) run closed loop through the scene's streams, each from the home pose with its
-own copy of S, A and the ensemble and its own seed (drawn up front). A trial succeeds when the
-note-ons heard while imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
+``--notes`` (64 then 67) and gives the imitator its hand image trajectory (135 points, tracked by
+optical flow on the eye images), a synthetic touch reference and the constraint (``--constrain``: a
+joint held at its start angle, the shoulder yaw by default as in Fig. 11). Then ``--repeat`` trials
+(50) run closed loop through the scene's streams, each from the home pose (``start``: from a pose
+where the held joints leave the keys within reach when home does not,
+:func:`agents.imitation.feasible_start`) with its own copy of S, A and the ensemble and its own seed
+(drawn up front). The scene is laid out as the paper's Figs. 1 and 6 (``layout``; its figures are
+printed first, as ``testbed scene keyboard`` does). A trial succeeds when the note-ons heard while
+imitating (repeats merged) equal the demonstrated ones. See :mod:`agents.imitation`
 for the controller and every choice the paper leaves open.
 
-``--proprio-reference`` (``proprio_reference``): ``demonstrated`` (default) references every joint to the
-demonstrator's recorded joint trajectory at the same 135 points, the paper's "synthetic target
-trajectories" (section 4: joint-angle references "could be acquired ... from motion capture", which it
-leaves out of scope; Fig. 11 plots the proprioception error against them), re-solved with the held
-joint at its start angle so that the fingertip follows the demonstrator's
-(:func:`agents.imitation.demonstrated_joint_reference`); ``demonstration.joint_reference`` in the JSON holds
-it. ``held`` references only the constrained joint's proprioceptive row, to its start angle: the image
-and touch alone, where one camera leaves the hand free along the eye's line of sight (below).
+``--proprio-reference`` (``proprio_reference``): ``held`` (default) is the paper's information set: the
+imitator's error vector has k = 4 rows, the hand's image x and y, binary touch and the held joint's
+constant reference (its start angle; section 4, sec. 5.2), and nothing it reads comes from the
+simulator's kinematics, true positions or the demonstrator's joint log. ``oracle-ik`` references every
+joint to the demonstrator's recorded joint trajectory re-solved by the scene's own MuJoCo kinematics
+with the held joint at its start angle (:func:`agents.imitation.demonstrated_joint_reference`): exact
+inverse kinematics that a robot imitating from its camera does not have. Every output of such a run
+says so (the table's row, ``summary.oracle``, ``notes``, the recording's ``imitation/oracle`` text);
+``demonstration.joint_reference`` in the JSON holds the target. Table 1 always uses image and touch
+only (k = 3), as the paper.
 
 ``placement`` (and ``summary.placement``) says where the fingertip went, per demonstrated note, from the
 encoder readings by forward kinematics (evaluation only; the imitator never sees it): its offset across
 the key row at first contact against the 5.5 mm that clears the neighbouring keys, and its offset from
 the demonstrator's at the hover before the press, along and across the eye camera's line of sight. One
-camera image fixes the hand only up to that line: from the iCub's left eye the played keys lie about
-50 degrees to the side, so the line runs 0.3-0.4 along the key row and a hand that matches the image
-while sitting deeper along it lands on a neighbour. ``--set camera_eye_m=[x,y,z]`` (with
+camera image fixes the hand only up to that line; how much of a slide along it lands across the key
+row is the scene's figure (``scene`` in the JSON). ``--set camera_eye_m=[x,y,z]`` (with
 ``camera_target_m``) moves the eye for a viewpoint experiment; that is not the iCub's head.
 
-Results: successes beside the paper's 45/50, ``summary.empty_searches`` (an empty range search is no
+Results: successes beside the paper's 45/50, each failure by cause (``summary.failures``: neighbour key
+sounded, key touched but not sounded, wrong order, no contact), Algorithm 1's explorations per trial,
+the vision tracker's error, ``summary.empty_searches`` (an empty range search is no
 error: the arm holds still and it is counted), the error per modality over the reference points
 (mean and std over trials, Fig. 11), the per-step log of the first trials (demonstrated vs executed
 trajectories, notes and touch; also in the recording). ``--sweeps`` adds Fig. 12 (radius, and
@@ -38,11 +44,14 @@ method on the task without constraint, MSE +- std over 10 trials).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from agents.imitation import (
     LATERAL_CLEARANCE_M,
     MODALITIES,
+    ORACLE_IK_LABEL,
     ImitationExperiment,
     error_over_time,
     placement_over_trials,
@@ -52,6 +61,7 @@ from agents.imitation import (
 from agents.imitator import constrained_joints
 from common.errors import ConfigError
 from sim.recorder import blueprint_for
+from sim.scenes.keyboard import format_task_figures, task_figures
 
 from .base import RunContext
 from .play import _parse_notes
@@ -72,7 +82,8 @@ def default_config() -> dict:
 
 
 def quick_config() -> dict:
-    return {"repeat": 5, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
+    # 2 trials: the optical-flow tracker renders every eye image; 5 trials took 68 s of CPU, 3 took 63 s
+    return {"repeat": 2, "primitives": 40, "forward_families": ["rarx"], "sweep_repeat": 2, "table1_repeat": 2,
             "sweep_radii": [0.1, 0.3], "sweep_primitives": [10, 20], "steps_in_json": 2}
 
 
@@ -81,8 +92,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--constrain", default=None, metavar="JOINT",
                         help="joint(s) held at the start angle: none, shoulder_pitch, shoulder_yaw (default), both")
     parser.add_argument("--proprio-reference", default=None, metavar="KIND",
-                        help="reference of the joint rows: demonstrated (every joint follows the demonstrator's "
-                             "joint trajectory, default) or held (only the constrained joint)")
+                        help="reference of the joint rows: held (only the constrained joint, to its start angle: "
+                             "the paper's k = 4 rows, default) or oracle-ik (every joint to a pose solved by the "
+                             "simulator's inverse kinematics, which a camera-imitating robot does not have)")
     parser.add_argument("--radius", type=float, default=None, help="range of the search (Fig. 12a; default 0.3)")
     parser.add_argument("--primitives", type=int, default=None, help="babbling primitives (default 80; Fig. 12b)")
     parser.add_argument("--notes", default=None, help="comma-separated MIDI notes or names (default 64,67)")
@@ -139,6 +151,9 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
     if not rec.enabled:
         return
     w, h = image_size
+    rec.log_static_text("imitation/oracle", ORACLE_IK_LABEL if joint_ref is not None else
+                        "held: the paper's information set (hand image, binary touch, the held joint's "
+                        "constant reference); no oracle")
     for i, t_s in enumerate(demo.t_s):
         rec.set_time(float(t_s))
         r = demo.reference[i]
@@ -147,6 +162,14 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
         rec.log_scalars("imitation/demonstrated/touch", [float(r[2])], names=["p*"])
         if joint_ref is not None:
             rec.log_scalars("imitation/demonstrated/q", joint_ref.normalised[i], names=["q0*", "q1*", "q2*", "q3*"])
+    for root, frames in (("imitation/eye/demonstration", demo.eye_frames),
+                         ("imitation/eye/trial_00", trials[0].eye_frames if trials else [])):
+        for t_s, rgb, pts in frames:
+            rec.set_time(float(t_s))
+            rec.log_image(root, rgb)
+            rec.log_points2d(f"{root}/tracked_points", pts, radii=-2.0, color=(255, 220, 0))
+            if len(pts):
+                rec.log_points2d(f"{root}/hand", pts.mean(axis=0), radii=-5.0, color=(255, 60, 60))
     for n, trial in enumerate(trials):
         base = f"imitation/trial_{n:02d}"
         for s in trial.steps:
@@ -181,7 +204,10 @@ def _record(rec, demo, trials, image_size, joint_ref=None) -> None:
         plots=plots,
         images=[{"name": "vision: demonstrated and executed hand paths (px)", "origin": "imitation",
                  "paths": ["imitation/demonstrated/vision"] + ([f"{first}/vision"] if has_steps else []),
-                 "history": True, "size_px": (w, h)}],
+                 "history": True, "size_px": (w, h)}]
+        + [{"name": f"eye image and tracked points: {name}", "origin": f"imitation/eye/{name}", "size_px": (w, h)}
+           for name, frames in (("demonstration", demo.eye_frames),
+                                ("trial_00", trials[0].eye_frames if trials else [])) if frames],
         text_logs=[f"{first}/sound"] if trials and trials[0].events else [], world=None))
 
 
@@ -241,18 +267,23 @@ def _sweep_output(sweeps: dict, n_target: int, rows: list) -> dict:
 
 def _failure_note(s: dict, trials, notes) -> str:
     fails = [t.notes_played for t in trials if not t.success]
-    extra = [f for f in fails if any(n not in notes for n in f)]
-    short = [f for f in fails if all(n in notes for n in f)]
-    missed = [(t.placement[i]["contact"] is not None) for t in trials if not t.success
-              and all(n in notes for n in t.notes_played) for i, n in enumerate(t.notes_demonstrated)
-              if n not in t.notes_played and i < len(t.placement)]
-    return (f"{s['successes']}/{s['trials']} successes, below the paper's 45/50: {len(extra)} failed "
-            f"trials sounded another key besides the demonstrated ones (a neighbour pressed with or "
-            f"before the target: the fingertip lands off the key's centre line, see the placement note), "
-            f"{len(short)} missed or reordered a note (of the demonstrated notes they missed, "
-            f"{sum(missed)} were touched without sounding, the paper's own failure, and "
-            f"{len(missed) - sum(missed)} never touched); heard {fails[:10]}"
-            f"{' ...' if len(fails) > 10 else ''}")
+    causes = ", ".join(f"{c} {k}" for c, k in s["failures"].items())
+    return (f"{s['successes']}/{s['trials']} successes, below the paper's 45/50; failures by cause: {causes}; "
+            f"heard {fails[:10]}{' ...' if len(fails) > 10 else ''}")
+
+
+def _tracker_note(vt: dict) -> str:
+    def one(st):
+        if not st or "mean_px" not in st:
+            return "n/a"
+        return (f"{st['mean_px']:.1f} px mean, {st['p95_px']:.1f} px 95th percentile (offset std "
+                f"{st['offset_std_px'][0]:.1f}, {st['offset_std_px'][1]:.1f} px; {st['detections']} detections in "
+                f"{st['frames']} frames)")
+    kind = (vt.get("demonstration") or {}).get("tracker", "?")
+    imit = vt.get("imitation_mean_px")
+    return (f"vision tracker {kind}: error against the hand's true image position (the hand site projected): "
+            f"babbling {one(vt.get('babbling'))}; demonstration {one(vt.get('demonstration'))}; imitation "
+            + (f"{imit:.1f} px mean over trials" if imit is not None else "n/a"))
 
 
 def _reach_note(reach: dict, held) -> str:
@@ -276,11 +307,19 @@ def run(config: dict, ctx: RunContext) -> dict:
                  "babbling": res.babbling, "timing_s": dict(res.timing_s),
                  "viewpoint": {"camera_eye_m": config["camera_eye_m"], "camera_target_m": config["camera_target_m"],
                                "icub_left_eye": not (config["camera_eye_m"] or config["camera_target_m"])}}
-    notes_out: list[str] = []
+    figures = task_figures(res.scene, notes)
+    out["scene"] = figures
+    out["vision_tracker"] = {"babbling": res.babbling.get("vision_tracker"), "demonstration": demo.tracker}
+    notes_out: list[str] = ["scene: " + format_task_figures(figures).replace("\n  ", "; ")]
     missing = [n for n in notes if n not in res.babbling["notes"]]
+    notes_out.append(f"babbling ({n_prim} primitives): keys touched in {res.babbling['primitives_touching']} "
+                     f"(paper 002: 32 of 80), notes sounded in {res.babbling['primitives_with_note']}: "
+                     f"{res.babbling['notes']}")
     if missing:
-        notes_out.append(f"notes {missing} were never heard during babbling ({n_prim} primitives): the imitator has "
-                         f"no experience of pressing them")
+        text = (f"demonstrated notes {missing} were never heard during babbling ({n_prim} primitives): the imitator "
+                f"has no experience of pressing them")
+        warnings.warn(text, UserWarning, stacklevel=2)
+        notes_out.append(text)
     if res.table1 is not None:
         return _table1_output(out, res.table1, notes_out)
 
@@ -289,20 +328,25 @@ def run(config: dict, ctx: RunContext) -> dict:
         out["demonstration"]["joint_reference"] = joint_ref.to_json()
         gap = joint_ref.fingertip_gap_mm
         notes_out.append(
-            "proprio_reference demonstrated: every joint's row referenced to the demonstrator's encoder log"
+            ORACLE_IK_LABEL + ": the demonstrator's encoder log"
             + (f", re-solved with {', '.join(joint_ref.held)} held at the start angle (the fingertip of the target "
                f"pose is {np.mean(gap):.2g} mm on average, {np.max(gap):.2g} mm at most, from the demonstrator's)"
-               if joint_ref.resolved else "")
-            + "; the paper's synthetic joint-angle target (section 4)")
+               if joint_ref.resolved else ""))
     s = summarise_trials(trials)
+    out["vision_tracker"]["imitation_mean_px"] = s["tracker_mean_px"]
+    notes_out.append(_tracker_note(out["vision_tracker"]))
     n_keep = int(config["steps_in_json"])
     out["trials"] = [t.to_json(with_steps=i < n_keep) for i, t in enumerate(trials)]
     out["error_over_time"] = error_over_time(trials, demo.n_target)
     out["summary"] = {"successes": s["successes"], "trials": s["trials"], "paper_successes": list(PAPER_SUCCESSES),
                       "successes_all_notes": s["successes_all_notes"], "empty_searches": s["empty_searches"],
                       "demonstrated_in_order": s["demonstrated_in_order"],
-                      "explorations": s["explorations"], "constrain": config["constrain"],
+                      "failures": s["failures"],
+                      "explorations": s["explorations"], "explorations_per_trial": s["explorations_per_trial"],
+                      "low_confidence_steps": s["low_confidence_steps"], "constrain": config["constrain"],
                       "proprio_reference": config["proprio_reference"],
+                      "oracle": ORACLE_IK_LABEL if joint_ref is not None else None,
+                      "referenced_rows": trials[0].referenced if trials else [],
                       "mse_mean": s["mse_mean"], "mse_std": s["mse_std"]}
     out["placement"] = placement_over_trials(trials)
     out["summary"]["placement"] = {n: {"touched": p["touched"], "within_clearance": p["within_clearance"],
@@ -310,14 +354,17 @@ def run(config: dict, ctx: RunContext) -> dict:
                                        "hover_along_ray_mm": p["hover_along_ray_mm"]}
                                    for n, p in out["placement"].items()}
     _record(ctx.recorder, demo, trials[:n_keep], res.image_size, joint_ref)
-    label = f"constrain {config['constrain']}" + (", proprio demonstrated"
-                                                   if config["proprio_reference"] == "demonstrated" else "")
+    label = f"constrain {config['constrain']}" + (", ORACLE-IK joint target (not a camera robot's)"
+                                                   if joint_ref is not None else "")
     rows = [[label, f"{s['successes']}/{s['trials']}",
              f"{PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}", s["successes_all_notes"], s["empty_searches"],
              s["explorations"], f"{s['mse_mean']['vision_x']:.5f}", f"{s['mse_mean']['vision_y']:.5f}",
              f"{s['mse_mean']['touch']:.3f}"]]
     if res.sweeps is not None:
         out["sweeps"] = _sweep_output(res.sweeps, demo.n_target, rows)
+        if joint_ref is not None:  # every row of an oracle-ik run says so
+            for row in rows[1:]:
+                row[0] = f"{row[0]}, ORACLE-IK"
     out["table"] = {"title": f"imitate: notes {demo.notes}, {s['trials']} trials, {n_prim} babbling primitives, "
                              f"radius {config['radius']}",
                     "columns": ["run", "successes", "paper", "all notes", "empty searches", "explorations",
@@ -325,6 +372,12 @@ def run(config: dict, ctx: RunContext) -> dict:
     if s["successes"] < PAPER_SUCCESSES[0] * s["trials"] / PAPER_SUCCESSES[1]:
         notes_out.append(_failure_note(s, trials, notes))
     notes_out.append(_placement_note(out["placement"]))
+    if res.start is not None:
+        out["start"] = res.start
+        if res.start["moved"]:
+            notes_out.append(f"start: with {config['constrain']} held the home pose leaves the keys out of reach; "
+                             f"the trials start from {np.round(res.start['qpos_rad'], 3).tolist()} rad instead "
+                             f"(agents.imitation.feasible_start; start=home keeps the home pose)")
     if res.reach is not None:
         out["reach_with_held_joints"] = {str(n): r for n, r in res.reach.items()}
         notes_out.append(_reach_note(res.reach, constrained_joints(config["constrain"])))
@@ -338,6 +391,14 @@ def run(config: dict, ctx: RunContext) -> dict:
     notes_out.append(f"forward ensemble: families {', '.join(config['forward_families'])} (the paper's pool of 20 "
                      f"is esn, oesgp, rarx, lwpr; smaller by default for run time, --set forward_families=...)")
     out["notes"] = notes_out
+    per = s["explorations_per_trial"]
+    a1 = trials[0].algorithm1 if trials else {}
+    notes_out.append(f"Algorithm 1 (sigma {a1.get('sigma')}, threshold {a1.get('threshold')}, kappa_bar "
+                     f"{a1.get('kappa_bar')}): "
+                     f"{s['low_confidence_steps']} low-confidence steps (C_r or C_p below the threshold), "
+                     f"{s['explorations']} explorations in {s['trials']} trials, per trial {per[:50]}"
+                     f"{' ...' if len(per) > 50 else ''}")
     print(f"successes: {s['successes']}/{s['trials']} (paper {PAPER_SUCCESSES[0]}/{PAPER_SUCCESSES[1]}), "
-          f"empty searches {s['empty_searches']}")
+          f"empty searches {s['empty_searches']}, Algorithm 1 explorations per trial {per[:20]}"
+          f"{' ...' if len(per) > 20 else ''}")
     return out

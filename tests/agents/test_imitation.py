@@ -421,3 +421,79 @@ def test_with_a_held_joint_the_demonstration_is_re_solved_to_the_demonstrators_f
                                                           notes_asked=[67], duration_s=1.0, vision_t_s=np.zeros(0),
                                                           vision_uv=np.zeros((0, 2)), press_intervals_s=[]),
                                      ("shoulder_yaw",), ranges)
+
+
+def test_the_default_imitator_reads_only_the_papers_k4_rows_and_never_a_kinematic_solver(monkeypatch):
+    """The default run (proprio_reference held): the error vector is hand u, v, binary touch and the held
+    joint's row, no joint target is made, and no inverse kinematics or free-joint fit runs while imitating."""
+    import agents.imitation as im
+    import sim.scenes.keyboard as kb
+    from learners.inverse_model import RangeSearchInverseModel
+
+    exp = im.ImitationExperiment(repeat=1, primitives=3, n_target=10, forward_families=["rarx"],
+                                 demo_move_s=3.0, demo_press_s=1.5)
+    assert exp.proprio_reference == "held" and exp.constrain == "shoulder_yaw"
+
+    def solver_called(*args, **kwargs):
+        raise AssertionError("the default imitator asked the simulator's kinematics for a joint target")
+
+    monkeypatch.setattr(im, "demonstrated_joint_reference", solver_called)
+    seen = {"eps": []}
+    real_command = RangeSearchInverseModel.command
+
+    def command(self, eps, constrained=None):
+        seen["eps"].append(np.asarray(eps).size)
+        return real_command(self, eps, constrained)
+
+    real_trial = im.imitation_trial
+
+    def trial(*args, **kwargs):
+        with monkeypatch.context() as m:
+            m.setattr(kb, "fingertip_ik", solver_called)
+            m.setattr(kb, "key_targets", solver_called)
+            m.setattr(im._FreeJointFit, "fit", solver_called)
+            m.setattr(RangeSearchInverseModel, "command", command)
+            return real_trial(*args, **kwargs)
+
+    monkeypatch.setattr(im, "imitation_trial", trial)
+    res = im.run_imitation_experiment(exp, np.random.default_rng(0), seed=0, data_seed=0)
+    assert res.joint_reference is None
+    (t,) = res.trials
+    assert t.referenced == ["du", "dv", "dp", "dq_shoulder_yaw"]
+    assert seen["eps"] and set(seen["eps"]) == {4}
+    assert t.algorithm1["threshold"] == 0.6 and t.algorithm1["sigma"] == 0.4
+    assert t.algorithm1["explorations"] == t.n_explorations and t.algorithm1["steps"] > 0
+
+
+def test_each_failed_trial_has_one_cause():
+    from agents.imitation import FAILURE_CAUSES, TrialResult
+
+    def trial(played, contact=(None, None)):
+        return TrialResult(seed=0, notes_played=played, notes_exploring=[], notes_demonstrated=[64, 67],
+                           success=played == [64, 67], success_all_notes=False, empty_searches=0, n_steps=0,
+                           n_explorations=0, n_columns_added=0, duration_s=0.0, steps=[], errors={}, events=[],
+                           placement=[{"contact": c} for c in contact])
+
+    assert trial([64, 67]).failure_cause is None
+    assert trial([64, 65, 67]).failure_cause == FAILURE_CAUSES[0] == "neighbour key sounded"
+    assert trial([64], contact=({"k": 1}, {"k": 9})).failure_cause == "key touched, not sounded"
+    assert trial([64], contact=({"k": 1}, None)).failure_cause == "no contact"
+    assert trial([67, 64]).failure_cause == "wrong order"
+
+
+def test_a_feasible_start_keeps_home_when_the_held_joint_allows_the_keys_and_moves_the_held_joints_otherwise():
+    from agents.imitation import feasible_start, reach_with_held_joints
+    from sim.scenes.keyboard import build_keyboard_scene
+
+    scene = build_keyboard_scene(np.random.default_rng(0))
+    home = np.asarray(scene.info["home_qpos"])
+    q, info = feasible_start(scene, [64, 67], ["shoulder_yaw"])
+    assert not info["moved"] and np.array_equal(q, home)
+    # pitch and yaw held at home: roll and elbow leave the keys centimetres away; the start moves them
+    at_home = reach_with_held_joints(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
+    assert min(r["press_mm"] for r in at_home.values()) > 20.0
+    q, info = feasible_start(scene, [64, 67], ["shoulder_pitch", "shoulder_yaw"])
+    assert info["moved"] and not np.allclose(q[[0, 2]], home[[0, 2]])
+    ranges = np.array([scene.model.joint(j).range for j in ARM_JOINTS])
+    assert np.all(q >= ranges[:, 0] - 1e-9) and np.all(q <= ranges[:, 1] + 1e-9)
+    assert max(r["press_mm"] for r in info["reach"].values()) < 0.3 * min(r["press_mm"] for r in at_home.values())
