@@ -96,7 +96,7 @@ class Claim:
 # -- the runs ---------------------------------------------------------------------------------------
 
 #: the paper's information set for imitation (hand image, binary touch, the held joint's reference)
-_IMITATE_PAPER = ("proprio_reference=held",)
+_IMITATE_PAPER = ("proprio_reference=held",)  # the default, named so that the row says so
 
 RUNS: dict[str, Run] = {
     "identify": Run("identify"),
@@ -108,7 +108,7 @@ RUNS: dict[str, Run] = {
     "match_all": Run("match", ("all=true",), dataset="dictionary15"),
     "forward": Run("forward"),
     "imitate": Run("imitate", _IMITATE_PAPER),
-    "imitate_oracle": Run("imitate", ("proprio_reference=demonstrated",)),
+    "imitate_oracle": Run("imitate", ("proprio_reference=oracle-ik",)),
     "imitate_table1": Run("imitate", _IMITATE_PAPER + ("table1=true",)),
     "imitate_sweeps": Run("imitate", _IMITATE_PAPER + ("sweeps=true",)),
     "imitate_none": Run("imitate", _IMITATE_PAPER + ("constrain=none",)),
@@ -138,8 +138,21 @@ def _subsampling_ratio(r: dict, inputs: str) -> float:
     return float(sub["euclidean"][smallest]) / float(sub["random"][smallest])
 
 
-def _accuracy(r: dict, learner: str) -> float:
-    return float(r["learners"][learner]["final_test_accuracy"])
+#: recognize's splits as the rows name them
+SPLIT_LABEL = {"frame": "the paper's frame split, grasps on both sides", "instance": "unseen object instances"}
+
+
+def _learners(r: dict, split: str) -> dict:
+    return r["splits"][split]["learners"] if "splits" in r else r["learners"]
+
+
+def _accuracy(r: dict, learner: str, split: str) -> float:
+    return float(_learners(r, split)[learner]["final_test_accuracy"])
+
+
+def _single_cues(r: dict, split: str) -> dict[str, float]:
+    cues = r["splits"][split]["single_cues"]
+    return {cue: float(v["final_test_accuracy"]) for cue, v in cues.items()}
 
 
 def _oew(r: dict) -> dict:
@@ -208,25 +221,29 @@ CLAIMS: list[Claim] = [
           lambda r: _finite(r["identify"]["detection"]["methods"]["model_wls"]["smallest_reliable_force_n"]),
           "a push magnitude is detected reliably in every seed (smallest such force finite)",
           lambda m, s: math.isfinite(m), "N"),
-    # paper 000
-    Claim("000.fusion", "fusing tactile and image cues beats tactile alone (OM-ELM, objects10)", "000.fusion",
-          ("recognize_objects10",),
-          lambda r: _accuracy(r["recognize_objects10"], "OM-ELM")
-          - float(r["recognize_objects10"]["tactile_only"]["OM-ELM tactile only"]["final_test_accuracy"]),
-          "fused test accuracy - tactile alone: mean - std > 0", lambda m, s: m - s > 0.0),
-    Claim("000.om_elm_accuracy", "OM-ELM is as accurate as the best of OM-2, OMCL, OMKC, OS-ELM (objects10)",
-          "000.om_elm_accuracy", ("recognize_objects10",),
-          lambda r: _accuracy(r["recognize_objects10"], "OM-ELM")
-          - max(_accuracy(r["recognize_objects10"], m) for m in ("OM-2", "OMCL", "OMKC(S,D)", "OS-ELM")),
+    # paper 000: the paper's frame split (frames of one grasp on both sides) beside unseen instances
+    *[Claim(f"000.fusion_{split}", f"fusing tactile and depth cues beats the best single cue (OM-ELM, objects10, "
+            f"{SPLIT_LABEL[split]})", "000.fusion", ("recognize_objects10",),
+            lambda r, split=split: _accuracy(r["recognize_objects10"], "OM-ELM", split)
+            - max(_single_cues(r["recognize_objects10"], split).values()),
+            "fused test accuracy - the best single cue's: mean - std > 0", lambda m, s: m - s > 0.0)
+      for split in ("frame", "instance")],
+    Claim("000.om_elm_accuracy", "OM-ELM is as accurate as the best of OM-2, OMCL, OMKC, OS-ELM (objects10, unseen "
+          "instances)", "000.om_elm_accuracy", ("recognize_objects10",),
+          lambda r: _accuracy(r["recognize_objects10"], "OM-ELM", "instance")
+          - max(_accuracy(r["recognize_objects10"], m, "instance") for m in ("OM-2", "OMCL", "OMKC(S,D)", "OS-ELM")),
           "OM-ELM's test accuracy - the best baseline's: mean + std >= -0.02", lambda m, s: m + s >= -0.02),
     Claim("000.om_elm_cheapest", "OM-ELM trains fastest (20 epochs, objects10)", "000.om_elm_cheapest",
           ("recognize_objects10",),
-          lambda r: float(r["recognize_objects10"]["learners"]["OM-ELM"]["train_time_s"])
-          / min(float(v["train_time_s"]) for k, v in r["recognize_objects10"]["learners"].items() if k != "OM-ELM"),
+          lambda r: float(_learners(r["recognize_objects10"], "instance")["OM-ELM"]["train_time_s"])
+          / min(float(v["train_time_s"]) for k, v in _learners(r["recognize_objects10"], "instance").items()
+                if k != "OM-ELM"),
           "OM-ELM's training time / the fastest other learner's: mean < 1", lambda m, s: m < 1.0, "x"),
-    Claim("000.bdh5_accuracy", "OM-ELM's test accuracy on the bottles (full vs empty) is the paper's 73 %",
-          "000.bdh5_accuracy", ("recognize_bottles5",), lambda r: _accuracy(r["recognize_bottles5"], "OM-ELM"),
-          "|mean - 0.7319| <= 0.1", lambda m, s: abs(m - 0.7319) <= 0.1),
+    *[Claim(f"000.bdh5_accuracy_{split}", f"OM-ELM's test accuracy on the bottles (full vs empty) is the paper's "
+            f"73 % ({SPLIT_LABEL[split]})", "000.bdh5_accuracy", ("recognize_bottles5",),
+            lambda r, split=split: _accuracy(r["recognize_bottles5"], "OM-ELM", split),
+            "|mean - 0.7319| <= 0.1", lambda m, s: abs(m - 0.7319) <= 0.1)
+      for split in ("frame", "instance")],
     # paper 001
     Claim("001.book", "OEW identifies the book from a uniform prior", "001.book", ("match_book",),
           lambda r: float(_oew(r["match_book"])["p_true"]), "OEW's p(book) >= 0.9 x 0.9834",
@@ -257,7 +274,7 @@ CLAIMS: list[Claim] = [
     Claim("002.imitation_successes", "imitation of the two-note piece succeeds as often as on the iCub",
           "002.imitation_successes", ("imitate",), lambda r: _success_rate(r["imitate"]),
           "success rate >= 0.9 x the paper's 0.9", lambda m, s: m >= 0.81,
-          alternative=("proprio_reference=demonstrated (a joint target from the simulator's kinematics)",
+          alternative=("proprio_reference=oracle-ik (a joint target from the simulator's own kinematics)",
                        ("imitate_oracle",))),
     Claim("002.table1", "the proposed inverse model beats the ANN and LWPR in all three columns of Table 1",
           "002.table1", ("imitate_table1",), lambda r: _table1_lowest(r["imitate_table1"]),

@@ -42,7 +42,7 @@ def test_a_claim_that_holds_only_with_an_option_says_so():
     runs = {("imitate", 0): {"summary": {"successes": 11, "trials": 50}},
             ("imitate_oracle", 0): {"summary": {"successes": 50, "trials": 50}}}
     row = _row(claim, runs, [0])
-    assert row["verdict"].startswith("reproduced only under option proprio_reference=demonstrated")
+    assert row["verdict"].startswith("reproduced only under option proprio_reference=oracle-ik")
     assert row["mean"] == pytest.approx(0.22) and row["option"]["mean"] == pytest.approx(1.0)
     runs[("imitate_oracle", 0)] = {"summary": {"successes": 20, "trials": 50}}
     assert _row(claim, runs, [0])["verdict"] == "not reproduced"
