@@ -96,6 +96,34 @@ def _rmse(err_sq_sum: np.ndarray, n: int) -> np.ndarray:
     return np.mean(np.sqrt(err_sq_sum / max(n, 1)), axis=-1)
 
 
+def _test_frozen(test_sets: dict, ensemble: Ensemble, predict_rows: Callable[[np.ndarray], None],
+                 preds: np.ndarray, reset: bool, all_rows: list[str]) -> dict[str, dict]:
+    """Each test set predicted with everything frozen: ``predict_rows(u)`` fills ``preds`` (one row per
+    model and ensemble), nothing learns, the stateful members advance their state on the inputs."""
+    n_rows, n_out = preds.shape
+    by_set: dict[str, dict] = {}
+    for name, test in test_sets.items():
+        test_sq = np.zeros((n_rows, n_out))
+        n_set = 0
+        test_by_row: list[np.ndarray] = []
+        for U, Y in test:
+            if reset:
+                ensemble.reset_state()
+            seq_preds = np.empty((len(U), n_rows, n_out))
+            for k, (u, y) in enumerate(zip(U, Y)):
+                predict_rows(u)
+                seq_preds[k] = preds
+                test_sq += (preds - y) ** 2
+                ensemble.advance_one(u)
+            n_set += len(U)
+            test_by_row.append(seq_preds)
+        per_dim = np.sqrt(test_sq / n_set)
+        by_set[name] = {"n": n_set, "rmse": {r: float(v) for r, v in zip(all_rows, _rmse(test_sq, n_set))},
+                        "per_dim": {r: per_dim[i].tolist() for i, r in enumerate(all_rows)},
+                        "predictions": {r: [p[:, i].tolist() for p in test_by_row] for i, r in enumerate(all_rows)}}
+    return by_set
+
+
 def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, config: dict | None = None,
                            progress: Callable[[int, int], None] | None = None) -> dict:
     """Learn the pool and its ensembles online on ``train_sequences``, test frozen on ``test_sequences``.
@@ -193,26 +221,7 @@ def run_forward_experiment(train_sequences: Sequence, test_sequences: Sequence, 
     rmse_train = _rmse(sq_sum, n_train)
     rmse_train_late = _rmse(sq_sum_late, n_train - late_from)
 
-    by_set: dict[str, dict] = {}
-    for name, test in test_sets.items():
-        test_sq = np.zeros((n_rows, n_out))
-        n_set = 0
-        test_by_row: list[np.ndarray] = []
-        for U, Y in test:
-            if cfg["reset_between_sequences"]:
-                ensemble.reset_state()
-            seq_preds = np.empty((len(U), n_rows, n_out))
-            for k, (u, y) in enumerate(zip(U, Y)):
-                predict_rows(u)
-                seq_preds[k] = preds
-                test_sq += (preds - y) ** 2
-                ensemble.advance_one(u)
-            n_set += len(U)
-            test_by_row.append(seq_preds)
-        per_dim = np.sqrt(test_sq / n_set)
-        by_set[name] = {"n": n_set, "rmse": {r: float(v) for r, v in zip(all_rows, _rmse(test_sq, n_set))},
-                        "per_dim": {r: per_dim[i].tolist() for i, r in enumerate(all_rows)},
-                        "predictions": {r: [p[:, i].tolist() for p in test_by_row] for i, r in enumerate(all_rows)}}
+    by_set = _test_frozen(test_sets, ensemble, predict_rows, preds, bool(cfg["reset_between_sequences"]), all_rows)
     first = by_set[next(iter(by_set))] if by_set else None
     n_test = first["n"] if first else 0
     nan_rows = {r: float("nan") for r in all_rows}

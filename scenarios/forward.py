@@ -438,30 +438,9 @@ def _eq3_table(out: dict, splits: list[tuple[str, str]]) -> tuple[dict, list[lis
     return ranks, rows
 
 
-def run(config: dict, ctx: RunContext) -> dict:
-    _check_test_notes(config["test_notes"])
-    sets = list(dict.fromkeys(config["test_sets"]))
-    bad = [t for t in sets if t not in TEST_SETS]
-    if bad or not sets:
-        raise ConfigError(f"forward: test_sets must list some of {', '.join(TEST_SETS)}, got {config['test_sets']!r}")
-    if config["touch"] not in TOUCH_CHOICES:
-        raise ConfigError(f"forward: touch must be one of {', '.join(TOUCH_CHOICES)}, got {config['touch']!r}")
-    exp_cfg = {"alpha": config["alpha"], "families": list(config["families"]),
-               "reset_between_sequences": bool(config["reset_between_sequences"]),
-               "n_curve_points": int(config["n_curve_points"]), "seed": int(ctx.seed), "pool": dict(config["pool"]),
-               "normalise_beta": bool(config["normalise_beta"])}
-    notes: list[str] = []
-    # the pool's settings are checked before any data are collected (a wrong list length is named here)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            build_pool(8, 4, exp_cfg["pool"], families=exp_cfg["families"], seed=exp_cfg["seed"])
-        except ValueError as exc:
-            raise ConfigError(f"forward: {exc}") from None
-    for w in dict.fromkeys(str(w.message) for w in caught):
-        warnings.warn(w, UserWarning, stacklevel=2)
-        notes.append(f"{w} (the table has no LWPR rows)")
-
+def _collect_data(config: dict, ctx: RunContext, sets: list[str], notes: list[str]) -> dict:
+    """Babble, then make the test sets: the training sequences, each test set's sequences and runs, and
+    what the notes and the table need of them."""
     started = time.perf_counter()
     data_rng = np.random.default_rng(ctx.data_seed)
     scene = build_keyboard_scene(np.random.default_rng(ctx.data_seed))
@@ -507,14 +486,15 @@ def run(config: dict, ctx: RunContext) -> dict:
     if not tests:
         raise ConfigError("forward: no test set has a complete step")
     data_s = time.perf_counter() - started
+    return {"train": train, "tests": tests, "test_runs": test_runs, "info": info, "x_names": x_names, "smd": smd,
+            "scale": scale, "dropped_train": dropped_train, "dropped_test": dropped_test, "data_s": data_s}
 
-    bar = ctx.progress(total=sum(len(U) for U, _ in train), desc="learning online")
-    started = time.perf_counter()
-    out = run_forward_experiment(train, tests, exp_cfg, progress=lambda done, total: bar.update(1))
-    bar.close()
-    learn_s = time.perf_counter() - started
-    _record(ctx.recorder, out, test_runs, x_names)
 
+def _results(config: dict, out: dict, d: dict, notes: list[str], learn_s: float) -> dict:
+    """The scenario's results from the experiment's output ``out`` and the data ``d`` it learned and was
+    tested on: ranks, the table beside Fig. 9, eq. 3 both ways, LWPR fields, family weights, notes."""
+    train, test_runs, info, x_names, smd = d["train"], d["test_runs"], d["info"], d["x_names"], d["smd"]
+    scale, dropped_train, dropped_test, data_s = d["scale"], d["dropped_train"], d["dropped_test"], d["data_s"]
     rows = out["rows"]
     set_names = out["test_sets"]
     rank_train = _rank({r: out["rmse_train"][r] for r in rows})
@@ -631,3 +611,39 @@ def run(config: dict, ctx: RunContext) -> dict:
         "notes": notes,
     }
     return results
+
+
+def run(config: dict, ctx: RunContext) -> dict:
+    _check_test_notes(config["test_notes"])
+    sets = list(dict.fromkeys(config["test_sets"]))
+    bad = [t for t in sets if t not in TEST_SETS]
+    if bad or not sets:
+        raise ConfigError(f"forward: test_sets must list some of {', '.join(TEST_SETS)}, got {config['test_sets']!r}")
+    if config["touch"] not in TOUCH_CHOICES:
+        raise ConfigError(f"forward: touch must be one of {', '.join(TOUCH_CHOICES)}, got {config['touch']!r}")
+    exp_cfg = {"alpha": config["alpha"], "families": list(config["families"]),
+               "reset_between_sequences": bool(config["reset_between_sequences"]),
+               "n_curve_points": int(config["n_curve_points"]), "seed": int(ctx.seed), "pool": dict(config["pool"]),
+               "normalise_beta": bool(config["normalise_beta"])}
+    notes: list[str] = []
+    # the pool's settings are checked before any data are collected (a wrong list length is named here)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            build_pool(8, 4, exp_cfg["pool"], families=exp_cfg["families"], seed=exp_cfg["seed"])
+        except ValueError as exc:
+            raise ConfigError(f"forward: {exc}") from None
+    for w in dict.fromkeys(str(w.message) for w in caught):
+        warnings.warn(w, UserWarning, stacklevel=2)
+        notes.append(f"{w} (the table has no LWPR rows)")
+
+    d = _collect_data(config, ctx, sets, notes)
+    train, tests, test_runs, x_names = d["train"], d["tests"], d["test_runs"], d["x_names"]
+    bar = ctx.progress(total=sum(len(U) for U, _ in train), desc="learning online")
+    started = time.perf_counter()
+    out = run_forward_experiment(train, tests, exp_cfg, progress=lambda done, total: bar.update(1))
+    bar.close()
+    learn_s = time.perf_counter() - started
+    _record(ctx.recorder, out, test_runs, x_names)
+
+    return _results(config, out, d, notes, learn_s)
