@@ -85,9 +85,10 @@ from sim.scenes.arm import ARM_JOINTS
 from sim.scenes.keyboard import build_keyboard_scene
 
 from .base import RunContext
+from .papers import FIG9
 
 #: what paper 002's Fig. 9 and its text say of each kind of row
-PAPER_FIG9 = {"ens-all": "rank 1 on train and test", "lwpr": "best single family"}
+PAPER_FIG9 = FIG9
 #: the test sets, in the order they are run and printed; the first present is the table's ``test``
 TEST_SETS = ("imitation", "heldout", "demonstrator")
 #: how each test set is labelled in the tables

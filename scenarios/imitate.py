@@ -64,15 +64,12 @@ from sim.recorder import blueprint_for
 from sim.scenes.keyboard import format_task_figures, task_figures
 
 from .base import RunContext
+from .papers import IMITATION_SUCCESSES, TABLE1_MSE
 from .play import _parse_notes
 
-#: paper 002, section 5.2 and Table 1
-PAPER_SUCCESSES = (45, 50)
-PAPER_TABLE1 = {
-    "ann": {"vision_x": (0.0053, 0.0047), "vision_y": (0.0116, 0.0064), "touch": (0.55, 0.24)},
-    "lwpr": {"vision_x": (0.0023, 0.0001), "vision_y": (0.0087, 0.0022), "touch": (0.48, 0.33)},
-    "proposed": {"vision_x": (0.00037, 0.00004), "vision_y": (0.00050, 0.00017), "touch": (0.121, 0.054)},
-}
+#: paper 002, section 5.2 and Table 1 (scenarios/papers.py)
+PAPER_SUCCESSES = IMITATION_SUCCESSES
+PAPER_TABLE1 = TABLE1_MSE
 
 
 def default_config() -> dict:

@@ -45,14 +45,16 @@ from sim.recorder import blueprint_for
 
 from .base import RunContext
 from .collect import dataset_dir
+from .papers import OEW_P_TRUE
 
 ONLINE = ("OEW", "EW")
 OFFLINE = ("L-SVM", "P-SVM", "G-SVM", "LR")
 IMAGE_CUES = ("depth_grad", "depth_grad_3x1", "rgb_hue", "rgb_hue_3x1")
 #: the paper's OEW probability of the true object, by (object, uniform prior?) (Tables I and II)
-PAPER_OEW_P_TRUE = {("book", True): "0.98 from a uniform prior, Table I",
-                    ("water_bottle", True): "0.548 from a uniform prior, Table II",
-                    ("water_bottle", False): "0.784 with a prior favouring it, Table II"}
+PAPER_OEW_P_TRUE = {key: f"{p:g} " + ("from a uniform prior, Table I" if key[0] == "book" else
+                                       "from a uniform prior, Table II" if key[1] else
+                                       "with a prior favouring it, Table II")
+                    for key, p in OEW_P_TRUE.items()}
 
 
 def default_config() -> dict:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Reference", "REFERENCES", "PAPERS"]
+__all__ = ["Reference", "REFERENCES", "PAPERS", "IMITATION_SUCCESSES", "TABLE1_MSE", "OEW_P_TRUE",
+           "RECOGNITION_TEST_ACCURACY", "FIG9"]
 
 #: the papers, by number
 PAPERS = {
@@ -20,6 +21,23 @@ PAPERS = {
     "002": "Online multimodal ensemble learning using self-learned sensorimotor representations",
     "003": "Learning to exploit proximal force sensing: a comparison approach",
 }
+
+
+#: paper 002 sec. 5.2: successful repetitions of the imitation task, of those run
+IMITATION_SUCCESSES = (45, 50)
+#: paper 002 Table 1: MSE (mean, std) over 10 repetitions, no constraint
+TABLE1_MSE = {
+    "ann": {"vision_x": (0.0053, 0.0047), "vision_y": (0.0116, 0.0064), "touch": (0.55, 0.24)},
+    "lwpr": {"vision_x": (0.0023, 0.0001), "vision_y": (0.0087, 0.0022), "touch": (0.48, 0.33)},
+    "proposed": {"vision_x": (0.00037, 0.00004), "vision_y": (0.00050, 0.00017), "touch": (0.121, 0.054)},
+}
+#: paper 001: OEW's probability of the true object, by (object, uniform prior?) (Table I; Table II U-OEW, NU-OEW)
+OEW_P_TRUE = {("book", True): 0.9834, ("water_bottle", True): 0.5481, ("water_bottle", False): 0.7844}
+#: paper 000: test accuracy after 20 epochs where its text gives one (BDH-5: Fig. 7(d), OM-ELM 73.19 %;
+#: BDH-KDC-10's Fig. 7(a) is a curve only: OM-ELM and OM-2 close, OM-2 slightly ahead from the third pass)
+RECOGNITION_TEST_ACCURACY = {"bottles5": {"OM-ELM": 0.7319}, "objects10": {}}
+#: paper 002 Fig. 9's statements per row
+FIG9 = {"ens-all": "rank 1 on train and test", "lwpr": "best single family"}
 
 
 @dataclass(frozen=True)
@@ -76,15 +94,17 @@ REFERENCES: dict[str, Reference] = {
         "OM-ELM consumed the least training time (20 epochs) in every recognition problem "
         "(BDH-KDC-10: 6362.6 s against 7791.7-38013 s)"),
     "000.bdh5_accuracy": Reference(
-        "000", "Fig. 7d, sec. 4.3", 0.7319, "the best OM-ELM gets a testing accuracy of 73.19 % on BDH-5"),
+        "000", "Fig. 7d, sec. 4.3", RECOGNITION_TEST_ACCURACY["bottles5"]["OM-ELM"],
+        "the best OM-ELM gets a testing accuracy of 73.19 % on BDH-5"),
     # paper 001 (section IV, Tables I and II)
     "001.book": Reference(
-        "001", "Table I", 0.9834, "OEW assigns the book (the unknown) a probability of 0.9834 from a uniform prior"),
+        "001", "Table I", OEW_P_TRUE[("book", True)],
+        "OEW assigns the book (the unknown) a probability of 0.9834 from a uniform prior"),
     "001.bottle_uniform": Reference(
-        "001", "Table II (U-OEW)", 0.5481,
+        "001", "Table II (U-OEW)", OEW_P_TRUE[("water_bottle", True)],
         "with a uniform prior OEW gives the water bottle 0.5481 against 0.4371 for the similar flask"),
     "001.bottle_prior": Reference(
-        "001", "Table II (NU-OEW)", 0.7844,
+        "001", "Table II (NU-OEW)", OEW_P_TRUE[("water_bottle", False)],
         "a prior favouring the bottle (from another modality) raises its probability to 0.7844"),
     "001.oew_beats_ew": Reference(
         "001", "Fig. 5", None, "OEW surpasses the classical Exponential Weights algorithm"),
@@ -97,7 +117,8 @@ REFERENCES: dict[str, Reference] = {
         "the heterogeneous ensemble has the lowest RMSE on the test data (the trajectories executed while "
         "imitating)"),
     "002.imitation_successes": Reference(
-        "002", "sec. 5.2", 0.9, "45 of 50 repetitions of the imitation task succeeded (90 %)"),
+        "002", "sec. 5.2", IMITATION_SUCCESSES[0] / IMITATION_SUCCESSES[1],
+        "45 of 50 repetitions of the imitation task succeeded (90 %)"),
     "002.table1": Reference(
         "002", "Table 1", None,
         "the proposed method has a lower MSE than the ANN and LWPR inverse models in vision x, vision y and touch"),

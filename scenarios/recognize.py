@@ -48,6 +48,7 @@ from sim.recorder import blueprint_for
 
 from .base import RunContext
 from .collect import dataset_dir
+from .papers import RECOGNITION_TEST_ACCURACY
 from .parallel import parallel_map
 
 LEARNERS = ("OM-ELM", "OM-2", "OMCL", "OMKC(S,D)", "OS-ELM")
@@ -56,7 +57,7 @@ SPLITS = ("frame", "grasp", "instance")
 CUE_SET_CHOICES = ("default", *CUE_SETS)
 #: paper 000's test accuracies after 20 epochs, where its text gives them (BDH-5: Fig. 7(d), OM-ELM 73.19 %;
 #: BDH-KDC-10's Fig. 7(a) is given as a curve only: OM-ELM and OM-2 close, OM-2 slightly ahead from the third pass)
-PAPER = {"bottles5": {"OM-ELM": 0.7319}, "objects10": {}}
+PAPER = RECOGNITION_TEST_ACCURACY
 
 
 def default_config() -> dict:

@@ -176,6 +176,14 @@ def _primitives_error_ratio(r: dict) -> float:
     return float(err[1] / err[0])
 
 
+def _paper(reference: str) -> float:
+    """The paper's figure of ``reference`` (scenarios/papers.py), for a criterion that compares with it."""
+    value = REFERENCES[reference].value
+    if value is None:
+        raise ValueError(f"reference {reference} has no figure to compare with")
+    return float(value)
+
+
 def _finite(value: Any) -> float:
     return float("nan") if value is None else float(value)
 
@@ -242,12 +250,12 @@ CLAIMS: list[Claim] = [
     *[Claim(f"000.bdh5_accuracy_{split}", f"OM-ELM's test accuracy on the bottles (full vs empty) is the paper's "
             f"73 % ({SPLIT_LABEL[split]})", "000.bdh5_accuracy", ("recognize_bottles5",),
             lambda r, split=split: _accuracy(r["recognize_bottles5"], "OM-ELM", split),
-            "|mean - 0.7319| <= 0.1", lambda m, s: abs(m - 0.7319) <= 0.1)
+            "|mean - the paper's 0.7319| <= 0.1", lambda m, s: abs(m - _paper("000.bdh5_accuracy")) <= 0.1)
       for split in ("frame", "instance")],
     # paper 001
     Claim("001.book", "OEW identifies the book from a uniform prior", "001.book", ("match_book",),
-          lambda r: float(_oew(r["match_book"])["p_true"]), "OEW's p(book) >= 0.9 x 0.9834",
-          lambda m, s: m >= 0.9 * 0.9834),
+          lambda r: float(_oew(r["match_book"])["p_true"]), "OEW's p(book) >= 0.9 x the paper's 0.9834",
+          lambda m, s: m >= 0.9 * _paper("001.book")),
     Claim("001.bottle_uniform", "from touch and a uniform prior, OEW still ranks the water bottle above the similar "
           "flask", "001.bottle_uniform", ("match_bottle_uniform",),
           lambda r: float(_oew(r["match_bottle_uniform"])["p_true"])
@@ -273,7 +281,7 @@ CLAIMS: list[Claim] = [
           lambda m, s: m == 1.0, "rank"),
     Claim("002.imitation_successes", "imitation of the two-note piece succeeds as often as on the iCub",
           "002.imitation_successes", ("imitate",), lambda r: _success_rate(r["imitate"]),
-          "success rate >= 0.9 x the paper's 0.9", lambda m, s: m >= 0.81,
+          "success rate >= 0.9 x the paper's 0.9", lambda m, s: m >= 0.9 * _paper("002.imitation_successes"),
           alternative=("proprio_reference=oracle-ik (a joint target from the simulator's own kinematics)",
                        ("imitate_oracle",))),
     Claim("002.table1", "the proposed inverse model beats the ANN and LWPR in all three columns of Table 1",
