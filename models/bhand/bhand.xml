@@ -247,7 +247,7 @@
     <!-- TorqueSwitch emulation (README): each finger motor drives its proximal joint through a servo
          whose force range is the breakaway torque (the clutch slips: the blocked proximal link stops
          and holds) and its distal joint through a servo that the hand's drive sends to 1/3 of the
-         motor angle (sim.grasp.BH8Drive), so the distal link keeps closing after breakaway -->
+         motor angle (agents.grasp.bh8_transmission), so the distal link keeps closing after breakaway -->
     <position name="spread" joint="f1_spread" kp="5" kv="0.3" ctrlrange="0 3.14159" forcerange="-1.5 1.5"/>
     <position name="f1_flex" joint="f1_flex" kp="8" kv="0.1" ctrlrange="0 2.44346" forcerange="-1.5 1.5"/>
     <position name="f2_flex" joint="f2_flex" kp="8" kv="0.1" ctrlrange="0 2.44346" forcerange="-1.5 1.5"/>

@@ -1,6 +1,6 @@
 <!--
   keyboard scene: the keyboard alone on a table, for viewing and for the model tests. The arm scene
-  that plays it is built in code (sim/keyboard.py), which places the keyboard where the arm reaches.
+  that plays it is built in code (sim/scenes/keyboard.py), which places the keyboard where the arm reaches.
 -->
 <mujoco model="keyboard scene">
   <include file="keyboard.xml"/>

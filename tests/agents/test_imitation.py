@@ -1,4 +1,4 @@
-"""The imitator (sim/imitation.py) on a linear plant with one tick of sensor latency, and its helpers."""
+"""The imitator (agents/imitator.py) and its trials (agents/imitation.py) on a linear plant with one tick of sensor latency, and its helpers."""
 
 import numpy as np
 import pytest
