@@ -1,4 +1,4 @@
-"""The imitator (agents/imitator.py) and its trials (agents/imitation.py) on a linear plant with one tick of sensor latency, and its helpers."""
+"""The imitator (agents/imitator.py) and its trials on a linear plant with one tick of sensor latency."""
 
 import numpy as np
 import pytest
