@@ -409,6 +409,7 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
                   progress=None, claims: Sequence[Claim] | None = None) -> dict:
     """Run (or read back from the cache) every run the claims of ``papers`` need, for every seed, and
     compute the scorecard. Returns it as a dict (``rows``, ``table``, ``protocol``, ...)."""
+    started = time.perf_counter()
     claims = [c for c in (CLAIMS if claims is None else claims) if c.paper in papers]
     out_dir = Path(out_dir)
     cache = out_dir / "cache"
@@ -442,7 +443,7 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
             tasks.append({"name": name, "seed": int(seed), "quick": bool(quick), "data_seed": int(data_seed),
                           "data_dir": str(data_dir), "cache": str(path),
                           "recording": str(recording) if recording else ""})
-    started = time.perf_counter()
+    collect_s = time.perf_counter() - started
     _execute(tasks, workers, address, progress)
     results = {(name, seed): json.loads((cache / f"{_task_key(name, seed, quick, data_seed, digest)}.json").read_text())
                for seed in seeds for name in names}
@@ -451,7 +452,8 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
             "runs": {name: {"scenario": RUNS[name].scenario, "sets": RUNS[name].overrides(quick)} for name in names},
             "tasks_run": len(tasks), "tasks_cached": cached, "wall_time_s": time.perf_counter() - started,
             "made": {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine_line(),
-                     "wall_time_s": time.perf_counter() - started, "workers": workers, "address": address},
+                     "wall_time_s": time.perf_counter() - started, "datasets_s": collect_s, "workers": workers,
+                     "address": address},
             "table": _table(rows, seeds, quick)}
 
 
@@ -521,7 +523,8 @@ def write_report(card: dict, out_dir: Path, *, command: str = "", doc: Path | No
     made = card.get("made", {})
     lines = [f"# {card['table']['title']}", "",
              f"Made {made.get('date', '?')} on {made.get('machine', '?')}, in {made.get('wall_time_s', 0.0):.0f} s of "
-             f"wall time ({card['tasks_run']} runs made, {card['tasks_cached']} read from the cache)"
+             f"wall time ({made.get('datasets_s', 0.0):.0f} s of it making or checking the datasets; "
+             f"{card['tasks_run']} runs made, {card['tasks_cached']} read from the cache)"
              + (f", by `{command}`" if command else "") + ".", "",
              "| paper | claim | paper's figure | simulation (mean +- std) | criterion | verdict |",
              "|---|---|---|---|---|---|"]
