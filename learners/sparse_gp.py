@@ -281,21 +281,7 @@ class SparseOnlineGP(OnlineRegressor):
                 self.n_full_updates += 1
                 self.n_removed += 1
         if full:
-            n = len(k)
-            s = np.append(Ck, 1.0)
-            alpha = np.zeros((n + 1, self.n_outputs))
-            alpha[:n] = self.alpha
-            C = np.zeros((n + 1, n + 1))
-            C[:n, :n] = self.C
-            Q = np.zeros((n + 1, n + 1))
-            Q[:n, :n] = self.Q
-            e_ext = np.append(e, -1.0)
-            self.alpha = alpha + np.outer(s, q)
-            self.C = C + r * np.outer(s, s)
-            self.Q = Q + np.outer(e_ext, e_ext) / gamma
-            self.basis = np.vstack([self.basis, x[None, :]])
-            self.basis_sq_norm = np.append(self.basis_sq_norm, float(x @ x))
-            self.n_full_updates += 1
+            self._add_basis(x, k, Ck, e, q, r, gamma)
             if len(self.basis) > self.capacity:
                 self._remove(drop)
         else:
