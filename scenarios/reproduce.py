@@ -25,6 +25,7 @@ as the paper draws it), ``scorecard.json``, and the rerun recordings of the firs
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import math
@@ -38,7 +39,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from agents.datasets import ensure
+from agents.datasets import collect, ensure
 from common.atomic import atomic_write, check_output_dir
 from common.errors import ConfigError
 from common.jsonable import to_jsonable
@@ -48,7 +49,7 @@ from sim.recorder import Recorder
 from .base import RunContext, _progress_factory, apply_config_overrides, check_config, format_table, merge_config
 from .collect import dataset_dir
 from .papers import PAPERS, REFERENCES
-from .parallel import MAX_WORKERS, parallel_map
+from .parallel import MAX_WORKERS, parallel_imap, parallel_map
 from .registry import get_scenario
 from .sweep import _ray_env, parse_seeds
 
@@ -428,6 +429,9 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
         small, streams = bool(config.get("dataset_quick", False)), list(config.get("stream_overrides", []))
         where = dataset_dir(data_dir, config["dataset"], small, streams)
         if where not in collected:
+            # collected on the worker processes (byte-identical to one process), then checked and loaded
+            episode_map = functools.partial(parallel_imap, workers=workers) if workers and workers > 1 else None
+            collect(config["dataset"], where, quick=small, seed=data_seed, streams=streams, episode_map=episode_map)
             ensure(config["dataset"], where, quick=small, seed=data_seed, streams=streams)
             collected.add(where)
     digest = source_digest()
