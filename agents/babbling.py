@@ -23,7 +23,11 @@ from sim.sensors.sound import events_array
 from sim.streams import StreamSpec
 
 
-def run_keyboard_babbling(seed: int = 0, n_primitives: int = 80, *, primitive_duration_s: float = 4.0,
+#: D of eq. 10 on the keyboard, s: 1600 points at 5 Hz over 80 primitives (paper 002, sec. 5.1)
+PRIMITIVE_DURATION_S = 4.0
+
+
+def run_keyboard_babbling(seed: int = 0, n_primitives: int = 80, *, primitive_duration_s: float = PRIMITIVE_DURATION_S,
                           v_max_rad_s: float = 0.1, scene: Scene | None = None, stream_overrides: Iterable[str] = (),
                           key_rate_hz: float = 100.0, recorder=None, record_rate_hz: float = 30.0, progress=None):
     """Babble (eq. 10) on the keyboard from the home pose; returns (SensorimotorData, the Run).

@@ -20,12 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from agents.babbling import PRIMITIVE_DURATION_S
 from agents.datasets import dataset_config
 from common.atomic import check_output_path
 from common.errors import ConfigError, OutputError
 from models import model_path
 from sim.scenes import ARM_JOINTS
-from sim.scenes.keyboard import KEYBOARD_NOTES
+from sim.scenes.keyboard import KEYBOARD_NOTES, KEYBOARD_STREAMS
 from sim.streams import parse_override
 
 __all__ = ["Limit", "LIMITS", "RELATIONS", "SHORTEST_RUN_S", "STREAM_FIELDS", "PHYSICS_RATE_HZ", "limits_for",
@@ -452,11 +453,8 @@ def _demonstration_s(notes, move_s: float, press_s: float) -> float:
     return len(notes) * (float(move_s) + 2 * float(press_s))
 
 
-#: the keyboard streams' rate (sim.scenes.keyboard.KEYBOARD_STREAMS, 5 Hz as in paper 002): an imitation
-#: trial lasts at least one control step per reference point
-_KEYBOARD_RATE_HZ = 5.0
-#: the imitation babbling's primitive D (agents.babbling.run_keyboard_babbling, 4 s as in paper 002)
-_IMITATION_PRIMITIVE_S = 4.0
+#: the keyboard streams' rate: an imitation trial lasts at least one control step per reference point
+_KEYBOARD_RATE_HZ = KEYBOARD_STREAMS["proprio"].rate_hz
 
 SHORTEST_RUN_S: dict[str, Callable[[dict], float]] = {
     "babble": lambda c: (c["keyboard"]["n_primitives"] * c["keyboard"]["primitive_duration_s"]
@@ -464,7 +462,7 @@ SHORTEST_RUN_S: dict[str, Callable[[dict], float]] = {
     "forward": lambda c: min([c["n_primitives"] * c["primitive_duration_s"]]
                              + [_demonstration_s(n, c["demonstrator"]["move_s"], c["demonstrator"]["press_s"])
                                 for n in c["test_notes"]]),
-    "imitate": lambda c: min(c["primitives"] * _IMITATION_PRIMITIVE_S,
+    "imitate": lambda c: min(c["primitives"] * PRIMITIVE_DURATION_S,
                              _demonstration_s(c["notes"], c["demo_move_s"], c["demo_press_s"]),
                              c["n_target"] / _KEYBOARD_RATE_HZ),
     "play": lambda c: _demonstration_s(c["notes"], c["move_s"], c["press_s"]),

@@ -39,7 +39,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from agents.datasets import collect, ensure
+from agents.datasets import collect
 from common.atomic import atomic_write, check_output_dir
 from common.errors import ConfigError
 from common.jsonable import to_jsonable
@@ -432,7 +432,6 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
             # collected on the worker processes (byte-identical to one process), then checked and loaded
             episode_map = functools.partial(parallel_imap, workers=workers) if workers and workers > 1 else None
             collect(config["dataset"], where, quick=small, seed=data_seed, streams=streams, episode_map=episode_map)
-            ensure(config["dataset"], where, quick=small, seed=data_seed, streams=streams)
             collected.add(where)
     digest = source_digest()
     tasks, cached = [], 0
@@ -449,11 +448,13 @@ def run_scorecard(out_dir: Path, *, papers: Sequence[str] = tuple(PAPERS), seeds
                           "recording": str(recording) if recording else ""})
     collect_s = time.perf_counter() - started
     _execute(tasks, workers, address, progress)
-    results = {(name, seed): json.loads((cache / f"{_task_key(name, seed, quick, data_seed, digest)}.json").read_text())
-               for seed in seeds for name in names}
+    files = {(name, seed): cache / f"{_task_key(name, seed, quick, data_seed, digest)}.json"
+             for seed in seeds for name in names}
+    results = {key: json.loads(path.read_text()) for key, path in files.items()}
     rows = [_row(claim, results, seeds) for claim in claims]
     return {"rows": rows, "seeds": list(seeds), "papers": list(papers), "quick": bool(quick),
-            "runs": {name: {"scenario": RUNS[name].scenario, "sets": RUNS[name].overrides(quick)} for name in names},
+            "runs": {name: {"scenario": RUNS[name].scenario, "sets": RUNS[name].overrides(quick),
+                            "results_file": str(files[(name, seeds[0])])} for name in names},
             "tasks_run": len(tasks), "tasks_cached": cached, "wall_time_s": time.perf_counter() - started,
             "made": {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine_line(),
                      "wall_time_s": time.perf_counter() - started, "datasets_s": collect_s, "workers": workers,
@@ -563,12 +564,9 @@ def _figures(card: dict, out_dir: Path) -> dict[str, Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    seed = card["seeds"][0]
-    cache = out_dir / "cache"
-
     def load(name: str) -> dict | None:
-        found = sorted(cache.glob(f"{name}-s{seed}-*.json"), key=lambda p: p.stat().st_mtime)
-        return json.loads(found[-1].read_text()) if found else None
+        path = card["runs"].get(name, {}).get("results_file")
+        return json.loads(Path(path).read_text()) if path and Path(path).exists() else None
 
     out: dict[str, Path] = {}
     drawers = {"003": (("identify",), _draw_003), "000": (("recognize_objects10",), _draw_000),
